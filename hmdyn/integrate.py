@@ -306,7 +306,7 @@ def _cvode_solver(model: BeamModel, piece: _Piece, opts: dict, watch: _Watch):
     def rhsfn(t, y, yp):
         watch(t)
         P, a = field(t)
-        yp[:] = rhs(y, P, a)
+        rhs(y, P, a, yp)
 
     def jacfn(t, y, yp, JJ):
         P, a = field(t)
@@ -321,7 +321,7 @@ def _ida_solver(model: BeamModel, piece: _Piece, opts: dict, watch: _Watch):
     def resfn(t, y, yp, r):
         watch(t)
         P, a = field(t)
-        r[:] = res(y, yp, P, a)
+        res(y, yp, P, a, r)
 
     def jacfn(t, y, yp, r, cj, JJ):
         P, a = field(t)

@@ -10,6 +10,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from .cheb import BeamGrid
+from .kernels import residual_inertial, rhs_inertial
 from .physics import Beam, energy_density, torque, torque_dtheta
 
 __all__ = ["INERTIA_LEVELS", "DEFAULT_N", "DEFAULT_C_VISC", "DEFAULT_ETA", "BeamModel"]
@@ -359,7 +360,7 @@ class BeamModel:
         return dM
 
     # --------------------------------------------------------- solver forms
-    def rhs(self, y, P: float, alpha: float) -> np.ndarray:
+    def rhs(self, y, P: float, alpha: float, out=None) -> np.ndarray:
         """First-order form for CVODE: ``y' = [omega, M^{-1} F]`` (``C^{-1} F_static`` if "none").
 
         Parameters
@@ -367,23 +368,21 @@ class BeamModel:
         y : ndarray, shape (n_states,)
         P, alpha : float
             Field magnitude (Eq. 15) and angle in radians at this instant.
+        out : ndarray, shape (n_states,), optional
+            Written in place and returned (saves an allocation in the solver callback).
         """
         if not self.second_order:
-            return self._Cinv @ self.static_force(y, P, alpha)
-        # The hot path of CVODE: _nodal, _kernel, _mass_from and _force_from inlined, since
-        # at this size the cost is per numpy call, not per flop.
-        n = self.n
-        X = y.reshape(2, n) @ self._ET
-        e = np.exp(1j * X[0])
-        Z = np.multiply.outer(e[1:-1], e.conj())
-        Z *= self._KR
-        M = Z.real @ self._negE
-        M += self._rotI
-        om = X[1]
-        F = self._linear @ y
-        F += Z.imag @ (om * om)
-        F += torque(y[:n], P, alpha, self.beam)
-        return np.concatenate((y[n:], lapack.dgesv(M, F, overwrite_a=1, overwrite_b=1)[2]))
+            r = self._Cinv @ self.static_force(y, P, alpha)
+            if out is None:
+                return r
+            out[:] = r
+            return out
+        # The hot path of CVODE: a compiled kernel (hmdyn.kernels; its numpy definition is
+        # mass() and force(), which the tests hold it to).
+        out = np.empty(2 * self.n) if out is None else out
+        return rhs_inertial(
+            y, P, alpha, self._ET, self._KR, self._linear, self._rotary, self.beam.kappa, out
+        )
 
     def rhs_jacobian(self, y, P: float, alpha: float, yp=None) -> np.ndarray:
         """``d rhs / d y``, (n_states, n_states).
@@ -409,28 +408,23 @@ class BeamModel:
         J[n:] = lapack.dgesv(M, np.hstack((A, B)), overwrite_a=1, overwrite_b=1)[2]
         return J
 
-    def residual(self, y, yp, P: float, alpha: float) -> np.ndarray:
+    def residual(self, y, yp, P: float, alpha: float, out=None) -> np.ndarray:
         """Implicit form for IDA, mass kept on the left.
 
         ``[yp_theta - omega, M(theta) yp_omega - F(theta, omega)]`` for the inertial levels,
-        ``C yp - F_static`` for ``"none"``.
+        ``C yp - F_static`` for ``"none"``. ``out`` as in :meth:`rhs`.
         """
         if not self.second_order:
-            return self.damping_matrix @ yp - self.static_force(y, P, alpha)
-        # The hot path of IDA, inlined like rhs; M a is applied without forming M.
-        n = self.n
-        X = y.reshape(2, n) @ self._ET
-        e = np.exp(1j * X[0])
-        Z = np.multiply.outer(e[1:-1], e.conj())
-        Z *= self._KR
-        a = yp[n:]
-        om = X[1]
-        r = Z.real @ (self._negE @ a)
-        r += self._rotary * a
-        r -= self._linear @ y
-        r -= Z.imag @ (om * om)
-        r -= torque(y[:n], P, alpha, self.beam)
-        return np.concatenate((yp[:n] - y[n:], r))
+            r = self.damping_matrix @ yp - self.static_force(y, P, alpha)
+            if out is None:
+                return r
+            out[:] = r
+            return out
+        # The hot path of IDA: a compiled kernel, M a applied without forming M.
+        out = np.empty(2 * self.n) if out is None else out
+        return residual_inertial(
+            y, yp, P, alpha, self._ET, self._KR, self._linear, self._rotary, self.beam.kappa, out
+        )
 
     def residual_jacobian(self, y, yp, P: float, alpha: float, cj: float) -> np.ndarray:
         """IDA iteration matrix ``d res/d y + cj d res/d yp``, (n_states, n_states)."""
