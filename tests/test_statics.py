@@ -1,5 +1,7 @@
 """Static branches: Eq. 26, the paper's critical points, stability at folds, limits, labels."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -165,3 +167,105 @@ def test_near_symmetric_angles_are_traced_or_refused(paper_beam):
     assert d.critical[0].pstar == pytest.approx(statics.pitchfork_pstar(1, paper_beam), rel=1e-2)
     with pytest.raises(statics.ContinuationError, match="from a symmetric angle"):
         statics.branch_diagram(paper_beam, 180.0 - 1e-7, 0.02)
+
+
+#: 1e-5 deg below 180 deg: inside the zone of the sharp imperfect pitchfork, still traceable at
+#: N = 40 (the P = 0 branch is retraced with finer steps where it would jump)
+NEAR180 = 180.0 - 1e-5
+
+
+def _polished(b, pstar):
+    """theta at all nodes of the equilibrium on branch ``b`` at ``pstar``: Newton from the
+    branch's own interpolation, so two branches compare at the same P* to round-off."""
+    assert np.all(np.diff(b.pstar) > 0)  # no fold in the window, so interpolation is safe
+    sys_ = statics.Collocation(Beam(b.S, b.extensible), statics.BeamGrid(b.theta.shape[1] - 1),
+                               alpha=np.radians(b.alpha_deg))
+    guess = np.array([np.interp(pstar, b.pstar, col) for col in b.theta.T])
+    return sys_.full(statics.newton(sys_, guess[1:-1], pstar_to_P(pstar, b.S)))
+
+
+def _assert_near_symmetric_refusal(exc, angle):
+    msg = str(exc)
+    assert "\n" not in msg and angle in msg and "from a symmetric angle" in msg
+    assert "Use exactly 0 or 180 deg" in msg
+    assert re.search(r"at least \d[\d.e+-]* deg away", msg)
+
+
+@pytest.fixture(scope="module")
+def diagram_near180(paper_beam):
+    return statics.branch_diagram(paper_beam, NEAR180, 0.02)
+
+
+@pytest.mark.parametrize("label", ["B2", "B3"])
+def test_trace_branch_near_180_matches_branch_diagram(paper_beam, diagram_near180, diagram180,
+                                                      label):
+    """1e-5 deg from 180: trace_branch gives the branch branch_diagram gives the same label
+    (same birth point, same shapes to 1e-10 rad), stable beyond its birth point, and within 50
+    field tilts (rad) of the 180 deg branch of that label past the pitchfork (a linear response
+    to the tilt; the old trace_branch B2 followed the straight, unstable beam instead)."""
+    b = statics.trace_branch(paper_beam, NEAR180, label, pstar_max=0.02)
+    ref = diagram_near180.branches[label]
+    assert b.pstar[0] == pytest.approx(ref.pstar[0], rel=1e-9, abs=1e-15)
+    assert b.pstar[-1] == pytest.approx(0.02, rel=1e-12)
+    assert np.all(b.n_unstable[1:] == 0)
+    tilt = np.radians(180.0 - NEAR180)
+    pf = statics.pitchfork_pstar(1, paper_beam)
+    for ps in np.linspace(1.02 * pf, 0.0199, 5):
+        th = _polished(b, ps)
+        assert np.max(np.abs(th - _polished(ref, ps))) < 1e-10
+        assert np.max(np.abs(th - _polished(diagram180.branches[label], ps))) < 50 * tilt
+
+
+def test_trace_branch_near_180_stop_condition(paper_beam):
+    """The stop condition still lands on the first crossing when B2 was retraced in pieces."""
+    b = statics.trace_branch(paper_beam, NEAR180, "B2", stop_fraction=0.999)
+    target = 0.999 * np.radians(NEAR180)
+    assert b.theta_L[-1] == pytest.approx(target, abs=1e-10)
+    assert np.all(b.theta_L[:-1] < target)
+    assert np.all(b.n_unstable == 0) and np.all(np.diff(b.pstar) > 0)
+
+
+def test_trace_branch_closer_to_180_is_traced_or_refused(paper_beam, diagram180):
+    """1e-7 deg from 180: each of B2, B3 is either the 180 deg branch to 50 tilts (past the
+    pitchfork) or a one-line refusal naming the angle, the limit and what to do; B2 (the branch
+    from P = 0) is refused exactly when branch_diagram refuses."""
+    a = 180.0 - 1e-7
+    try:
+        statics.branch_diagram(paper_beam, a, 0.02)
+        diagram_refuses = False
+    except statics.ContinuationError:
+        diagram_refuses = True
+    tilt = np.radians(180.0 - a)
+    pf = statics.pitchfork_pstar(1, paper_beam)
+    refused = set()
+    for label in ("B2", "B3"):
+        try:
+            b = statics.trace_branch(paper_beam, a, label, pstar_max=0.02)
+        except statics.ContinuationError as exc:
+            _assert_near_symmetric_refusal(exc, "179.9999999 deg")
+            refused.add(label)
+            continue
+        assert np.all(b.n_unstable[1:] == 0)
+        for ps in np.linspace(1.02 * pf, 0.0199, 5):
+            ref = _polished(diagram180.branches[label], ps)
+            assert np.max(np.abs(_polished(b, ps) - ref)) < 50 * tilt
+    assert ("B2" in refused) == diagram_refuses
+
+
+def test_trace_branch_b3_too_close_to_180_is_refused_not_missing(paper_beam):
+    """1e-9 deg from 180 the fold locus cannot be followed: B3 exists there, so the answer is
+    the near-symmetric refusal, not 'B3 does not exist'."""
+    with pytest.raises(statics.ContinuationError) as info:
+        statics.trace_branch(paper_beam, 180.0 - 1e-9, "B3", pstar_max=0.02)
+    _assert_near_symmetric_refusal(info.value, "179.999999999 deg")
+
+
+def test_trace_branch_b2_at_alpha_zero_is_the_straight_beam(paper_beam):
+    """As in branch_diagram, B2 at alpha = 0 is the straight beam (it never loses stability)."""
+    b = statics.trace_branch(paper_beam, 0.0, "B2", pstar_max=0.02)
+    ref = statics.branch_diagram(paper_beam, 0.0, 0.02).branches["B2"]
+    assert b.pstar[-1] == pytest.approx(0.02, rel=1e-12)
+    assert np.max(np.abs(b.theta)) < 1e-12 and np.all(b.n_unstable == 0)
+    np.testing.assert_allclose(b.P, ref.P, rtol=1e-12)
+    with pytest.raises(ValueError, match="straight beam"):
+        statics.trace_branch(paper_beam, 0.0, "B2", stop_fraction=0.5)
