@@ -21,6 +21,7 @@ __all__ = [
     "DynamicResult",
     "integrate",
     "auto_max_order",
+    "auto_max_step",
 ]
 
 #: Allowed values of :attr:`SolverOptions.integrator`.
@@ -53,12 +54,21 @@ class SolverOptions:
         Highest BDF order, 1..5. None (default) picks it from the damping of the initial
         state with :func:`auto_max_order`: BDF 3-5 are unstable near the imaginary axis, where
         lightly damped modes sit (physics.md), so an undamped beam gets the A-stable 2.
-    max_step : float
-        Largest step in tau; 0 means unbounded.
+    max_step : float or None
+        Largest step in tau; 0 means unbounded. None (default) picks one period of the slowest
+        oscillatory mode at the initial state (:func:`auto_max_step`): with longer steps BDF
+        3-5 can land lightly damped modes in their unstable lobe, and the run then dies of
+        repeated error-test failures (measured: the flagship at rtol 1e-3, N >= 24, at
+        alpha = 130 deg). Unbounded for the overdamped level.
     max_num_steps : int
         Most internal steps between two consecutive output times; a runaway guard. Counted
         as model evaluations / 2 (the steps run in SUNDIALS' C loop; Newton takes one or two
         evaluations per step).
+    max_total_steps : int
+        Most internal steps of the whole run, counted the same way. The run stops early, with
+        the projected total in the message, as soon as its pace (after 2 % of the run, or
+        0.1 % and 20 000 steps) projects past this budget: an undamped beam must resolve its highest
+        excited mode for the whole run, and would otherwise grind for hours.
     first_step : float
         First step after each (re)start; 0 lets SUNDIALS choose.
     """
@@ -68,8 +78,9 @@ class SolverOptions:
     atol: float = 1e-8
     atol_omega: float | None = None
     max_order: int | None = None
-    max_step: float = 0.0
+    max_step: float | None = None
     max_num_steps: int = 100_000
+    max_total_steps: int = 5_000_000
     first_step: float = 0.0
 
     def __post_init__(self):
@@ -87,11 +98,11 @@ class SolverOptions:
             int(self.max_order) != self.max_order or not 1 <= self.max_order <= 5
         ):
             raise ValueError(f"max_order must be an integer in 1..5, got {self.max_order!r}")
-        if int(self.max_num_steps) != self.max_num_steps or self.max_num_steps < 1:
-            raise ValueError(
-                f"max_num_steps must be a positive integer, got {self.max_num_steps!r}"
-            )
-        if self.max_step < 0 or self.first_step < 0:
+        for name in ("max_num_steps", "max_total_steps"):
+            v = getattr(self, name)
+            if int(v) != v or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if (self.max_step is not None and self.max_step < 0) or self.first_step < 0:
             raise ValueError("max_step and first_step must be >= 0 (0 = let SUNDIALS choose)")
 
 
@@ -147,6 +158,12 @@ def _hint(status, max_order: int) -> str:
         return "loosen rtol/atol (they are below what double precision can deliver)"
     if status in (-1, "TOO_MUCH_WORK"):
         return "raise max_num_steps, output more often (smaller every), or add damping"
+    if status == "PROJECTED_TOO_MUCH_WORK":
+        return (
+            "add Kelvin-Voigt damping (model.damping.kelvin_voigt: 0.01 overdamps every mode "
+            "above omega = 2/eta = 200), lower N (the highest mode grows like N^2), loosen "
+            "rtol, shorten the run, or raise max_total_steps"
+        )
     if status == "NONFINITE":
         return "tighten rtol/atol, add damping, or raise N"
     return "check the initial state and the field program; tighten rtol, add damping, or raise N"
@@ -168,12 +185,13 @@ class DynamicResult:
         Tip angle and tip position (Eq. 17, with the centerline strain when extensible).
     kinetic, potential : ndarray (n_times,)
         ``T`` (:meth:`BeamModel.kinetic_energy`) and ``U*`` (:meth:`BeamModel.potential_energy`).
-    integrator, N, rtol, atol, max_order : solver settings
+    integrator, N, rtol, atol, max_order, max_step : solver settings (max_step 0: unbounded)
     inertia, c_visc, eta, S, extensible : model settings
     n_steps, n_rhs, n_jac : int
         Internal steps, RHS (CVODE) or residual (IDA) evaluations, Jacobian evaluations.
     wall_time : float
-        Seconds spent in the integrator (set-up and stepping; not the post-processing).
+        Seconds spent in the integrator (set-up and stepping; not the post-processing, nor
+        the one-time load of the compiled kernels in a fresh process).
     success : bool
     message : str
         The last SUNDIALS message.
@@ -195,6 +213,7 @@ class DynamicResult:
     rtol: float
     atol: float
     max_order: int
+    max_step: float
     inertia: str
     c_visc: float
     eta: float
@@ -247,6 +266,16 @@ def auto_max_order(model: BeamModel, y, P: float, alpha: float) -> int:
     return order
 
 
+def auto_max_step(model: BeamModel, y, P: float, alpha: float) -> float:
+    """One period ``2 pi / omega`` of the slowest oscillatory mode at state y; 0 (unbounded)
+    when no mode oscillates (the overdamped level, or every mode overdamped)."""
+    lam = np.linalg.eigvals(model.rhs_jacobian(np.asarray(y, dtype=float), P, alpha))
+    osc = np.abs(lam.imag) > 1e-9 * np.maximum(np.abs(lam), 1.0)
+    if not np.any(osc):
+        return 0.0
+    return float(2.0 * np.pi / np.min(np.abs(lam.imag[osc])))
+
+
 class _Piece:
     """The field on one program piece as two linear functions (cheaper than np.interp)."""
 
@@ -268,6 +297,13 @@ class _TooMuchWork(Exception):
         self.t = t
 
 
+class _ProjectedTooMuchWork(Exception):
+    def __init__(self, t: float, projected: int):
+        super().__init__(t)
+        self.t = t
+        self.projected = projected
+
+
 class _Watch:
     """Step budget per output interval and the progress hook, run from inside the callbacks.
 
@@ -276,28 +312,51 @@ class _Watch:
     two per step) before the solver passes the next output time is a runaway.
     """
 
-    __slots__ = ("t_out", "k", "count", "limit", "progress", "program")
+    __slots__ = ("t_out", "k", "count", "limit", "progress", "program", "total", "budget",
+                 "tau_end", "next_report")
 
-    def __init__(self, t_out, limit, progress, program):
+    def __init__(self, t_out, limit, progress, program, budget):
         self.t_out = t_out
         self.k = 1
         self.count = 0
         self.limit = 2 * limit
         self.progress = progress
         self.program = program
+        self.total = 0
+        self.budget = 2 * budget
+        self.tau_end = float(t_out[-1])
+        self.next_report = 0.0
 
     def __call__(self, t: float):
         if self.k < self.t_out.size and t > self.t_out[self.k]:
             while self.k < self.t_out.size and t > self.t_out[self.k]:
-                if self.progress is not None:
-                    tk = float(self.t_out[self.k])
-                    prog = self.program
-                    self.progress(tk, float(prog.alpha_deg(tk)), float(prog.pstar(tk)))
                 self.k += 1
+            if self.progress is not None and time.perf_counter() >= self.next_report:
+                # at most ten reports a second: a report per output would cost more than
+                # the integration on a fine output grid
+                self.next_report = time.perf_counter() + 0.1
+                tk = float(self.t_out[self.k - 1])
+                prog = self.program
+                self.progress(tk, float(prog.alpha_deg(tk)), float(prog.pstar(tk)))
             self.count = 0
+            self._pace(t)
         self.count += 1
+        self.total += 1
         if self.count > self.limit:
             raise _TooMuchWork(t)
+        if self.total > self.budget:
+            raise _ProjectedTooMuchWork(t, self.total // 2)
+        if not self.total & 8191:  # also between outputs: one interval may hold many steps
+            self._pace(t)
+
+    def _pace(self, t: float):
+        # project the whole run from its pace so far, once the sample means something: 2 % of
+        # the run, or 0.1 % and 20 000 steps (an early burst, like a damped snap and its
+        # ring-down, takes a few thousand)
+        if t > 0.02 * self.tau_end or (t > 0.001 * self.tau_end and self.total > 40_000):
+            projected = self.total * self.tau_end / max(t, 1e-300)
+            if projected > self.budget:
+                raise _ProjectedTooMuchWork(t, int(projected // 2))
 
 
 def _cvode_solver(model: BeamModel, piece: _Piece, opts: dict, watch: _Watch):
@@ -330,7 +389,8 @@ def _ida_solver(model: BeamModel, piece: _Piece, opts: dict, watch: _Watch):
     return sksundae.ida.IDA(resfn, jacfn=jacfn, **opts)
 
 
-def _sundials_options(model: BeamModel, opts: SolverOptions, max_order: int) -> dict:
+def _sundials_options(model: BeamModel, opts: SolverOptions, max_order: int,
+                      max_step: float) -> dict:
     atol = np.full(model.n_states, float(opts.atol))
     if model.second_order:
         atol[model.n :] = 100.0 * opts.atol if opts.atol_omega is None else opts.atol_omega
@@ -338,7 +398,7 @@ def _sundials_options(model: BeamModel, opts: SolverOptions, max_order: int) -> 
         rtol=float(opts.rtol),
         atol=atol,
         max_order=int(max_order),
-        max_step=float(opts.max_step),
+        max_step=float(max_step),
         first_step=float(opts.first_step),
         max_num_steps=int(opts.max_num_steps),
         linsolver="dense",
@@ -396,8 +456,9 @@ def integrate(
     options : SolverOptions, optional
         Integrator, tolerances, BDF order cap, step limits.
     progress : callable, optional
-        Called as ``progress(tau, alpha_deg, pstar)`` when the solver first passes each output
-        time (from inside the solver loop: keep it cheap; its time counts in ``wall_time``).
+        Called as ``progress(tau, alpha_deg, pstar)`` with the latest output time the solver
+        has passed, at most ten times a second, and once at the end (from inside the solver
+        loop: its time counts in ``wall_time``).
 
     Returns
     -------
@@ -442,7 +503,7 @@ def integrate(
 
     is_ida = opts.integrator == "ida"
     make = _ida_solver if is_ida else _cvode_solver
-    watch = _Watch(t_out, opts.max_num_steps, progress, program)
+    watch = _Watch(t_out, opts.max_num_steps, progress, program, opts.max_total_steps)
     Y = np.empty((t_out.size, y.size))
     YP = np.empty((t_out.size, y.size))
     n_steps = n_rhs = n_jac = 0
@@ -462,10 +523,16 @@ def integrate(
         )
 
     max_order = None
-    tic = time.perf_counter()
     P0, a0 = _Piece(program, 0, S).field(0.0)
+    # the first call in a process loads the compiled kernels (~0.3 s, once): not solver time
+    if is_ida:
+        model.residual(y, y, P0, a0)
+    else:
+        model.rhs(y, P0, a0)
+    tic = time.perf_counter()
     max_order = opts.max_order or auto_max_order(model, y, P0, a0)
-    sun_opts = _sundials_options(model, opts, max_order)
+    max_step = opts.max_step if opts.max_step is not None else auto_max_step(model, y, P0, a0)
+    sun_opts = _sundials_options(model, opts, max_order, max_step)
     t0 = 0.0
     k_out = 0
     for t1 in piece_ends:
@@ -476,6 +543,16 @@ def integrate(
                 r = solver.solve(np.array([t0, t1]), y, model.consistent_yp(y, *piece.field(t0)))
             else:
                 r = solver.solve(np.array([t0, t1]), y)
+        except _ProjectedTooMuchWork as exc:
+            undamped = model.second_order and model.c_visc == 0 and model.eta == 0
+            fail(
+                f"at its pace so far the run needs about {exc.projected:.2g} internal steps, more "
+                f"than max_total_steps = {opts.max_total_steps}"
+                + ("; with no damping every mode the start excites rings for the whole run "
+                   "and must be resolved" if undamped else ""),
+                exc.t,
+                "PROJECTED_TOO_MUCH_WORK",
+            )
         except _TooMuchWork as exc:
             fail(
                 f"more than max_num_steps = {opts.max_num_steps} internal steps (counted as "
@@ -520,6 +597,7 @@ def integrate(
         wall_time=wall,
         message=message,
         max_order=int(max_order),
+        max_step=float(max_step),
     )
     return _assemble(model, program, t_out, Y, YP if is_ida else None, opts, stats)
 

@@ -81,9 +81,17 @@ def test_slower_ramp_snaps_closer_to_the_fold():
 
 
 def test_cvode_and_ida_agree(sim):
+    """Away from the snap the two histories agree to 1e-4 rad (measured 2e-5); inside its
+    window the pointwise difference is the timing difference times the tip speed (7 rad/tau
+    here), so only a loose bound holds there, and the snap angles agree."""
     ida = dynamics.simulate(near_fold(integrator="ida"))
+    r = sim.result
     assert ida.result.integrator == "ida"
-    assert np.max(np.abs(ida.result.theta_L - sim.result.theta_L)) < 1e-3
+    d = np.abs(ida.result.theta_L - r.theta_L)
+    ts = sim.snaps[0]["tau"]
+    window = (r.tau > ts - 10) & (r.tau < ts + 50)
+    assert d[~window].max() < 1e-4
+    assert d[window].max() < 1e-2
     assert ida.snaps[0]["alpha_deg"] == pytest.approx(sim.snaps[0]["alpha_deg"], abs=0.05)
 
 

@@ -33,7 +33,7 @@ def test_boundary_layers_at_large_pstar_are_resolved(paper_beam):
     assert np.all(np.isfinite(b.theta_L)) and b.theta_L[-1] < np.pi / 2
 
 
-def _run(program, N=12, rtol=1e-6, initial="{imperfection: 0.01}", model=""):
+def _run(program, N=12, rtol=1e-6, initial="{imperfection: 0.01}", model="", every=0.5):
     pts = ", ".join(f"{{tau: {t}, alpha_deg: {a}, pstar: {p}}}" for t, a, p in program)
     return dynamics.simulate(loads(f"""
 analysis: dynamics
@@ -42,7 +42,7 @@ field: {{program: [{pts}]}}
 initial: {initial}
 {model}
 numerics: {{N: {N}, rtol: {rtol}, atol: {rtol / 100}, error_estimate: false}}
-output: {{every: 0.5}}
+output: {{every: {every}}}
 """, "x.yaml"))
 
 
@@ -67,3 +67,126 @@ def test_abrupt_field_jump_is_integrated():
              initial="{branch: B3}")
     assert np.all(np.isfinite(s.result.theta))
     assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-5
+
+
+# ------------------------------------------------------------------ the matrix (issue 5)
+@pytest.mark.parametrize("slenderness", [3.0, 300.0])
+def test_dynamics_at_extreme_slenderness_settles_on_the_statics(slenderness):
+    # P* chosen so that P = S P*/3 is 3 (the same bending-to-field balance at every S)
+    pstar = 9.0 / slenderness_to_S(slenderness)
+    s = dynamics.simulate(loads(f"""
+analysis: dynamics
+beam: {{slenderness: {slenderness}}}
+field:
+  program: [{{tau: 0, alpha_deg: 90, pstar: {pstar}}}, {{tau: 40, alpha_deg: 90, pstar: {pstar}}}]
+initial: {{imperfection: 0.01}}
+numerics: {{N: 16, error_estimate: false}}
+output: {{every: 0.5}}
+""", "slender.yaml"))
+    assert np.all(np.isfinite(s.result.theta))
+    assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
+
+
+def test_dynamics_at_pstar_0p1_resolves_the_clamp_boundary_layer():
+    """P* = 0.1 (P = 168): a boundary layer of width 1/sqrt(P) = 0.08 at the clamp; N = 40
+    resolves it (Chebyshev tail below 1e-9) and the run settles on the static B2."""
+    s = _run([(0, 80, 0.1), (20, 90, 0.1), (40, 90, 0.1)], N=40, initial="{branch: B2}")
+    grid = BeamGrid(40)
+    assert grid.tail(s.result.theta[-1]) < 1e-9
+    assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
+
+
+@pytest.mark.parametrize("alpha_deg", [np.degrees(1e-8), 180.0 - np.degrees(1e-8)])
+def test_within_1e8_rad_of_a_symmetric_angle(paper_beam, alpha_deg):
+    """Statics: the diagram is traced correctly or refused with the one-line message naming
+    the limit. Dynamics does not care: the run settles on the static equilibrium."""
+    try:
+        d = statics.branch_diagram(paper_beam, alpha_deg, 0.004)
+    except statics.ContinuationError as exc:
+        msg = str(exc)
+        assert "from a symmetric angle" in msg and "\n" not in msg and "deg away" in msg
+    else:
+        b2 = d.branches["B2"]
+        assert all(b2.stable)  # B2 is the stable branch through the straight beam
+    s = _run([(0, alpha_deg, 0.004), (40, alpha_deg, 0.004)])
+    assert np.all(np.isfinite(s.result.theta))
+    assert s.final_static is not None and s.final_static["error"] < 1e-6
+
+
+def test_undamped_run_conserves_energy_to_the_spatial_accuracy():
+    """No damping at the paper's S, N = 8, a sudden 10-deg field turn: T + U* is conserved to
+    the collocation's accuracy (5.6e-6 measured; the tolerance does not change it)."""
+    s = _run([(0, 170, 0.002), (2, 170, 0.002)], N=8, rtol=1e-6,
+             initial="{branch: B3, alpha_deg: 180, pstar: 0.002}",
+             model="model: {damping: {viscous: 0.0, kelvin_voigt: 0.0}}", every=0.05)
+    r = s.result
+    E = r.kinetic + r.potential
+    assert r.kinetic.max() > 0.1  # it really moves
+    assert np.max(np.abs(E - E[0])) < 1e-4 * abs(E[0])
+    assert r.max_order == 2  # BDF 3-5 are unstable on the imaginary axis
+
+
+def test_undamped_long_run_is_refused_early_with_the_limit_named():
+    """N = 32 without damping for 2000 tau would take ~1e8 steps: refused at a few per cent of
+    the run, naming max_total_steps, the projected count and what to try (exit code 3)."""
+    from hmdyn.integrate import IntegrationError
+
+    with pytest.raises(IntegrationError) as info:
+        _run([(0, 170, 0.002), (2000, 170, 0.002)], N=32,
+             initial="{branch: B3, alpha_deg: 180, pstar: 0.002}",
+             model="model: {damping: {viscous: 0.0, kelvin_voigt: 0.0}}", every=5.0)
+    exc = info.value
+    assert exc.status == "PROJECTED_TOO_MUCH_WORK" and exc.tau < 0.01 * 2000
+    msg = str(exc)
+    assert "max_total_steps" in msg and "no damping" in msg and "kelvin_voigt" in msg
+
+
+def test_heavy_damping_creeps_onto_the_statics():
+    """c = 100, eta = 1: every mode overdamped, BDF 5 allowed, slow creep onto B2."""
+    s = _run([(0, 90, 0.004), (600, 90, 0.004)], N=16,
+             model="model: {damping: {viscous: 100.0, kelvin_voigt: 1.0}}", every=5.0)
+    assert s.result.max_order == 5
+    assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
+
+
+def test_1e5_tau_ramp_snaps_just_past_the_fold():
+    """180 -> 110 deg over 1e5 tau (0.0007 deg/tau): quasi-static up to the fold, then the
+    snap; the lag behind the fold shrinks like rate^(2/3) (0.58 deg on the 500-tau flagship,
+    so ~0.02 deg here)."""
+    s = _run([(0, 180, 0.004), (1e5, 110, 0.004), (1e5 + 50, 110, 0.004)],
+             initial="{branch: B3}", every=2.0)
+    assert len(s.snaps) == 1 and (s.snaps[0]["branch_from"], s.snaps[0]["branch_to"]) == (
+        "B3", "B2")
+    fold = s.tracks["B3"].fold["alpha_deg"]
+    lag = fold - s.snaps[0]["alpha_deg"]
+    assert 0.0 < lag < 0.1
+
+
+def test_finest_grid_and_tightest_tolerance_keep_an_equilibrium():
+    """N = 128 (round-off in D2 ~ N^4 eps) and rtol = 1e-12: a static equilibrium stays put."""
+    for N, rtol in ((128, 1e-6), (12, 1e-12)):
+        s = _run([(0, 120, 0.004), (5, 120, 0.004)], N=N, rtol=rtol, initial="{branch: B2}")
+        drift = np.max(np.abs(s.result.theta - s.result.theta[0]))
+        assert drift < 1e-8, (N, rtol, drift)
+
+
+def test_lightly_damped_high_modes_keep_bdf_low():
+    """The BDF failure of physics.md: viscous damping only (eta = 0) leaves the high modes
+    near the imaginary axis, where BDF 4-5 are unstable; forced to order 5 CVODE takes many
+    times the steps. The automatic cap (auto_max_order) must keep the order at <= 3."""
+    from hmdyn.integrate import SolverOptions, integrate
+    from hmdyn.model import BeamModel
+    from hmdyn.schedule import FieldProgram
+
+    m = BeamModel.create(slenderness_to_S(20.5), 16, c_visc=0.3, eta=0.0)
+    P = m.beam.P(0.004)
+    z = m.grid.zeta[1:-1]
+    th = m.equilibrium(-2.5 * np.sin(0.5 * np.pi * z), P, np.pi)
+    prog = FieldProgram(((0, 150, 0.004), (40, 150, 0.004)))
+    eq = m.equilibrium(th, P, np.radians(150))
+    auto = integrate(m, prog, th, tau_end=40, every=0.5)
+    bdf5 = integrate(m, prog, th, tau_end=40, every=0.5, options=SolverOptions(max_order=5))
+    assert auto.max_order <= 3
+    assert bdf5.n_steps > 2 * auto.n_steps  # measured 8477 vs 4150
+    for r in (auto, bdf5):
+        assert np.max(np.abs(r.theta[-1][1:-1] - eq)) < 1e-6

@@ -257,7 +257,8 @@ def test_result_layout_and_consistency():
     assert r.n_steps > 0 and r.n_rhs >= r.n_steps and r.n_jac > 0 and r.wall_time > 0
     assert r.success and r.N == 10 and r.max_order == 3
     taus = [s[0] for s in seen]
-    assert taus == sorted(taus) and taus[-1] == 5.0 and len(taus) == n_t - 1
+    # throttled to ten reports a second, and always the end (this run takes milliseconds)
+    assert taus == sorted(taus) and taus[-1] == 5.0 and 2 <= len(taus) <= n_t
     assert seen[-1][1] == pytest.approx(176.0)
     r2 = pickle.loads(pickle.dumps(r))
     assert np.array_equal(r2.theta, r.theta)
