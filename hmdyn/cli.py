@@ -169,6 +169,32 @@ def cmd_animate(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    from .bench import study, write
+    from .scenario import load
+
+    sc = load(args.scenario)
+    if sc.analysis != "dynamics":
+        raise UserError(f"{args.scenario}: analysis: hmdyn bench needs a dynamics scenario, "
+                        f"got {sc.analysis!r}")
+    say = None if args.quiet else _say
+    try:
+        result = study(sc, args.grid, every=args.every, progress=say)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    for p in write(result, args.outdir):
+        print(f"wrote {p}")
+    print(f"{'target':>8s}  {'use':28s} {'wall [s]':>8s} {'accuracy':>9s} {'snap window':>11s}")
+    for r in result["recommend"]["any"] + result["recommend"]["cvode"]:
+        if r["integrator"] is None:
+            print(f"{r['target']:8.0e}  nothing in the grid meets it")
+            continue
+        use = f"{r['integrator'].upper()}, N = {r['N']}, rtol = {r['rtol']:.0e}"
+        print(f"{r['target']:8.0e}  {use:28s} {r['wall_s']:8.3f} {r['accuracy']:9.1e} "
+              f"{r['err_max']:11.1e}")
+    return 0
+
+
 def _bar(total, unit, enabled=True):
     if not enabled:
         return None, lambda: None
@@ -267,6 +293,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-warp", action="store_true", help="uniform time (no slow-motion snap)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_animate)
+
+    p = sub.add_parser("bench", help="work-precision study of a dynamic scenario: N, tolerances, "
+                       "integrators, model levels (writes workprecision.json/.csv/.png)")
+    p.add_argument("scenario", nargs="?", default="scenarios/ramp_alpha.yaml")
+    p.add_argument("-o", "--outdir", default="bench", help="output folder (default: bench)")
+    p.add_argument("--grid", choices=("full", "quick"), default="full",
+                   help="full: the committed study (minutes); quick: a smoke test")
+    p.add_argument("--every", type=_positive("--every"), default=0.1,
+                   help="output spacing in tau (default 0.1)")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("keys", help="list every scenario key with its default and meaning")
     p.add_argument("--markdown", action="store_true")

@@ -44,24 +44,54 @@ class Simulation:
     initial: str = ""
     model_desc: str = ""
     error_estimate: float = float("nan")  # max |theta_L - theta_L(rtol/10)|, rad
+    estimates: dict = field(default_factory=dict)  # the parts of the estimate (see _estimate)
+    accuracy: float | None = None  # numerics.accuracy, when the scenario gave one
 
 
-def build(sc: Scenario):
-    """``(model, program, options, N)`` of a dynamic scenario."""
+def numerics(sc: Scenario) -> tuple[int, float, float]:
+    """``(N, rtol, atol)`` of a dynamic scenario: given, from ``numerics.accuracy``
+    (hmdyn.accuracy, the work-precision study), or the defaults."""
+    from . import accuracy
+
+    num = sc.data["numerics"]
+    if num.get("accuracy") is not None:
+        try:
+            return accuracy.choose(float(num["accuracy"]), num["integrator"])
+        except ValueError as exc:
+            raise ScenarioError(f"{sc.source}: numerics.accuracy: {exc}") from None
+    return (int(num["N"] or DEFAULTS["N"]), float(num["rtol"] or DEFAULTS["rtol"]),
+            float(num["atol"] or DEFAULTS["atol"]))
+
+
+def build(sc: Scenario, N: int | None = None):
+    """``(model, program, options, N)`` of a dynamic scenario (N overrides the scenario's)."""
     from .integrate import SolverOptions
     from .model import BeamModel
     from .schedule import FieldProgram
 
     num = sc.data["numerics"]
-    N = int(num["N"] or DEFAULTS["N"])  # = hmdyn.model.DEFAULT_N (tests check they agree)
+    N0, rtol, atol = numerics(sc)
+    N = int(N or N0)  # default = hmdyn.model.DEFAULT_N (tests check they agree)
     dmp = sc.data["model"]["damping"]
     model = BeamModel(sc.beam, BeamGrid(N), inertia=sc.data["model"]["inertia"],
                       c_visc=float(dmp["viscous"]), eta=float(dmp["kelvin_voigt"]))
     prog = FieldProgram(tuple((b["tau"], b["alpha_deg"], b["pstar"]) for b in sc.program()))
-    opts = SolverOptions(integrator=num["integrator"], rtol=float(num["rtol"] or DEFAULTS["rtol"]),
-                         atol=float(num["atol"] or DEFAULTS["atol"]),
+    opts = SolverOptions(integrator=num["integrator"], rtol=rtol, atol=atol,
                          max_order=num["max_order"] or DEFAULTS["max_order"])
     return model, prog, opts, N
+
+
+#: an accuracy target raises N until the Chebyshev tail of the initial state is this fraction
+#: of the target (spatial error well inside the budget), up to N_MAX
+TAIL_FRACTION = 0.1
+N_MAX = 128
+
+
+def space_error(theta, grid) -> float:
+    """Spatial truncation estimate (rad): the largest of the last three Chebyshev coefficients
+    of theta, over all rows (times) given."""
+    c = np.abs(np.atleast_2d(np.asarray(theta)) @ grid.Vinv.T)
+    return float(np.max(c[:, -3:]))
 
 
 def initial_state(sc: Scenario, N: int):
@@ -150,6 +180,14 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     say = say or (lambda m: None)
     model, prog, opts, N = build(sc)
     th0, om0, desc = initial_state(sc, N)
+    target = sc.get("numerics.accuracy")
+    if target is not None:
+        # the presets come from the flagship; a scene with sharper shapes needs a larger N
+        while space_error(th0, model.grid) > TAIL_FRACTION * target and N < N_MAX:
+            N = min(N_MAX, int(np.ceil(1.5 * N / 2) * 2))
+            model, prog, opts, N = build(sc, N)
+            th0, om0, desc = initial_state(sc, N)
+        say(f"accuracy {target:g}: N = {N}, rtol = {opts.rtol:g}, atol = {opts.atol:g}")
     tau_end = float(prog.breakpoints[-1])
     if tau_end <= 0:
         raise ScenarioError(f"{sc.source}: field.program: the last breakpoint must be at tau > 0")
@@ -161,22 +199,110 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     finally:
         if integrated is not None:
             integrated()
-    sim = Simulation(result=res, initial=desc,
+    sim = Simulation(result=res, initial=desc, accuracy=target,
                      model_desc=f"inertia {model.inertia}, c = {model.c_visc:g}, "
                                 f"eta = {model.eta:g}, extensible {sc.beam.extensible}")
+    say("identifying events against the static branches")
+    _events(sim, sc, prog, N)
     if sc.get("numerics.error_estimate", True):
-        # a-posteriori estimate of the time-integration error: the same run at tolerances ten
-        # times tighter; the largest tip-angle difference bounds the error of this one
-        say("estimating the time-integration error (rerun at rtol / 10)")
+        say("estimating the error (rerun at rtol / 10)")
         tight = replace(opts, rtol=max(opts.rtol / 10.0, 1e-14), atol=opts.atol / 10.0,
                         atol_omega=None if opts.atol_omega is None else opts.atol_omega / 10.0)
         res2 = integrate(model, prog, th0[1:-1],
                          omega0=None if model.inertia == "none" else om0[1:-1], tau_end=tau_end,
                          every=float(sc.get("output.every", 1.0)), options=tight)
-        sim.error_estimate = float(np.max(np.abs(res.theta_L - res2.theta_L)))
-    say("identifying events against the static branches")
-    _events(sim, sc, prog, N)
+        sim.estimates = _estimate(res, res2, model.grid)
+        sim.error_estimate = sim.estimates["error_estimate"]
     return sim
+
+
+#: snap windows of the error estimate: from this long before a transition to where its
+#: kinetic-energy envelope has decayed to WINDOW_FRACTION of its peak (ringing amplitude 1e-6
+#: of the snap's) or to ten times its level before the snap, whichever is higher (a moving
+#: field keeps a quasi-static motion): inside, the pointwise error is the snap's timing error
+#: times the tip speed
+WINDOW_BEFORE = 10.0
+WINDOW_FRACTION = 1e-12
+
+
+def _motion(res):
+    # the overdamped flow carries no kinetic energy: its motion is measured by the rate itself
+    return (res.kinetic if res.inertia != "none"
+            else 0.5 * np.mean(np.asarray(res.theta_tau) ** 2, axis=1))
+
+
+def snap_windows(res, window: float = 10.0) -> list[tuple[float, float]]:
+    """``[(tau_start, tau_end), ...]`` of the transitions of a run, ring-down included."""
+    T = _motion(res)
+    out = []
+    snaps = detect_snaps(res.tau, T, window=window)
+    if not snaps:
+        return out
+    env = running_max(T, res.tau, window)
+    for k0, kp, _ in snaps:
+        before = T[int(np.searchsorted(res.tau, res.tau[k0] - WINDOW_BEFORE))]
+        quiet = max(WINDOW_FRACTION * T[kp], 10.0 * before)
+        after = np.nonzero(env[kp:] < quiet)[0]
+        k1 = kp + int(after[0]) if after.size else len(res.tau) - 1
+        out.append((float(res.tau[k0]) - WINDOW_BEFORE, float(res.tau[k1])))
+    return out
+
+
+def crossing(tau, x, v, level: float, t0: float, t1: float) -> float:
+    """First time in ``[t0, t1]`` where x(tau) crosses ``level`` (cubic Hermite interpolant of
+    x and its rate v between outputs); nan when it does not."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    tau, x, v = (np.asarray(a, dtype=float) for a in (tau, x, v))
+    sel = np.nonzero((tau >= t0) & (tau <= t1))[0]
+    s = np.sign(x[sel] - level)
+    hit = np.nonzero(s[:-1] * s[1:] < 0)[0]
+    if hit.size == 0:
+        return float("nan")
+    i = int(sel[hit[0]])
+    spl = CubicHermiteSpline(tau[i:i + 2], x[i:i + 2] - level, v[i:i + 2])
+    roots = spl.roots(extrapolate=False)
+    roots = roots[np.isfinite(roots)]
+    if roots.size:
+        return float(roots[0])
+    return float(tau[i] - (x[i] - level) * (tau[i + 1] - tau[i]) / (x[i + 1] - x[i]))
+
+
+def _estimate(res, res2, grid) -> dict:
+    """A-posteriori error of run ``res`` from ``res2`` (the same run at tolerances ten times
+    tighter) and the Chebyshev tail of its states.
+
+    Returns ``error_estimate`` (max over the run of the tip-angle difference, or the spatial
+    estimate if larger), ``smooth`` (the difference outside the snap windows),
+    ``snap_alpha`` (field angle of each snap's mid-crossing, rad, the largest difference),
+    ``final``, ``space`` (:func:`space_error` over the outputs outside the windows) and
+    ``accuracy`` (the largest
+    of smooth, snap_alpha, final and space: the measure ``numerics.accuracy`` targets).
+    """
+    d = np.abs(res.theta_L - res2.theta_L)
+    wins = snap_windows(res2)
+    off = np.ones(d.shape, bool)
+    e_alpha = 0.0
+    for t0, t1 in wins:
+        off &= ~((res.tau >= t0) & (res.tau <= t1))
+        k0 = int(np.searchsorted(res2.tau, t0 + WINDOW_BEFORE))
+        k1 = int(np.searchsorted(res2.tau, t1)) - 1
+        level = 0.5 * (res2.theta_L[max(k0 - 1, 0)] + res2.theta_L[k1])
+        c1 = crossing(res.tau, res.theta_L, res.theta_tau[:, -1], level, t0, t1)
+        c2 = crossing(res2.tau, res2.theta_L, res2.theta_tau[:, -1], level, t0, t1)
+        if np.isfinite(c1) and np.isfinite(c2):
+            da = np.interp(c1, res.tau, res.alpha_deg) - np.interp(c2, res2.tau, res2.alpha_deg)
+            e_alpha = max(e_alpha, abs(np.radians(da)))
+        elif np.isfinite(c1) != np.isfinite(c2):
+            e_alpha = float("inf")  # one run snapped, the other did not
+    # the tail inside a snap window is the snap's transient shape, not the accuracy measure
+    space = space_error(res.theta[off] if off.any() else res.theta[-1:], grid)
+    out = {"smooth": float(d[off].max()) if off.any() else 0.0, "snap_alpha": e_alpha,
+           "final": float(d[-1]), "space": space, "time_max": float(d.max()),
+           "windows": len(wins)}
+    out["error_estimate"] = max(out["time_max"], space)
+    out["accuracy"] = max(out["smooth"], e_alpha, out["final"], space)
+    return out
 
 
 def _branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
@@ -217,10 +343,7 @@ def _events(sim: Simulation, sc: Scenario, prog, N: int):
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
     known = sc.data["initial"].get("branch")
-    # the overdamped flow carries no kinetic energy: detect its motion by the rate itself
-    motion = (res.kinetic if res.inertia != "none"
-              else 0.5 * np.mean(np.asarray(res.theta_tau) ** 2, axis=1))
-    for k0, kp, k1 in detect_snaps(res.tau, motion):
+    for k0, kp, k1 in detect_snaps(res.tau, _motion(res)):
         a0, p0 = float(res.alpha_deg[k0]), float(res.pstar[k0])
         lab_from, d_from = _branch_before(beam, res, k0, known)
         ke = min(k1 + 1, len(res.tau) - 1)
@@ -274,9 +397,26 @@ def summary(sim: Simulation, sc: Scenario) -> list[str]:
              f"  start: {sim.initial}",
              f"  integrated tau 0..{r.tau[-1]:g} in {r.wall_time:.3f} s ({r.n_steps} steps, "
              f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"]
-    if np.isfinite(sim.error_estimate):
-        lines.append(f"  a-posteriori error estimate (rerun at rtol / 10): max |d theta_L| = "
-                     f"{sim.error_estimate:.2e} rad")
+    e = sim.estimates
+    if e:
+        lines.append(f"  a-posteriori error of theta_L (rerun at rtol / 10, Chebyshev tail): "
+                     f"{sim.error_estimate:.1e} rad max over the run")
+        lines.append(f"    away from the snaps {e['smooth']:.1e}, snap angle "
+                     f"{np.degrees(e['snap_alpha']):.1e} deg, final state {e['final']:.1e}, "
+                     f"spatial {e['space']:.1e} rad"
+                     + (" (the larger error inside a snap window is its timing error times "
+                        "the tip speed)" if e["windows"] else ""))
+    if sim.accuracy is not None:
+        if not e:
+            lines.append(f"  accuracy target {sim.accuracy:g} rad: not checked "
+                         "(numerics.error_estimate is off)")
+        elif e["accuracy"] <= sim.accuracy:
+            lines.append(f"  accuracy target {sim.accuracy:g} rad: met (estimate "
+                         f"{e['accuracy']:.1e})")
+        else:
+            lines.append(f"  accuracy target {sim.accuracy:g} rad: NOT met (estimate "
+                         f"{e['accuracy']:.1e}); set numerics N and rtol yourself (raise N "
+                         f"if the spatial part dominates, else lower rtol)")
     for s in sim.snaps:
         line = (f"  snap {s['branch_from']} -> {s['branch_to']} at tau = {s['tau']:.2f}: "
                 f"alpha = {s['alpha_deg']:.3f} deg, P* = {s['pstar']:.6g}")
@@ -328,9 +468,14 @@ def _tree(sim: Simulation, sc: Scenario) -> dict:
                               "atol": r.atol, "max_order": r.max_order, "n_steps": r.n_steps,
                               "n_rhs": r.n_rhs, "n_jac": r.n_jac, "wall_time": r.wall_time,
                               "success": bool(r.success), "message": r.message,
+                              "max_step": r.max_step,
                               "error_estimate": sim.error_estimate,
-                              "error_estimate_method": "max |theta_L - theta_L(rtol/10, "
-                                                       "atol/10)| over the run, rad"}},
+                              "error_estimate_method": "max over the run of |theta_L - "
+                              "theta_L(rtol/10, atol/10)|, or the Chebyshev tail if larger, rad",
+                              **{f"error_estimate_{k}": v for k, v in sim.estimates.items()
+                                 if k != "error_estimate"},
+                              "accuracy_target": (np.nan if sim.accuracy is None
+                                                  else sim.accuracy)}},
     }
     if sim.final_static is not None:
         fs = sim.final_static

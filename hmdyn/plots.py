@@ -403,3 +403,56 @@ def draw_dynamic(h5_path, outdir, name, which=None, *, dpi=150) -> list[Path]:
         if w in makers:
             out.append(save(makers[w](tree), Path(outdir) / f"{name}_{w}.png", dpi))
     return out
+
+
+def plot_workprecision(result: dict, path: str | Path, dpi: int = 130) -> Path:
+    """Work-precision figure of ``hmdyn bench``: accuracy and snap-window error against wall
+    time (one curve per integrator, N and model level, points along rtol) and the static tip
+    angle against N."""
+    rows = [r for r in result["rows"] if r["status"] == "ok"]
+    fams: dict[str, list[dict]] = {}
+    for r in rows:
+        fams.setdefault(r["family"], []).append(r)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+    cmap = plt.get_cmap("viridis")
+    Ns = sorted({r["N"] for r in rows if r["inertia"] == "full" and r["eta"] == 0.01})
+    for fam, rs in fams.items():
+        rs = sorted(rs, key=lambda r: -r["rtol"])
+        r0 = rs[0]
+        default_model = r0["inertia"] == "full" and (r0["c_visc"], r0["eta"]) == (0.3, 0.01)
+        if default_model:
+            color = cmap(Ns.index(r0["N"]) / max(len(Ns) - 1, 1))
+            style = "-o" if r0["integrator"] == "cvode" else "--s"
+        else:
+            color, style = ("C3", "-^") if r0["inertia"] != "full" else ("C1", "-v")
+            if r0["inertia"] == "none":
+                color = "C4"
+        t = [r["wall_s"] for r in rs]
+        for ax, key in ((axes[0], "accuracy"), (axes[1], "err_window")):
+            e = [max(r[key], 1e-16) for r in rs]
+            ax.loglog(t, e, style, color=color, ms=3, lw=1, label=fam)
+    floor = next((r["floor"] for r in result.get("references", ())
+                  if r["inertia"] == "full" and (r["c_visc"], r["eta"]) == (0.3, 0.01)), {})
+    for ax, key, title in ((axes[0], "accuracy", "accuracy: max(history before the snap, "
+                            "snap angle, final state)"),
+                           (axes[1], "err_window", "pointwise theta_L error in the snap window")):
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel("error [rad]")
+        ax.set_title(title, fontsize=9)
+        ax.grid(True, which="major", alpha=0.3)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        if key in floor:
+            ax.axhline(floor[key], color="0.5", lw=0.8, ls=":")
+    axes[0].legend(fontsize=5.5, ncol=2, loc="lower left")
+    st = result.get("static", [])
+    if st:
+        ax = axes[2]
+        ax.semilogy([r["N"] for r in st], [max(r["err"], 1e-17) for r in st], "o-", ms=3)
+        ax.set_xlabel("Chebyshev degree N")
+        ax.set_ylabel("|theta_L - theta_L(N = 128)| [rad]")
+        ax.set_title("static tip angle of the starting equilibrium", fontsize=9)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"hmdyn bench: {Path(result['scenario']).name} (every rtol a point; "
+                 "dotted: resolution floor of the reference)", fontsize=10)
+    fig.tight_layout()
+    return save(fig, path, dpi=dpi)

@@ -164,8 +164,13 @@ SCHEMA: dict[str, Key] = {
                     analyses=("dynamics",)),
         "max_order": Key("int", "Cap on the BDF order (1-5); default: from the damping.",
                          default=None, lo=1, hi=5, analyses=("dynamics",)),
+        "accuracy": Key("number", "Target error of theta_L, rad (history away from snaps, "
+                        "snap angle, final state): chooses N, rtol and atol from the "
+                        "work-precision study (hmdyn bench); excludes N, rtol, atol.",
+                        default=None, lo=0.0, hi=0.1, analyses=("dynamics",)),
         "error_estimate": Key("bool", "Rerun at rtol/10, atol/10 and report the largest "
-                              "tip-angle difference as /solver error_estimate (rad).",
+                              "tip-angle difference (or the Chebyshev tail if larger) as "
+                              "/solver error_estimate (rad), with its parts.",
                               default=True, analyses=("dynamics",)),
     }),
     "output": _sec("What to write besides OUTDIR/<name>.h5.", {
@@ -518,6 +523,12 @@ def _check_analysis(ctx: _Ctx, sc: Scenario):
         if given[0] != "branch" and (ini.get("alpha_deg") is not None or
                                      ini.get("pstar") is not None):
             ctx.fail("initial", "alpha_deg and pstar go with initial.branch only")
+        num = sc.data["numerics"]
+        if num.get("accuracy") is not None:
+            both = [k for k in ("N", "rtol", "atol") if num.get(k) is not None]
+            if both:
+                ctx.fail("numerics.accuracy", f"chooses N, rtol and atol; remove "
+                         f"numerics.{both[0]} or numerics.accuracy")
         dmp = sc.data["model"]["damping"]
         if sc.data["model"]["inertia"] == "none" and dmp["viscous"] <= 0 and dmp[
                 "kelvin_voigt"] <= 0:

@@ -17,7 +17,7 @@ initial: {branch: B3, alpha_deg: 180, pstar: 0.004}
 model:
   inertia: full
   damping: {viscous: 0.3, kelvin_voigt: 0.01}   # first-mode damping ratio 0.15 on B3
-numerics: {integrator: cvode}
+numerics: {integrator: cvode, accuracy: 1.0e-6}   # N and tolerances from the study (hmdyn bench)
 output:
   every: 0.1                   # fine enough to draw the snap (the GIF) frame by frame
   plots: [tip, branches, energy, field]

@@ -1,0 +1,378 @@
+"""Work-precision study: what each numerical choice costs and what it buys (``hmdyn bench``).
+
+One scene, the flagship snap (a dynamic scenario whose tip angle changes sign at the snap, as
+B3 -> B2 does), integrated over a grid of Chebyshev degrees N, tolerances, integrators, model
+levels and damping forms; every run is compared with a converged reference of the same model.
+The errors, all of the tip angle theta_L in radians:
+
+``err_pre``
+    max over the history before the snap window (the slow ramp along B3);
+``err_snap_alpha``
+    field angle at the snap (the first upward zero of theta_L, from the cubic Hermite
+    interpolant of theta_L and its rate between outputs), in rad of alpha;
+``err_final``
+    the final state;
+``err_smooth``
+    max over the history outside the snap window (before the snap and after it); the ringing
+    after the window still carries the snap's timing error as a phase error;
+``err_window``
+    max inside the snap window, ``[tau_snap - 10, tau_snap + 50]``. The beam crosses ~3 rad in
+    a few tau there, so this pointwise error is the timing error times the tip speed: 10-1000x
+    the others at the same settings, and measured well by ``err_snap_alpha``.
+
+``accuracy = max(err_pre, err_snap_alpha, err_final)`` (the history before the snap, the snap
+angle, the final state) is what ``numerics.accuracy`` of a scenario targets (hmdyn.accuracy).
+Timings are the integrator's wall time in this process (the compiled kernels warmed up
+first), one core (OMP_NUM_THREADS=1 is set by the CLI before numpy
+loads). A static part measures the tip angle of the starting equilibrium against N (spectral
+convergence and the round-off plateau).
+
+:func:`study` is a pure function of the scenario and the grid (no files); :func:`write` writes
+``workprecision.json``, ``workprecision.csv`` and ``workprecision.png``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, io
+from .integrate import IntegrationError, SolverOptions, integrate
+from .model import BeamModel
+
+__all__ = ["Config", "GRIDS", "TARGETS", "study", "recommend", "write", "snap_crossing",
+           "crossing_alpha"]
+
+#: the tightest rtol of a family has no tighter neighbour to confirm it: it must beat the
+#: target by this factor to be recommended
+MARGIN = 2.0
+#: accuracy targets of the recommendation table (rad)
+TARGETS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
+#: snap window around the crossing, in tau: the slow-passage escape before it (~ ramp rate
+#: ** -1/3) and the ring-down after it (damping ratio 0.11: seven e-folds in 50 tau)
+WINDOW = (10.0, 50.0)
+#: the reference of each model: BDF 5 at rtol two decades below the tightest cell; a second
+#: one at lower N and rtol, whose difference to it is the floor below which an error is not
+#: resolved (on the flagship: 5e-11 away from the snap, 4e-8 inside the window)
+REFERENCE = {"N": 40, "rtol": 1e-12, "max_order": 5, "check_N": 32, "check_rtol": 1e-11}
+#: without Kelvin-Voigt damping the high modes sit near the imaginary axis, where BDF 3-5 are
+#: unstable (hmdyn.integrate.auto_max_order): the reference is BDF 2 at the cells' own N, and
+#: its cells stop at rtol 1e-7 (BDF 2 at rtol 1e-9 already takes 58 000 steps)
+REFERENCE_UNDAMPED = {"rtol": 1e-9, "max_order": None, "check_rtol": 1e-8, "rtol_min": 1e-7}
+
+
+@dataclass(frozen=True)
+class Config:
+    """One cell of the study: numerics and model level of a run."""
+
+    integrator: str
+    N: int
+    rtol: float
+    inertia: str = "full"
+    c_visc: float = 0.3
+    eta: float = 0.01
+
+    @property
+    def family(self) -> str:
+        """The curve this cell belongs to (all but rtol)."""
+        lvl = "" if self.inertia == "full" else f", inertia {self.inertia}"
+        dmp = ("" if (self.c_visc, self.eta) == (0.3, 0.01)
+               else f", c {self.c_visc:g} eta {self.eta:g}")
+        return f"{self.integrator.upper()} N={self.N}{lvl}{dmp}"
+
+    def options(self) -> SolverOptions:
+        # atol on theta two decades below rtol (theta_L ~ 1 rad), omega two decades above it
+        return SolverOptions(integrator=self.integrator, rtol=self.rtol, atol=self.rtol / 100,
+                             max_num_steps=20_000)
+
+
+def _decades(lo: int, hi: int) -> tuple[float, ...]:
+    return tuple(10.0 ** -k for k in range(lo, hi + 1))
+
+
+#: study grids: ``full`` is the committed study, ``quick`` a smoke test of the machinery
+GRIDS = {
+    "full": {"N": (8, 12, 16, 24, 32, 48, 64), "rtol": _decades(3, 11),
+             "integrators": ("cvode", "ida"), "levels_N": 16, "static_N": tuple(range(4, 66, 2)),
+             "reference": REFERENCE, "reference_undamped": REFERENCE_UNDAMPED},
+    "quick": {"N": (12, 16), "rtol": (1e-4, 1e-6), "integrators": ("cvode", "ida"),
+              "levels_N": 12, "static_N": (6, 8, 12, 16, 24),
+              "reference": {"N": 24, "rtol": 1e-9, "max_order": 5, "check_N": 20,
+                            "check_rtol": 1e-8},
+              "reference_undamped": {"rtol": 1e-8, "max_order": None, "check_rtol": 1e-7,
+                                     "rtol_min": 1e-6}},
+}
+
+
+def configs(grid: dict) -> list[Config]:
+    """The cells of a grid: N x rtol x integrator, then model levels and damping at one N."""
+    out = [Config(i, N, r) for i in grid["integrators"] for N in grid["N"] for r in grid["rtol"]]
+    n = grid["levels_N"]
+    for kw in ({"inertia": "translational"}, {"inertia": "none"}):
+        out += [Config("cvode", n, r, **kw) for r in grid["rtol"]]
+    out += [Config("cvode", n, r, eta=0.0) for r in grid["rtol"]
+            if r >= grid["reference_undamped"]["rtol_min"]]
+    return out
+
+
+def snap_crossing(res) -> float:
+    """First zero crossing of theta_L (B3 < 0 -> B2 > 0) in tau, from the cubic Hermite
+    interpolant between outputs; nan when theta_L keeps its sign."""
+    from .dynamics import crossing
+
+    return crossing(res.tau, res.theta_L, res.theta_tau[:, -1], 0.0, res.tau[0], res.tau[-1])
+
+
+def crossing_alpha(res) -> tuple[float, float]:
+    """``(tau, alpha_deg)`` of :func:`snap_crossing`."""
+    t = snap_crossing(res)
+    return t, float(np.interp(t, res.tau, res.alpha_deg)) if math.isfinite(t) else math.nan
+
+
+def _scene(sc):
+    from .dynamics import build
+
+    _, prog, _, _ = build(sc)
+    pts = sc.program()
+    return prog, float(prog.breakpoints[-1]), pts[0]["alpha_deg"], pts[0]["pstar"]
+
+
+def _branch_state(sc) -> np.ndarray:
+    """The starting equilibrium (the static branch the scenario names) at N = 48, all nodes."""
+    from . import statics
+
+    _, _, a0, p0 = _scene(sc)
+    if not sc.data["initial"].get("branch"):
+        raise ValueError(f"{sc.source}: hmdyn bench needs a scenario that starts on a branch "
+                         "(initial.branch)")
+    return statics.equilibrium(sc.beam, a0, p0, sc.data["initial"]["branch"], N=48)
+
+
+def _start(model: BeamModel, th48, alpha_deg: float, pstar: float) -> np.ndarray:
+    """The starting equilibrium of *this* discretization (Newton on the discrete Eq. 18b from
+    the N = 48 state), so that every N starts at rest on its own branch."""
+    from .cheb import interp
+
+    guess = interp(th48, model.grid.zeta)[1:-1]
+    return model.equilibrium(guess, model.beam.P(pstar), np.radians(alpha_deg))
+
+
+def _run(sc, th48, cfg: Config, every: float, N: int | None = None,
+         options: SolverOptions | None = None):
+    prog, tau_end, a0, p0 = _scene(sc)
+    model = BeamModel(sc.beam, _grid(N or cfg.N), cfg.inertia, cfg.c_visc, cfg.eta)
+    theta0 = _start(model, th48, a0, p0)
+    return integrate(model, prog, theta0, tau_end=tau_end, every=every,
+                     options=options or cfg.options())
+
+
+def _grid(N: int):
+    from .cheb import BeamGrid
+
+    return BeamGrid(N)
+
+
+def _reference(sc, th48, cfg: Config, N: int, rtol: float, max_order, every: float):
+    """A converged run of cfg's model (a step cap so that the long holds stay resolved)."""
+    opts = SolverOptions(rtol=rtol, atol=rtol / 100, atol_omega=rtol, max_order=max_order,
+                         max_step=0.5, max_num_steps=100_000)
+    return _run(sc, th48, cfg, every, N=N, options=opts)
+
+
+def _reference_spec(cfg: Config, grid: dict) -> dict:
+    if cfg.eta == 0.0:
+        u = grid["reference_undamped"]
+        n = grid["levels_N"]
+        return {"N": n, "rtol": u["rtol"], "max_order": u["max_order"], "check_N": n,
+                "check_rtol": u["check_rtol"]}
+    return dict(grid["reference"])
+
+
+def errors(res, ref, prog) -> dict:
+    """The error measures of the module docstring, of run ``res`` against ``ref``."""
+    d = np.abs(res.theta_L - ref.theta_L)
+    ts = snap_crossing(ref)
+    tr = snap_crossing(res)
+    if math.isfinite(ts):
+        win = (ref.tau >= ts - WINDOW[0]) & (ref.tau <= ts + WINDOW[1])
+        pre = ref.tau < ts - WINDOW[0]
+    else:
+        win = np.zeros(ref.tau.shape, bool)
+        pre = np.ones(ref.tau.shape, bool)
+    e_alpha = (abs(math.radians(float(prog.alpha_deg(tr)) - float(prog.alpha_deg(ts))))
+               if math.isfinite(ts) and math.isfinite(tr) else
+               (0.0 if not math.isfinite(ts) and not math.isfinite(tr) else math.inf))
+    out = {
+        "err_pre": float(d[pre].max()) if pre.any() else 0.0,
+        "err_snap_alpha": e_alpha,
+        "err_final": float(d[-1]),
+        "err_smooth": float(d[~win].max()),
+        "err_window": float(d[win].max()) if win.any() else 0.0,
+        "err_max": float(d.max()),
+        "snap_tau": tr,
+        "snap_alpha_deg": float(prog.alpha_deg(tr)) if math.isfinite(tr) else math.nan,
+    }
+    out["accuracy"] = max(out["err_pre"], out["err_snap_alpha"], out["err_final"])
+    return out
+
+
+def static_convergence(sc, Ns: Iterable[int], repeat: int = 5) -> list[dict]:
+    """Tip angle of the starting equilibrium against N: error to N = 128, and the solve time
+    (best of ``repeat``); the RK4 shooting reference is reported alongside."""
+    _, _, a0, p0 = _scene(sc)
+    th48 = _branch_state(sc)
+    P, alpha = sc.beam.P(p0), math.radians(a0)
+    ref_model = BeamModel(sc.beam, _grid(128))
+    th_ref = ref_model.full(_start(ref_model, th48, a0, p0))[-1]
+    rows = []
+    for N in Ns:
+        model = BeamModel(sc.beam, _grid(N))
+        guess = _start(model, th48, a0, p0)
+        best = math.inf
+        for _ in range(repeat):
+            tic = time.perf_counter()
+            th = model.equilibrium(guess + 1e-3, P, alpha)
+            best = min(best, time.perf_counter() - tic)
+        thL = float(model.full(th)[-1])
+        rows.append({"N": int(N), "theta_L": thL, "err": abs(thL - th_ref), "time_s": best,
+                     "tail": model.grid.tail(model.full(th))})
+    return rows
+
+
+def study(sc, grid: str | dict = "full", *, every: float = 0.1,
+          progress: Callable[[str], None] | None = None) -> dict:
+    """Run the work-precision study of scenario ``sc`` (a validated dynamic Scenario).
+
+    Returns a JSON-ready dict: ``rows`` (one per cell: config, wall time, steps, errors or the
+    failure), ``references`` (their cost and their own disagreement, the resolution floor),
+    ``static`` (N convergence), ``recommend`` (:func:`recommend`) and provenance.
+    """
+    g = GRIDS[grid] if isinstance(grid, str) else grid
+    say = progress or (lambda m: None)
+    prog, _, _, _ = _scene(sc)
+    cells = configs(g)
+    th48 = _branch_state(sc)
+    # warm the compiled kernels up (first call loads them from numba's cache) so that no cell
+    # pays for it
+    _run(sc, th48, replace(cells[0], rtol=1e-3), every)
+    _run(sc, th48, Config("ida", cells[0].N, 1e-3), every)
+
+    refs, ref_info = {}, []
+    for model_key in sorted({(c.inertia, c.c_visc, c.eta) for c in cells}):
+        cfg = Config("cvode", REFERENCE["N"], REFERENCE["rtol"], *model_key)
+        spec = _reference_spec(cfg, g)
+        say(f"reference for inertia {model_key[0]}, c {model_key[1]:g}, eta {model_key[2]:g}: "
+            f"N = {spec['N']}, rtol = {spec['rtol']:g}")
+        tic = time.perf_counter()
+        ref = _reference(sc, th48, cfg, spec["N"], spec["rtol"], spec["max_order"], every)
+        chk = _reference(sc, th48, cfg, spec["check_N"], spec["check_rtol"], spec["max_order"],
+                         every)
+        floor = errors(chk, ref, prog)
+        refs[model_key] = ref
+        ref_info.append({"inertia": model_key[0], "c_visc": model_key[1], "eta": model_key[2],
+                         **spec, "steps": ref.n_steps, "time_s": time.perf_counter() - tic,
+                         "floor": {k: floor[k] for k in floor if k.startswith("err") or
+                                   k == "accuracy"},
+                         "snap_alpha_deg": errors(ref, ref, prog)["snap_alpha_deg"]})
+    full_ref = refs[("full", 0.3, 0.01)]
+    rows = []
+    for k, cfg in enumerate(cells):
+        say(f"[{k + 1}/{len(cells)}] {cfg.family}, rtol {cfg.rtol:g}")
+        row = asdict(cfg) | {"family": cfg.family}
+        try:
+            res = _run(sc, th48, cfg, every)
+        except IntegrationError as exc:
+            row |= {"status": "failed", "reason": str(exc)}
+            rows.append(row)
+            continue
+        row |= {"status": "ok", "wall_s": res.wall_time, "steps": res.n_steps,
+                "rhs": res.n_rhs, "jac": res.n_jac, "max_order": res.max_order}
+        row |= errors(res, refs[(cfg.inertia, cfg.c_visc, cfg.eta)], prog)
+        if (cfg.inertia, cfg.c_visc, cfg.eta) != ("full", 0.3, 0.01):
+            # what the cheaper model changes, against the converged full model
+            m = errors(res, full_ref, prog)
+            row |= {"model_" + key: m[key] for key in ("accuracy", "err_snap_alpha",
+                                                        "err_smooth", "err_max")}
+        rows.append(row)
+    say("static convergence in N")
+    static = static_convergence(sc, g["static_N"])
+    out = {"scenario": str(sc.source), "hmdyn_version": __version__, "every": every,
+           "window_tau": list(WINDOW), "references": ref_info,
+           "grid": {k: v for k, v in g.items() if k != "static_N"},
+           "rows": rows, "static": static, "provenance": io.provenance(sc.text, source=sc.source)}
+    out["recommend"] = {which: recommend(rows, TARGETS, None if which == "any" else which)
+                        for which in ("any", "cvode", "ida")}
+    return out
+
+
+def recommend(rows: list[dict], targets: Iterable[float],
+              integrator: str | None = None) -> list[dict]:
+    """Cheapest full-model run meeting each target, robustly (of one integrator, or any).
+
+    A cell qualifies for target T when its ``accuracy <= T`` *and* the next tighter rtol of
+    its family does too (the errors of neighbouring tolerances can cancel by luck; a lone
+    success is not evidence); the tightest cell of a family, which has no such neighbour,
+    needs ``accuracy <= T / MARGIN`` instead. Returns one dict per target (``integrator``
+    None when nothing met it).
+    """
+    ok = [r for r in rows if r["status"] == "ok" and r["inertia"] == "full"
+          and (r["c_visc"], r["eta"]) == (0.3, 0.01)
+          and integrator in (None, r["integrator"])]
+    by_family: dict[str, list[dict]] = {}
+    for r in ok:
+        by_family.setdefault(r["family"], []).append(r)
+    out = []
+    for T in targets:
+        best = None
+        for fam in by_family.values():
+            fam = sorted(fam, key=lambda r: -r["rtol"])  # loosest first
+            for k, a in enumerate(fam):
+                nxt = fam[k + 1] if k + 1 < len(fam) else None
+                if a["accuracy"] <= T and (nxt["accuracy"] <= T if nxt is not None
+                                           else a["accuracy"] <= T / MARGIN):
+                    if best is None or a["wall_s"] < best["wall_s"]:
+                        best = a
+                    break
+        out.append({"target": T} | ({k: best[k] for k in ("integrator", "N", "rtol", "wall_s",
+                                                         "steps", "accuracy", "err_max")}
+                                    if best else {"integrator": None}))
+    return out
+
+
+def write(result: dict, outdir) -> list[Path]:
+    """``workprecision.json``, ``.csv`` and ``.png`` in outdir, each written atomically."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    p = outdir / "workprecision.json"
+    with io.atomic_path(p) as tmp:
+        Path(tmp).write_text(json.dumps(result, indent=1, default=_json) + "\n")
+    paths.append(p)
+    p = outdir / "workprecision.csv"
+    keys = ["family", "integrator", "N", "rtol", "inertia", "c_visc", "eta", "status", "wall_s",
+            "steps", "rhs", "jac", "max_order", "accuracy", "err_pre", "err_snap_alpha",
+            "err_final", "err_smooth", "err_window", "err_max", "snap_alpha_deg",
+            "model_accuracy", "model_err_snap_alpha", "model_err_max"]
+    with io.atomic_path(p) as tmp, open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        for r in result["rows"]:
+            w.writerow(r)
+    paths.append(p)
+    from .plots import plot_workprecision
+
+    paths.append(plot_workprecision(result, outdir / "workprecision.png"))
+    return paths
+
+
+def _json(x):
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(f"not JSON serialisable: {type(x).__name__}")

@@ -1,0 +1,102 @@
+"""numerics.accuracy: presets from the committed study, and runs that meet their target."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hmdyn import accuracy, dynamics
+from hmdyn.bench import TARGETS, crossing_alpha
+from hmdyn.scenario import ScenarioError, loads
+
+STUDY = Path(__file__).resolve().parent.parent / "bench" / "workprecision.json"
+
+
+def test_presets_are_the_committed_study_recommendation():
+    rec = json.loads(STUDY.read_text())["recommend"]
+    for integ in ("cvode", "ida"):
+        table = {r["target"]: (r["N"], r["rtol"]) for r in rec[integ] if r["integrator"]}
+        assert accuracy.PRESETS[integ] == table
+        assert set(table) <= set(TARGETS)
+
+
+def test_choose_never_picks_a_looser_preset():
+    for integ, table in accuracy.PRESETS.items():
+        targets = sorted(table)
+        for lo, hi in zip(targets, targets[1:], strict=False):
+            mid = np.sqrt(lo * hi)
+            assert accuracy.choose(mid, integ)[:2] == table[lo]  # the tighter one
+            assert accuracy.choose(hi, integ)[:2] == table[hi]
+        with pytest.raises(ValueError, match="tighter than the study validated"):
+            accuracy.choose(0.1 * targets[0], integ)
+    with pytest.raises(ValueError, match="allowed: cvode, ida"):
+        accuracy.choose(1e-3, "rk45")
+
+
+def scene(acc="", numerics=""):
+    return loads(f"""
+analysis: dynamics
+beam: {{slenderness: 20.5}}
+field:
+  program:
+    - {{tau: 0, alpha_deg: 130, pstar: 0.004}}
+    - {{tau: 200, alpha_deg: 120, pstar: 0.004}}
+    - {{tau: 300, alpha_deg: 120, pstar: 0.004}}
+initial: {{branch: B3}}
+numerics: {{{acc}{numerics}}}
+output: {{every: 0.25}}
+""", "acc.yaml")
+
+
+def test_accuracy_excludes_explicit_numerics():
+    with pytest.raises(ScenarioError) as info:
+        scene("accuracy: 1.0e-4, ", "rtol: 1.0e-6")
+    msg = str(info.value)
+    assert "acc.yaml: numerics.accuracy:" in msg and "numerics.rtol" in msg
+    with pytest.raises(ScenarioError, match="out of range"):
+        scene("accuracy: 0.5")
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return dynamics.simulate(scene(numerics="N: 24, rtol: 1.0e-11, atol: 1.0e-13, "
+                                            "error_estimate: false"))
+
+
+@pytest.mark.parametrize("target", [1e-3, 1e-5])
+def test_a_run_meets_its_accuracy_target(reference, target):
+    """On a scene that is not the flagship (closer start, other ramp): the history before the
+    snap, the snap angle (rad) and the final state are within the target of a converged run,
+    and the run's own estimate says so."""
+    sim = dynamics.simulate(scene(f"accuracy: {target}"))
+    r, ref = sim.result, reference.result
+    N, rtol, _ = accuracy.choose(target)
+    # the preset's rtol; N at least the preset's (raised when the initial state's Chebyshev
+    # tail exceeds a tenth of the target)
+    assert r.rtol == rtol and r.N >= N
+    ts = crossing_alpha(ref)[0]
+    pre = ref.tau < ts - 10
+    err_pre = np.max(np.abs(r.theta_L - ref.theta_L)[pre])
+    err_alpha = abs(np.radians(crossing_alpha(r)[1] - crossing_alpha(ref)[1]))
+    err_final = abs(r.theta_L[-1] - ref.theta_L[-1])
+    assert max(err_pre, err_alpha, err_final) < target
+    assert sim.estimates["accuracy"] < target
+    assert any("accuracy target" in line and ": met" in line
+               for line in dynamics.summary(sim, scene(f"accuracy: {target}")))
+
+
+def test_sharper_shapes_raise_N():
+    """P* = 0.1 has a clamp boundary layer the flagship presets do not resolve: N is raised
+    until the initial state's Chebyshev tail is a tenth of the target."""
+    sc = loads("""
+analysis: dynamics
+beam: {slenderness: 20.5}
+field: {program: [{tau: 0, alpha_deg: 90, pstar: 0.1}, {tau: 5, alpha_deg: 90, pstar: 0.1}]}
+initial: {branch: B2}
+numerics: {accuracy: 1.0e-6, error_estimate: false}
+""", "bl.yaml")
+    sim = dynamics.simulate(sc)
+    assert sim.result.N > accuracy.choose(1e-6)[0]
+    grid = dynamics.BeamGrid(sim.result.N)
+    assert dynamics.space_error(sim.result.theta[0], grid) < 1e-7

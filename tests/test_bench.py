@@ -1,0 +1,102 @@
+"""The work-precision study machinery (hmdyn bench) on a short snap scene and a small grid."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from hmdyn import bench
+from hmdyn.cli import main
+from hmdyn.scenario import loads
+
+SHORT = """
+analysis: dynamics
+beam: {slenderness: 20.5}
+field:
+  program:
+    - {tau: 0, alpha_deg: 180, pstar: 0.004}
+    - {tau: 100, alpha_deg: 110, pstar: 0.004}
+    - {tau: 160, alpha_deg: 110, pstar: 0.004}
+initial: {branch: B3}
+"""
+
+GRID = {"N": (8, 12), "rtol": (1e-3, 1e-5, 1e-7), "integrators": ("cvode",), "levels_N": 8,
+        "static_N": (6, 8, 12, 16),
+        "reference": {"N": 20, "rtol": 1e-10, "max_order": 5, "check_N": 16,
+                      "check_rtol": 1e-9},
+        "reference_undamped": {"rtol": 1e-8, "max_order": None, "check_rtol": 1e-7,
+                               "rtol_min": 1e-5}}
+
+
+@pytest.fixture(scope="module")
+def result():
+    return bench.study(loads(SHORT, "short.yaml"), GRID, every=0.1)
+
+
+def test_every_cell_runs_and_finds_the_snap(result):
+    rows = result["rows"]
+    assert len(rows) == len(bench.configs(GRID))
+    for r in rows:
+        assert r["status"] == "ok", r.get("reason")
+        assert np.isfinite([r["accuracy"], r["err_max"], r["wall_s"]]).all()
+        assert np.isfinite(r["snap_tau"])  # every run snaps B3 -> B2
+        assert r["err_max"] >= r["err_pre"]
+
+
+def test_tighter_tolerance_is_more_accurate(result):
+    full = [r for r in result["rows"] if r["inertia"] == "full" and r["eta"] == 0.01]
+    acc = {(r["N"], r["rtol"]): r["accuracy"] for r in full}
+    assert acc[(12, 1e-7)] < 0.1 * acc[(12, 1e-3)]
+    # at N = 8 the spatial error is the floor: tightening rtol stops paying
+    assert acc[(8, 1e-7)] > 10 * acc[(12, 1e-7)]
+    # the snap angle converges too, and is the well-conditioned measure of the snap
+    alpha = {(r["N"], r["rtol"]): r["err_snap_alpha"] for r in full}
+    assert alpha[(12, 1e-7)] < 1e-5 < alpha[(12, 1e-3)]
+
+
+def test_references_agree_and_the_statics_converge_spectrally(result):
+    for ref in result["references"]:
+        assert ref["floor"]["accuracy"] < 1e-5
+    err = {r["N"]: r["err"] for r in result["static"]}
+    assert err[16] < 1e-3 * err[6]
+    # cheaper model levels are compared with the full model too
+    od = [r for r in result["rows"] if r["inertia"] == "none"]
+    assert all(np.isfinite(r["model_err_snap_alpha"]) for r in od)
+
+
+def test_recommendation_is_robust():
+    def row(rtol, acc, wall):
+        return {"status": "ok", "inertia": "full", "c_visc": 0.3, "eta": 0.01,
+                "integrator": "cvode", "N": 12, "family": "F", "rtol": rtol, "accuracy": acc,
+                "wall_s": wall, "steps": 1, "err_max": acc}
+
+    # rtol 1e-4 meets 1e-3 by luck (its tighter neighbour does not): not recommended
+    rows = [row(1e-3, 5e-3, 0.1), row(1e-4, 5e-4, 0.2), row(1e-5, 2e-3, 0.3),
+            row(1e-6, 1e-4, 0.4), row(1e-7, 3e-6, 0.5)]
+    rec = {r["target"]: r for r in bench.recommend(rows, (1e-3, 1e-5, 1e-6))}
+    assert rec[1e-3]["rtol"] == 1e-6
+    # the tightest cell has no neighbour to confirm it: it needs a 2x margin (3e-6 < 1e-5 / 2)
+    assert rec[1e-5]["rtol"] == 1e-7
+    assert rec[1e-6]["integrator"] is None
+
+
+def test_files_are_written_and_readable(result, tmp_path):
+    paths = bench.write(result, tmp_path)
+    assert sorted(p.name for p in paths) == ["workprecision.csv", "workprecision.json",
+                                             "workprecision.png"]
+    back = json.loads((tmp_path / "workprecision.json").read_text())
+    assert len(back["rows"]) == len(result["rows"]) and "provenance" in back
+    with open(tmp_path / "workprecision.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == len(result["rows"])
+    assert (tmp_path / "workprecision.png").stat().st_size > 10_000
+    assert not list(tmp_path.glob(".*.tmp"))  # atomic writes leave no temporary files
+
+
+def test_bench_of_a_static_scenario_is_a_one_line_error(tmp_path, capsys):
+    sc = tmp_path / "static.yaml"
+    sc.write_text("analysis: branches\nbeam: {slenderness: 20.5}\n"
+                  "field: {alpha_deg: 170, pstar: {max: 0.02}}\n")
+    assert main(["bench", str(sc), "-o", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "dynamics" in err and "static.yaml" in err
