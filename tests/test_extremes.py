@@ -127,8 +127,8 @@ def test_undamped_run_conserves_energy_to_the_spatial_accuracy():
 
 
 def test_undamped_long_run_is_refused_early_with_the_limit_named():
-    """N = 32 without damping for 2000 tau would take ~1e8 steps: refused at a few per cent of
-    the run, naming max_total_steps, the projected count and what to try (exit code 3)."""
+    """N = 32 without damping for 2000 tau would take ~4e7 steps: refused within 0.2 % of the
+    run, naming max_total_steps, the projected count and what to try (exit code 3)."""
     from hmdyn.integrate import IntegrationError
 
     with pytest.raises(IntegrationError) as info:
@@ -136,7 +136,7 @@ def test_undamped_long_run_is_refused_early_with_the_limit_named():
              initial="{branch: B3, alpha_deg: 180, pstar: 0.002}",
              model="model: {damping: {viscous: 0.0, kelvin_voigt: 0.0}}", every=5.0)
     exc = info.value
-    assert exc.status == "PROJECTED_TOO_MUCH_WORK" and exc.tau < 0.01 * 2000
+    assert exc.status == "PROJECTED_TOO_MUCH_WORK" and exc.tau < 0.002 * 2000  # measured 2.1
     msg = str(exc)
     assert "max_total_steps" in msg and "no damping" in msg and "kelvin_voigt" in msg
 

@@ -1,0 +1,48 @@
+"""Performance floor of issue 5: the flagship ramp at 1e-3 and 1e-6 accuracy, on one core.
+
+For each target, the settings ``numerics: {accuracy: X}`` chooses (hmdyn.accuracy, from the
+committed study bench/workprecision.json) are run on scenarios/ramp_alpha.yaml, best of three;
+the accuracy actually reached (max of the tip-angle error before the snap, the snap angle in
+rad, the final state; hmdyn.bench.errors) is measured against a converged reference (N = 40,
+rtol = 1e-12, BDF 5) computed in the same run. Prints the wall time, the floor and their ratio.
+Run ``python benchmarks/bench_floor.py``.
+"""
+
+import os
+
+os.environ["OMP_NUM_THREADS"] = "1"  # before numpy: small dense solves are slower threaded
+os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+from pathlib import Path  # noqa: E402
+
+from hmdyn import accuracy, bench  # noqa: E402
+from hmdyn.scenario import load  # noqa: E402
+
+FLOORS = {1e-3: 0.15, 1e-6: 0.5}  # target accuracy (rad) -> wall-time floor (s)
+
+
+def main():
+    sc = load(Path(__file__).resolve().parent.parent / "scenarios" / "ramp_alpha.yaml")
+    prog = bench._scene(sc)[0]
+    th48 = bench._branch_state(sc)
+    full = bench.Config("cvode", 40, 1e-12)
+    ref = bench._reference(sc, th48, full, 40, 1e-12, 5, 0.1)
+    print(__doc__.splitlines()[0])
+    print(f"reference: CVODE, N = 40, rtol = 1e-12, BDF 5: {ref.n_steps} steps\n")
+    print(f"{'target':>7s} {'integrator':>10s} {'N':>3s} {'rtol':>6s} {'wall [s]':>8s} "
+          f"{'floor [s]':>9s} {'ratio':>6s} {'reached':>8s} {'steps':>6s}")
+    for target, floor in FLOORS.items():
+        for integ in ("cvode", "ida"):
+            N, rtol, atol = accuracy.choose(target, integ)
+            cfg = bench.Config(integ, N, rtol)  # its options: atol = rtol / 100, as chosen
+            assert cfg.options().atol == atol
+            runs = [bench._run(sc, th48, cfg, 0.1) for _ in range(3)]
+            best = min(runs, key=lambda r: r.wall_time)
+            reached = bench.errors(best, ref, prog)["accuracy"]
+            print(f"{target:7.0e} {integ:>10s} {N:3d} {rtol:6.0e} {best.wall_time:8.3f} "
+                  f"{floor:9.2f} {best.wall_time / floor:6.2f} {reached:8.1e} "
+                  f"{best.n_steps:6d}")
+
+
+if __name__ == "__main__":
+    main()
