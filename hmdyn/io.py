@@ -62,16 +62,22 @@ def atomic_path(final: str | Path):
         raise
 
 
+def _dist_version(dist: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(dist)
+    except PackageNotFoundError:  # pragma: no cover - a dependency
+        return "missing"
+
+
 def provenance(scenario_text: str = "", **extra) -> dict:
     """Root attributes every hmdyn file carries."""
     import scipy
 
-    try:
-        import sksundae
-
-        sk = getattr(sksundae, "__version__", "unknown")
-    except ImportError:  # pragma: no cover - a dependency
-        sk = "missing"
+    # versions from the installed metadata: a static run must not import the solvers
+    sk = _dist_version("scikit-sundae")
+    nb = _dist_version("numba")
     attrs = {
         "hmdyn_version": __version__,
         "scenario": scenario_text,
@@ -79,6 +85,7 @@ def provenance(scenario_text: str = "", **extra) -> dict:
         "numpy_version": np.__version__,
         "scipy_version": scipy.__version__,
         "sksundae_version": sk,
+        "numba_version": nb,
         "python_version": platform.python_version(),
     }
     attrs.update({k: v for k, v in extra.items() if v is not None})

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -131,3 +132,21 @@ def test_results_are_ordinary_files(tmp_path):
     umask = os.umask(0)
     os.umask(umask)
     assert (final.stat().st_mode & 0o777) == (0o666 & ~umask)
+
+
+def test_static_scenes_never_build_the_dynamic_operators(tmp_path):
+    """A branches / fold_locus / family run imports neither the dynamic model nor the solvers
+    (checked in a fresh interpreter: this test process has imported everything)."""
+    code = (
+        "import sys\n"
+        "from hmdyn.cli import main\n"
+        f"for f in ('fig6_alpha170_branches', 'fig8_fold_locus'):\n"
+        f"    assert main(['run', f'scenarios/{{f}}.yaml', '-o', {str(tmp_path)!r}, '-q',"
+        " '--no-plots']) == 0\n"
+        "bad = [m for m in ('hmdyn.model', 'hmdyn.integrate', 'hmdyn.kernels', 'sksundae',"
+        " 'numba') if m in sys.modules]\n"
+        "assert not bad, bad\n"
+    )
+    root = Path(__file__).resolve().parent.parent
+    r = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
