@@ -2,8 +2,8 @@
 
 For each target, the settings ``numerics: {accuracy: X}`` chooses (hmdyn.accuracy, from the
 committed study bench/workprecision.json) are run on scenarios/ramp_alpha.yaml, best of three;
-the accuracy actually reached (max of the tip-angle error before the snap, the snap angle in
-rad, the final state; hmdyn.bench.errors) is measured against a converged reference (N = 40,
+the accuracy actually reached (max of the tip-angle error away from the snap, the snap angle
+in rad, the final state; hmdyn.bench.errors) is measured against a converged reference (N = 40,
 rtol = 1e-12, BDF 5) computed in the same run. Prints the wall time, the floor and their ratio.
 Run ``python benchmarks/bench_floor.py``.
 """
@@ -24,9 +24,10 @@ FLOORS = {1e-3: 0.15, 1e-6: 0.5}  # target accuracy (rad) -> wall-time floor (s)
 def main():
     sc = load(Path(__file__).resolve().parent.parent / "scenarios" / "ramp_alpha.yaml")
     prog = bench._scene(sc)[0]
-    th48 = bench._branch_state(sc)
+    starts = bench.Starts(sc)  # the initial states exactly as hmdyn run builds them
     full = bench.Config("cvode", 40, 1e-12)
-    ref = bench._reference(sc, th48, full, 40, 1e-12, 5, 0.1)
+    ref = bench._reference(sc, starts, full, 40, 1e-12, 5, 0.1)
+    windows = bench.reference_windows(ref)
     print(__doc__.splitlines()[0])
     print(f"reference: CVODE, N = 40, rtol = 1e-12, BDF 5: {ref.n_steps} steps\n")
     print(f"{'target':>7s} {'integrator':>10s} {'N':>3s} {'rtol':>6s} {'wall [s]':>8s} "
@@ -36,9 +37,9 @@ def main():
             N, rtol, atol = accuracy.choose(target, integ)
             cfg = bench.Config(integ, N, rtol)  # its options: atol = rtol / 100, as chosen
             assert cfg.options().atol == atol
-            runs = [bench._run(sc, th48, cfg, 0.1) for _ in range(3)]
+            runs = [bench._run(sc, starts, cfg, 0.1) for _ in range(3)]
             best = min(runs, key=lambda r: r.wall_time)
-            reached = bench.errors(best, ref, prog)["accuracy"]
+            reached = bench.errors(best, ref, prog, windows)["accuracy"]
             print(f"{target:7.0e} {integ:>10s} {N:3d} {rtol:6.0e} {best.wall_time:8.3f} "
                   f"{floor:9.2f} {best.wall_time / floor:6.2f} {reached:8.1e} "
                   f"{best.n_steps:6d}")

@@ -3,12 +3,14 @@
 The table is the recommendation of the committed work-precision study (``hmdyn bench``,
 bench/workprecision.json; tests/test_accuracy.py holds the two equal): for each target, per
 integrator, the cheapest (N, rtol) whose accuracy on the flagship ramp (max of the tip-angle
-error before the snap, the snap angle in rad of alpha, and the final state) met the target at
-that rtol and at the next tighter one. atol is rtol / 100 there, as in the study.
+error away from the snap window, the snap angle in rad of alpha, and the final state) beat the
+target twice over, with the next tighter rtol meeting it too (hmdyn.bench.recommend). atol is
+rtol / 100 there, as in the study. Below 1e-8 the study's reference cannot verify a claim.
 
 Other scenes can need a larger N (boundary layers at larger P*): :func:`choose` only gives the
 start; ``hmdyn.dynamics`` raises N until the Chebyshev tail of the initial state is below a
-tenth of the target, and every run reports its own a-posteriori estimate against the target.
+tenth of the target (a start on a branch; an ``imperfection`` start has no tail to judge), and
+every run reports its own a-posteriori estimate against the target.
 """
 
 from __future__ import annotations
@@ -18,12 +20,12 @@ __all__ = ["PRESETS", "choose"]
 #: target (rad) -> (N, rtol), per integrator (bench/workprecision.json "recommend")
 PRESETS: dict[str, dict[float, tuple[int, float]]] = {
     "cvode": {
-        1e-02: (8, 1e-03), 1e-03: (12, 1e-04), 1e-04: (12, 1e-05), 1e-05: (12, 1e-06),
-        1e-06: (16, 1e-07), 1e-07: (24, 1e-08), 1e-08: (24, 1e-10), 1e-09: (24, 1e-11),
+        1e-02: (8, 1e-03), 1e-03: (12, 1e-04), 1e-04: (12, 1e-05), 1e-05: (16, 1e-07),
+        1e-06: (16, 1e-08), 1e-07: (24, 1e-09), 1e-08: (24, 1e-11),
     },
     "ida": {
-        1e-02: (8, 1e-03), 1e-03: (12, 1e-03), 1e-04: (12, 1e-04), 1e-05: (16, 1e-06),
-        1e-06: (24, 1e-07), 1e-07: (24, 1e-08), 1e-08: (32, 1e-09), 1e-09: (24, 1e-11),
+        1e-02: (8, 1e-03), 1e-03: (16, 1e-03), 1e-04: (12, 1e-06), 1e-05: (16, 1e-07),
+        1e-06: (16, 1e-08), 1e-07: (24, 1e-09), 1e-08: (32, 1e-10),
     },
 }
 
@@ -44,7 +46,7 @@ def choose(target: float, integrator: str = "cvode") -> tuple[int, float, float]
                          f"(allowed: {', '.join(PRESETS)})")
     ok = [t for t in table if t <= target * (1 + 1e-12)]
     if not ok:
-        raise ValueError(f"accuracy {target:g} is tighter than the study validated for "
+        raise ValueError(f"{target:g} is tighter than the study validated for "
                          f"{integrator} ({min(table):g} rad; bench/workprecision.json): give "
                          "numerics N, rtol and atol yourself, and check the error estimate")
     N, rtol = table[max(ok)]

@@ -13,15 +13,17 @@ The errors, all of the tip angle theta_L in radians:
 ``err_final``
     the final state;
 ``err_smooth``
-    max over the history outside the snap window (before the snap and after it); the ringing
-    after the window still carries the snap's timing error as a phase error;
+    max over the history outside the snap window (before the snap, and after its ring-down);
 ``err_window``
-    max inside the snap window, ``[tau_snap - 10, tau_snap + 50]``. The beam crosses ~3 rad in
-    a few tau there, so this pointwise error is the timing error times the tip speed: 10-1000x
-    the others at the same settings, and measured well by ``err_snap_alpha``.
+    max inside the snap window (:func:`hmdyn.dynamics.snap_windows` of the reference: from
+    10 tau before the snap to where its kinetic energy has decayed to 1e-12 of its peak). The
+    beam crosses ~3 rad in a few tau there, so this pointwise error is the timing error times
+    the tip speed: 10-1000x the others at the same settings, and measured well by
+    ``err_snap_alpha``.
 
-``accuracy = max(err_pre, err_snap_alpha, err_final)`` (the history before the snap, the snap
-angle, the final state) is what ``numerics.accuracy`` of a scenario targets (hmdyn.accuracy).
+``accuracy = max(err_smooth, err_snap_alpha, err_final)`` is what ``numerics.accuracy`` of a
+scenario targets (hmdyn.accuracy), and what a run's own a-posteriori estimate reports as its
+``accuracy`` part (:func:`hmdyn.dynamics.simulate`).
 Timings are the integrator's wall time in this process (the compiled kernels warmed up
 first), one core (OMP_NUM_THREADS=1 is set by the CLI before numpy
 loads). A static part measures the tip angle of the starting equilibrium against N (spectral
@@ -50,14 +52,11 @@ from .model import BeamModel
 __all__ = ["Config", "GRIDS", "TARGETS", "study", "recommend", "write", "snap_crossing",
            "crossing_alpha"]
 
-#: the tightest rtol of a family has no tighter neighbour to confirm it: it must beat the
-#: target by this factor to be recommended
+#: a recommended cell beats its target by this factor (the tightest rtol of a family, with no
+#: tighter neighbour to confirm it, by its square)
 MARGIN = 2.0
 #: accuracy targets of the recommendation table (rad)
 TARGETS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
-#: snap window around the crossing, in tau: the slow-passage escape before it (~ ramp rate
-#: ** -1/3) and the ring-down after it (damping ratio 0.11: seven e-folds in 50 tau)
-WINDOW = (10.0, 50.0)
 #: the reference of each model: BDF 5 at rtol two decades below the tightest cell; a second
 #: one at lower N and rtol, whose difference to it is the floor below which an error is not
 #: resolved (on the flagship: 5e-11 away from the snap, 4e-8 inside the window)
@@ -144,32 +143,53 @@ def _scene(sc):
     return prog, float(prog.breakpoints[-1]), pts[0]["alpha_deg"], pts[0]["pstar"]
 
 
-def _branch_state(sc) -> np.ndarray:
-    """The starting equilibrium (the static branch the scenario names) at N = 48, all nodes."""
-    from . import statics
-
-    _, _, a0, p0 = _scene(sc)
+def check_scene(sc) -> None:
+    """Refuse, in one line naming the key, a scenario the study cannot measure: it must start
+    on a branch (the static part needs it) and use the default model (the study varies the
+    model levels and damping forms itself, against that one)."""
+    if sc.analysis != "dynamics":
+        raise ValueError(f"{sc.source}: analysis: hmdyn bench needs a dynamics scenario, got "
+                         f"{sc.analysis!r}")
     if not sc.data["initial"].get("branch"):
-        raise ValueError(f"{sc.source}: hmdyn bench needs a scenario that starts on a branch "
+        raise ValueError(f"{sc.source}: initial: hmdyn bench needs a start on a branch "
                          "(initial.branch)")
-    return statics.equilibrium(sc.beam, a0, p0, sc.data["initial"]["branch"], N=48)
+    m = sc.data["model"]
+    got = (m["inertia"], m["damping"]["viscous"], m["damping"]["kelvin_voigt"])
+    if got != ("full", 0.3, 0.01):
+        raise ValueError(f"{sc.source}: model: hmdyn bench varies the model itself and needs "
+                         f"the default model (inertia full, damping viscous 0.3, kelvin_voigt "
+                         f"0.01), got {got}")
 
 
-def _start(model: BeamModel, th48, alpha_deg: float, pstar: float) -> np.ndarray:
-    """The starting equilibrium of *this* discretization (Newton on the discrete Eq. 18b from
-    the N = 48 state), so that every N starts at rest on its own branch."""
-    from .cheb import interp
+class Starts(dict):
+    """N -> the initial state of a run at that N, exactly as ``hmdyn run`` builds it
+    (:func:`hmdyn.dynamics.initial_state`), computed once per N."""
 
-    guess = interp(th48, model.grid.zeta)[1:-1]
-    return model.equilibrium(guess, model.beam.P(pstar), np.radians(alpha_deg))
+    def __init__(self, sc):
+        super().__init__()
+        self.sc = sc
+
+    def __missing__(self, N):
+        from .dynamics import initial_state
+
+        th, _, _ = initial_state(self.sc, N)
+        self[N] = th[1:-1]
+        return self[N]
 
 
-def _run(sc, th48, cfg: Config, every: float, N: int | None = None,
+def _branch_state(sc) -> np.ndarray:
+    """The starting equilibrium at N = 48, all nodes (the static convergence study's guess)."""
+    from .dynamics import initial_state
+
+    return initial_state(sc, 48)[0]
+
+
+def _run(sc, starts: Starts, cfg: Config, every: float, N: int | None = None,
          options: SolverOptions | None = None):
-    prog, tau_end, a0, p0 = _scene(sc)
-    model = BeamModel(sc.beam, _grid(N or cfg.N), cfg.inertia, cfg.c_visc, cfg.eta)
-    theta0 = _start(model, th48, a0, p0)
-    return integrate(model, prog, theta0, tau_end=tau_end, every=every,
+    prog, tau_end, _, _ = _scene(sc)
+    N = N or cfg.N
+    model = BeamModel(sc.beam, _grid(N), cfg.inertia, cfg.c_visc, cfg.eta)
+    return integrate(model, prog, starts[N], tau_end=tau_end, every=every,
                      options=options or cfg.options())
 
 
@@ -179,11 +199,11 @@ def _grid(N: int):
     return BeamGrid(N)
 
 
-def _reference(sc, th48, cfg: Config, N: int, rtol: float, max_order, every: float):
+def _reference(sc, starts, cfg: Config, N: int, rtol: float, max_order, every: float):
     """A converged run of cfg's model (a step cap so that the long holds stay resolved)."""
     opts = SolverOptions(rtol=rtol, atol=rtol / 100, atol_omega=rtol, max_order=max_order,
                          max_step=0.5, max_num_steps=100_000)
-    return _run(sc, th48, cfg, every, N=N, options=opts)
+    return _run(sc, starts, cfg, every, N=N, options=opts)
 
 
 def _reference_spec(cfg: Config, grid: dict) -> dict:
@@ -195,17 +215,29 @@ def _reference_spec(cfg: Config, grid: dict) -> dict:
     return dict(grid["reference"])
 
 
-def errors(res, ref, prog) -> dict:
-    """The error measures of the module docstring, of run ``res`` against ``ref``."""
+def reference_windows(ref) -> list[tuple[float, float]]:
+    """Snap windows of a reference run (:func:`hmdyn.dynamics.snap_windows`): its transitions
+    that contain the zero crossing of theta_L."""
+    from .dynamics import WINDOW_BEFORE, detect_snaps, motion, snap_windows
+
+    ts = snap_crossing(ref)
+    snaps = [{"tau": float(ref.tau[k0]), "tau_peak": float(ref.tau[kp])}
+             for k0, kp, k1 in detect_snaps(ref.tau, motion(ref))
+             if math.isfinite(ts) and ref.tau[k0] - WINDOW_BEFORE <= ts <= ref.tau[k1]]
+    return snap_windows(ref, snaps)
+
+
+def errors(res, ref, prog, windows=None) -> dict:
+    """The error measures of the module docstring, of run ``res`` against ``ref``
+    (``windows``: :func:`reference_windows` of ref, computed when not given)."""
     d = np.abs(res.theta_L - ref.theta_L)
     ts = snap_crossing(ref)
     tr = snap_crossing(res)
-    if math.isfinite(ts):
-        win = (ref.tau >= ts - WINDOW[0]) & (ref.tau <= ts + WINDOW[1])
-        pre = ref.tau < ts - WINDOW[0]
-    else:
-        win = np.zeros(ref.tau.shape, bool)
-        pre = np.ones(ref.tau.shape, bool)
+    wins = reference_windows(ref) if windows is None else windows
+    win = np.zeros(ref.tau.shape, bool)
+    for t0, t1 in wins:
+        win |= (ref.tau >= t0) & (ref.tau <= t1)
+    pre = ref.tau < (wins[0][0] if wins else math.inf)
     e_alpha = (abs(math.radians(float(prog.alpha_deg(tr)) - float(prog.alpha_deg(ts))))
                if math.isfinite(ts) and math.isfinite(tr) else
                (0.0 if not math.isfinite(ts) and not math.isfinite(tr) else math.inf))
@@ -219,22 +251,31 @@ def errors(res, ref, prog) -> dict:
         "snap_tau": tr,
         "snap_alpha_deg": float(prog.alpha_deg(tr)) if math.isfinite(tr) else math.nan,
     }
-    out["accuracy"] = max(out["err_pre"], out["err_snap_alpha"], out["err_final"])
+    out["accuracy"] = max(out["err_smooth"], out["err_snap_alpha"], out["err_final"])
     return out
 
 
 def static_convergence(sc, Ns: Iterable[int], repeat: int = 5) -> list[dict]:
     """Tip angle of the starting equilibrium against N: error to N = 128, and the solve time
     (best of ``repeat``); the RK4 shooting reference is reported alongside."""
+    from .cheb import interp
+
+    ini = sc.data["initial"]
     _, _, a0, p0 = _scene(sc)
+    a0 = ini["alpha_deg"] if ini.get("alpha_deg") is not None else a0
+    p0 = ini["pstar"] if ini.get("pstar") is not None else p0
     th48 = _branch_state(sc)
     P, alpha = sc.beam.P(p0), math.radians(a0)
+
+    def start(model):  # Newton on the discrete Eq. 18b from the N = 48 state
+        return model.equilibrium(interp(th48, model.grid.zeta)[1:-1], P, alpha)
+
     ref_model = BeamModel(sc.beam, _grid(128))
-    th_ref = ref_model.full(_start(ref_model, th48, a0, p0))[-1]
+    th_ref = ref_model.full(start(ref_model))[-1]
     rows = []
     for N in Ns:
         model = BeamModel(sc.beam, _grid(N))
-        guess = _start(model, th48, a0, p0)
+        guess = start(model)
         best = math.inf
         for _ in range(repeat):
             tic = time.perf_counter()
@@ -257,54 +298,60 @@ def study(sc, grid: str | dict = "full", *, every: float = 0.1,
     g = GRIDS[grid] if isinstance(grid, str) else grid
     say = progress or (lambda m: None)
     prog, _, _, _ = _scene(sc)
+    check_scene(sc)
     cells = configs(g)
-    th48 = _branch_state(sc)
+    starts = Starts(sc)
     # warm the compiled kernels up (first call loads them from numba's cache) so that no cell
     # pays for it
-    _run(sc, th48, replace(cells[0], rtol=1e-3), every)
-    _run(sc, th48, Config("ida", cells[0].N, 1e-3), every)
+    _run(sc, starts, replace(cells[0], rtol=1e-3), every)
+    _run(sc, starts, Config("ida", cells[0].N, 1e-3), every)
 
-    refs, ref_info = {}, []
+    refs, wins, ref_info = {}, {}, []
     for model_key in sorted({(c.inertia, c.c_visc, c.eta) for c in cells}):
         cfg = Config("cvode", REFERENCE["N"], REFERENCE["rtol"], *model_key)
         spec = _reference_spec(cfg, g)
         say(f"reference for inertia {model_key[0]}, c {model_key[1]:g}, eta {model_key[2]:g}: "
             f"N = {spec['N']}, rtol = {spec['rtol']:g}")
         tic = time.perf_counter()
-        ref = _reference(sc, th48, cfg, spec["N"], spec["rtol"], spec["max_order"], every)
-        chk = _reference(sc, th48, cfg, spec["check_N"], spec["check_rtol"], spec["max_order"],
+        ref = _reference(sc, starts, cfg, spec["N"], spec["rtol"], spec["max_order"], every)
+        chk = _reference(sc, starts, cfg, spec["check_N"], spec["check_rtol"], spec["max_order"],
                          every)
-        floor = errors(chk, ref, prog)
+        wins[model_key] = reference_windows(ref)
+        if not wins[model_key]:
+            raise ValueError(f"{sc.source}: field.program: hmdyn bench measures a snap where "
+                             "theta_L changes sign, and this scenario's reference has none")
+        floor = errors(chk, ref, prog, wins[model_key])
         refs[model_key] = ref
         ref_info.append({"inertia": model_key[0], "c_visc": model_key[1], "eta": model_key[2],
                          **spec, "steps": ref.n_steps, "time_s": time.perf_counter() - tic,
                          "floor": {k: floor[k] for k in floor if k.startswith("err") or
                                    k == "accuracy"},
-                         "snap_alpha_deg": errors(ref, ref, prog)["snap_alpha_deg"]})
+                         "snap_alpha_deg": crossing_alpha(ref)[1]})
     full_ref = refs[("full", 0.3, 0.01)]
     rows = []
     for k, cfg in enumerate(cells):
         say(f"[{k + 1}/{len(cells)}] {cfg.family}, rtol {cfg.rtol:g}")
         row = asdict(cfg) | {"family": cfg.family}
         try:
-            res = _run(sc, th48, cfg, every)
+            res = _run(sc, starts, cfg, every)
         except IntegrationError as exc:
             row |= {"status": "failed", "reason": str(exc)}
             rows.append(row)
             continue
         row |= {"status": "ok", "wall_s": res.wall_time, "steps": res.n_steps,
                 "rhs": res.n_rhs, "jac": res.n_jac, "max_order": res.max_order}
-        row |= errors(res, refs[(cfg.inertia, cfg.c_visc, cfg.eta)], prog)
+        key = (cfg.inertia, cfg.c_visc, cfg.eta)
+        row |= errors(res, refs[key], prog, wins[key])
         if (cfg.inertia, cfg.c_visc, cfg.eta) != ("full", 0.3, 0.01):
             # what the cheaper model changes, against the converged full model
-            m = errors(res, full_ref, prog)
+            m = errors(res, full_ref, prog, wins[("full", 0.3, 0.01)])
             row |= {"model_" + key: m[key] for key in ("accuracy", "err_snap_alpha",
                                                         "err_smooth", "err_max")}
         rows.append(row)
     say("static convergence in N")
     static = static_convergence(sc, g["static_N"])
     out = {"scenario": str(sc.source), "hmdyn_version": __version__, "every": every,
-           "window_tau": list(WINDOW), "references": ref_info,
+           "references": ref_info,
            "grid": {k: v for k, v in g.items() if k != "static_N"},
            "rows": rows, "static": static, "provenance": io.provenance(sc.text, source=sc.source)}
     out["recommend"] = {which: recommend(rows, TARGETS, None if which == "any" else which)
@@ -316,10 +363,11 @@ def recommend(rows: list[dict], targets: Iterable[float],
               integrator: str | None = None) -> list[dict]:
     """Cheapest full-model run meeting each target, robustly (of one integrator, or any).
 
-    A cell qualifies for target T when its ``accuracy <= T`` *and* the next tighter rtol of
-    its family does too (the errors of neighbouring tolerances can cancel by luck; a lone
-    success is not evidence); the tightest cell of a family, which has no such neighbour,
-    needs ``accuracy <= T / MARGIN`` instead. Returns one dict per target (``integrator``
+    A cell qualifies for target T when its ``accuracy <= T / MARGIN`` *and* the next tighter
+    rtol of its family meets T too, or, for the tightest cell of a family, which has no such
+    neighbour, ``accuracy <= T / MARGIN**2``: errors of neighbouring tolerances can cancel by
+    luck, and a run's error moves by up to a few times with round-off in its start, so a lone
+    or marginal success is not evidence. Returns one dict per target (``integrator``
     None when nothing met it).
     """
     ok = [r for r in rows if r["status"] == "ok" and r["inertia"] == "full"
@@ -335,8 +383,9 @@ def recommend(rows: list[dict], targets: Iterable[float],
             fam = sorted(fam, key=lambda r: -r["rtol"])  # loosest first
             for k, a in enumerate(fam):
                 nxt = fam[k + 1] if k + 1 < len(fam) else None
-                if a["accuracy"] <= T and (nxt["accuracy"] <= T if nxt is not None
-                                           else a["accuracy"] <= T / MARGIN):
+                if a["accuracy"] <= T / MARGIN and (
+                        nxt["accuracy"] <= T if nxt is not None
+                        else a["accuracy"] <= T / MARGIN**2):
                     if best is None or a["wall_s"] < best["wall_s"]:
                         best = a
                     break

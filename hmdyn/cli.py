@@ -170,21 +170,21 @@ def cmd_animate(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import study, write
+    from .bench import check_scene, study, write
     from .scenario import load
 
     sc = load(args.scenario)
-    if sc.analysis != "dynamics":
-        raise UserError(f"{args.scenario}: analysis: hmdyn bench needs a dynamics scenario, "
-                        f"got {sc.analysis!r}")
     say = None if args.quiet else _say
     try:
+        check_scene(sc)
         result = study(sc, args.grid, every=args.every, progress=say)
     except ValueError as exc:
+        if type(exc) is not ValueError:  # ScenarioError and friends carry their own context
+            raise
         raise UserError(str(exc)) from None
     for p in write(result, args.outdir):
         print(f"wrote {p}")
-    print(f"{'target':>8s}  {'use':28s} {'wall [s]':>8s} {'accuracy':>9s} {'snap window':>11s}")
+    print(f"{'target':>8s}  {'use':28s} {'wall [s]':>8s} {'accuracy':>9s} {'max, run':>11s}")
     for r in result["recommend"]["any"] + result["recommend"]["cvode"]:
         if r["integrator"] is None:
             print(f"{r['target']:8.0e}  nothing in the grid meets it")

@@ -43,7 +43,8 @@ class Simulation:
     tracks: dict = field(default_factory=dict)  # label -> statics.ProgramTrack
     initial: str = ""
     model_desc: str = ""
-    error_estimate: float = float("nan")  # max |theta_L - theta_L(rtol/10)|, rad
+    error_estimate: float = float("nan")  # max over the run of |theta_L - theta_L(rtol/10)|
+    # or the Chebyshev tail if larger, rad
     estimates: dict = field(default_factory=dict)  # the parts of the estimate (see _estimate)
     accuracy: float | None = None  # numerics.accuracy, when the scenario gave one
 
@@ -211,7 +212,7 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
         res2 = integrate(model, prog, th0[1:-1],
                          omega0=None if model.inertia == "none" else om0[1:-1], tau_end=tau_end,
                          every=float(sc.get("output.every", 1.0)), options=tight)
-        sim.estimates = _estimate(res, res2, model.grid)
+        sim.estimates = _estimate(res, res2, model.grid, sim.snaps)
         sim.error_estimate = sim.estimates["error_estimate"]
     return sim
 
@@ -225,26 +226,32 @@ WINDOW_BEFORE = 10.0
 WINDOW_FRACTION = 1e-12
 
 
-def _motion(res):
-    # the overdamped flow carries no kinetic energy: its motion is measured by the rate itself
+def motion(res):
+    """The kinetic energy, or for the overdamped flow (no inertia) the mean square rate."""
+    # the overdamped flow carries no kinetic energy: its motion is measured by the rate
     return (res.kinetic if res.inertia != "none"
             else 0.5 * np.mean(np.asarray(res.theta_tau) ** 2, axis=1))
 
 
-def snap_windows(res, window: float = 10.0) -> list[tuple[float, float]]:
-    """``[(tau_start, tau_end), ...]`` of the transitions of a run, ring-down included."""
-    T = _motion(res)
+def snap_windows(res, snaps) -> list[tuple[float, float]]:
+    """``[(tau_start, tau_end), ...]`` around the given transitions of a run, ring-down included.
+
+    ``snaps`` are the run's transitions between branches (``Simulation.snaps``, dicts with
+    ``tau`` where the beam leaves its branch and ``tau_peak`` of its motion); a quasi-static
+    drift or a disturbance that dies out on its own branch is no snap and gets no window.
+    """
+    T = motion(res)
+    tau = np.asarray(res.tau)
+    env = running_max(T, tau, 10.0)
     out = []
-    snaps = detect_snaps(res.tau, T, window=window)
-    if not snaps:
-        return out
-    env = running_max(T, res.tau, window)
-    for k0, kp, _ in snaps:
-        before = T[int(np.searchsorted(res.tau, res.tau[k0] - WINDOW_BEFORE))]
+    for sn in snaps:
+        k0 = int(np.searchsorted(tau, sn["tau"]))
+        kp = min(int(np.searchsorted(tau, sn["tau_peak"])), len(tau) - 1)
+        before = T[int(np.searchsorted(tau, tau[k0] - WINDOW_BEFORE))]
         quiet = max(WINDOW_FRACTION * T[kp], 10.0 * before)
         after = np.nonzero(env[kp:] < quiet)[0]
-        k1 = kp + int(after[0]) if after.size else len(res.tau) - 1
-        out.append((float(res.tau[k0]) - WINDOW_BEFORE, float(res.tau[k1])))
+        k1 = kp + int(after[0]) if after.size else len(tau) - 1
+        out.append((float(tau[k0]) - WINDOW_BEFORE, float(tau[k1])))
     return out
 
 
@@ -268,40 +275,59 @@ def crossing(tau, x, v, level: float, t0: float, t1: float) -> float:
     return float(tau[i] - (x[i] - level) * (tau[i + 1] - tau[i]) / (x[i + 1] - x[i]))
 
 
-def _estimate(res, res2, grid) -> dict:
+def _estimate(res, res2, grid, snaps) -> dict:
     """A-posteriori error of run ``res`` from ``res2`` (the same run at tolerances ten times
-    tighter) and the Chebyshev tail of its states.
+    tighter) and the Chebyshev tail of its states; ``snaps`` are the transitions of ``res``.
 
-    Returns ``error_estimate`` (max over the run of the tip-angle difference, or the spatial
-    estimate if larger), ``smooth`` (the difference outside the snap windows),
-    ``snap_alpha`` (field angle of each snap's mid-crossing, rad, the largest difference),
-    ``final``, ``space`` (:func:`space_error` over the outputs outside the windows) and
-    ``accuracy`` (the largest
-    of smooth, snap_alpha, final and space: the measure ``numerics.accuracy`` targets).
+    Returns a dict (rad):
+
+    ``smooth``
+        the tip-angle difference outside the snap windows (:func:`snap_windows`);
+    ``snap``
+        for each snap under a turning field, the difference in alpha (rad) at which theta_L
+        crosses halfway between its levels before and after; under a constant alpha (a P*
+        ramp, a jump, a hold) no angle measures the snap, and the pointwise difference inside
+        its window stands in (the conservative choice); the largest over the snaps;
+    ``snap_measure``
+        ``"alpha"``, ``"pointwise"`` or ``"none"`` (no snap);
+    ``final``, ``space`` (:func:`space_error` outside the windows), ``time_max`` (the
+    difference over the whole run), ``windows`` (how many);
+    ``error_estimate``
+        ``max(time_max, space)``;
+    ``accuracy``
+        ``max(smooth, snap, final, space)``: the measure ``numerics.accuracy`` targets, and the
+        one the work-precision study (hmdyn.bench) measures against a converged reference.
     """
     d = np.abs(res.theta_L - res2.theta_L)
-    wins = snap_windows(res2)
+    wins = snap_windows(res, snaps)
     off = np.ones(d.shape, bool)
-    e_alpha = 0.0
-    for t0, t1 in wins:
-        off &= ~((res.tau >= t0) & (res.tau <= t1))
-        k0 = int(np.searchsorted(res2.tau, t0 + WINDOW_BEFORE))
-        k1 = int(np.searchsorted(res2.tau, t1)) - 1
-        level = 0.5 * (res2.theta_L[max(k0 - 1, 0)] + res2.theta_L[k1])
+    e_snap, measures = 0.0, set()
+    for (t0, t1), sn in zip(wins, snaps, strict=True):
+        inside = (res.tau >= t0) & (res.tau <= t1)
+        off &= ~inside
+        k0 = max(int(np.searchsorted(res.tau, sn["tau"])) - 1, 0)
+        k1 = max(int(np.searchsorted(res.tau, t1)) - 1, k0)
+        moving = abs(float(np.ptp(res.alpha_deg[k0:k1 + 1]))) > 0
+        if not moving:
+            measures.add("pointwise")
+            e_snap = max(e_snap, float(d[inside].max()))
+            continue
+        measures.add("alpha")
+        level = 0.5 * (res.theta_L[k0] + res.theta_L[k1])
         c1 = crossing(res.tau, res.theta_L, res.theta_tau[:, -1], level, t0, t1)
         c2 = crossing(res2.tau, res2.theta_L, res2.theta_tau[:, -1], level, t0, t1)
         if np.isfinite(c1) and np.isfinite(c2):
             da = np.interp(c1, res.tau, res.alpha_deg) - np.interp(c2, res2.tau, res2.alpha_deg)
-            e_alpha = max(e_alpha, abs(np.radians(da)))
-        elif np.isfinite(c1) != np.isfinite(c2):
-            e_alpha = float("inf")  # one run snapped, the other did not
+            e_snap = max(e_snap, abs(float(np.radians(da))))
+        else:  # the tighter run did not snap within the window: nothing converged here
+            e_snap = float("inf")
     # the tail inside a snap window is the snap's transient shape, not the accuracy measure
     space = space_error(res.theta[off] if off.any() else res.theta[-1:], grid)
-    out = {"smooth": float(d[off].max()) if off.any() else 0.0, "snap_alpha": e_alpha,
-           "final": float(d[-1]), "space": space, "time_max": float(d.max()),
-           "windows": len(wins)}
+    out = {"smooth": float(d[off].max()) if off.any() else 0.0, "snap": e_snap,
+           "snap_measure": "+".join(sorted(measures)) or "none", "final": float(d[-1]),
+           "space": space, "time_max": float(d.max()), "windows": len(wins)}
     out["error_estimate"] = max(out["time_max"], space)
-    out["accuracy"] = max(out["smooth"], e_alpha, out["final"], space)
+    out["accuracy"] = max(out["smooth"], e_snap, out["final"], space)
     return out
 
 
@@ -343,7 +369,7 @@ def _events(sim: Simulation, sc: Scenario, prog, N: int):
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
     known = sc.data["initial"].get("branch")
-    for k0, kp, k1 in detect_snaps(res.tau, _motion(res)):
+    for k0, kp, k1 in detect_snaps(res.tau, motion(res)):
         a0, p0 = float(res.alpha_deg[k0]), float(res.pstar[k0])
         lab_from, d_from = _branch_before(beam, res, k0, known)
         ke = min(k1 + 1, len(res.tau) - 1)
@@ -401,11 +427,13 @@ def summary(sim: Simulation, sc: Scenario) -> list[str]:
     if e:
         lines.append(f"  a-posteriori error of theta_L (rerun at rtol / 10, Chebyshev tail): "
                      f"{sim.error_estimate:.1e} rad max over the run")
-        lines.append(f"    away from the snaps {e['smooth']:.1e}, snap angle "
-                     f"{np.degrees(e['snap_alpha']):.1e} deg, final state {e['final']:.1e}, "
-                     f"spatial {e['space']:.1e} rad"
+        snap = {"alpha": f", snap angle {e['snap']:.1e} rad of alpha",
+                "pointwise": f", snap window (constant alpha) {e['snap']:.1e}",
+                "none": ""}.get(e["snap_measure"], f", snaps {e['snap']:.1e}")
+        lines.append(f"    away from the snaps {e['smooth']:.1e}{snap}, final state "
+                     f"{e['final']:.1e}, spatial {e['space']:.1e} rad"
                      + (" (the larger error inside a snap window is its timing error times "
-                        "the tip speed)" if e["windows"] else ""))
+                        "the tip speed)" if e["snap_measure"] == "alpha" else ""))
     if sim.accuracy is not None:
         if not e:
             lines.append(f"  accuracy target {sim.accuracy:g} rad: not checked "

@@ -56,10 +56,10 @@ class SolverOptions:
         lightly damped modes sit (physics.md), so an undamped beam gets the A-stable 2.
     max_step : float or None
         Largest step in tau; 0 means unbounded. None (default) picks one period of the slowest
-        oscillatory mode at the initial state (:func:`auto_max_step`): with longer steps BDF
-        3-5 can land lightly damped modes in their unstable lobe, and the run then dies of
-        repeated error-test failures (measured: the flagship at rtol 1e-3, N >= 24, at
-        alpha = 130 deg). Unbounded for the overdamped level.
+        lightly damped mode at the start of each program piece (:func:`auto_max_step`): with
+        longer steps BDF 3-5 can land lightly damped modes in their unstable lobe, and the run
+        then dies of repeated error-test failures (measured: the flagship at rtol 1e-3,
+        N >= 24, at alpha = 130 deg). Unbounded for the overdamped level.
     max_num_steps : int
         Most internal steps between two consecutive output times; a runaway guard. Counted
         as model evaluations / 2 (the steps run in SUNDIALS' C loop; Newton takes one or two
@@ -185,7 +185,8 @@ class DynamicResult:
         Tip angle and tip position (Eq. 17, with the centerline strain when extensible).
     kinetic, potential : ndarray (n_times,)
         ``T`` (:meth:`BeamModel.kinetic_energy`) and ``U*`` (:meth:`BeamModel.potential_energy`).
-    integrator, N, rtol, atol, max_order, max_step : solver settings (max_step 0: unbounded)
+    integrator, N, rtol, atol, max_order, max_step : solver settings (max_step: the largest
+        step cap of the run's pieces; 0: unbounded)
     inertia, c_visc, eta, S, extensible : model settings
     n_steps, n_rhs, n_jac : int
         Internal steps, RHS (CVODE) or residual (IDA) evaluations, Jacobian evaluations.
@@ -266,14 +267,28 @@ def auto_max_order(model: BeamModel, y, P: float, alpha: float) -> int:
     return order
 
 
+#: modes with a damping ratio below this count as lightly damped for the step cap
+_LIGHT_DAMPING = 0.5
+
+
 def auto_max_step(model: BeamModel, y, P: float, alpha: float) -> float:
-    """One period ``2 pi / omega`` of the slowest oscillatory mode at state y; 0 (unbounded)
-    when no mode oscillates (the overdamped level, or every mode overdamped)."""
-    lam = np.linalg.eigvals(model.rhs_jacobian(np.asarray(y, dtype=float), P, alpha))
-    osc = np.abs(lam.imag) > 1e-9 * np.maximum(np.abs(lam), 1.0)
-    if not np.any(osc):
+    """One period ``2 pi / |Im lambda|`` of the slowest lightly damped mode at state y (damping
+    ratio below 0.5, smallest ``|lambda|``); 0 (unbounded) for the overdamped level or when
+    every mode is heavily damped.
+
+    A barely underdamped stiff mode (``lambda = -197 +- 0.3i``) has a long "period" but no
+    oscillation worth resolving: it must not set the cap.
+    """
+    if not model.second_order:
         return 0.0
-    return float(2.0 * np.pi / np.min(np.abs(lam.imag[osc])))
+    lam = np.linalg.eigvals(model.rhs_jacobian(np.asarray(y, dtype=float), P, alpha))
+    mag = np.abs(lam)
+    light = (np.abs(lam.imag) > 1e-9 * np.maximum(mag, 1.0)) & (
+        -lam.real < _LIGHT_DAMPING * mag)
+    if not np.any(light):
+        return 0.0
+    k = int(np.argmin(np.where(light, mag, np.inf)))
+    return float(2.0 * np.pi / abs(lam.imag[k]))
 
 
 class _Piece:
@@ -524,19 +539,28 @@ def integrate(
 
     max_order = None
     P0, a0 = _Piece(program, 0, S).field(0.0)
-    # the first call in a process loads the compiled kernels (~0.3 s, once): not solver time
-    if is_ida:
-        model.residual(y, y, P0, a0)
-    else:
-        model.rhs(y, P0, a0)
+    try:
+        # the first call in a process loads the compiled kernels (~0.3 s, once): not solver
+        # time; and a start the model cannot evaluate fails here, reported like the solver's
+        if is_ida:
+            model.residual(y, y, P0, a0)
+        else:
+            model.rhs(y, P0, a0)
+    except Exception as exc:  # noqa: BLE001 - e.g. a singular mass matrix
+        fail(f"{type(exc).__name__}: {exc}", 0.0, "CALLBACK")
     tic = time.perf_counter()
     max_order = opts.max_order or auto_max_order(model, y, P0, a0)
-    max_step = opts.max_step if opts.max_step is not None else auto_max_step(model, y, P0, a0)
-    sun_opts = _sundials_options(model, opts, max_order, max_step)
     t0 = 0.0
     k_out = 0
+    steps_used = []
     for t1 in piece_ends:
         piece = _Piece(program, int(np.searchsorted(bps, t0, side="right")) - 1, S)
+        # the step cap follows the state at the start of each piece (a buckling start on the
+        # straight beam has other slow modes than the branch it ends on)
+        max_step = (opts.max_step if opts.max_step is not None
+                    else auto_max_step(model, y, *piece.field(t0)))
+        steps_used.append(max_step)
+        sun_opts = _sundials_options(model, opts, max_order, max_step)
         solver = make(model, piece, sun_opts, watch)
         try:
             if is_ida:
@@ -597,7 +621,7 @@ def integrate(
         wall_time=wall,
         message=message,
         max_order=int(max_order),
-        max_step=float(max_step),
+        max_step=float(max(steps_used)),
     )
     return _assemble(model, program, t_out, Y, YP if is_ida else None, opts, stats)
 

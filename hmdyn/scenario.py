@@ -525,10 +525,17 @@ def _check_analysis(ctx: _Ctx, sc: Scenario):
             ctx.fail("initial", "alpha_deg and pstar go with initial.branch only")
         num = sc.data["numerics"]
         if num.get("accuracy") is not None:
+            from .accuracy import PRESETS
+
             both = [k for k in ("N", "rtol", "atol") if num.get(k) is not None]
             if both:
                 ctx.fail("numerics.accuracy", f"chooses N, rtol and atol; remove "
                          f"numerics.{both[0]} or numerics.accuracy")
+            lo = min(PRESETS[num["integrator"]])
+            if num["accuracy"] < lo * (1 - 1e-12):
+                ctx.fail("numerics.accuracy", f"{num['accuracy']:g} is tighter than the "
+                         f"work-precision study validated for {num['integrator']} (allowed: "
+                         f"{lo:g} .. 0.1); give numerics N, rtol and atol yourself")
         dmp = sc.data["model"]["damping"]
         if sc.data["model"]["inertia"] == "none" and dmp["viscous"] <= 0 and dmp[
                 "kelvin_voigt"] <= 0:

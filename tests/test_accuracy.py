@@ -56,6 +56,12 @@ def test_accuracy_excludes_explicit_numerics():
     assert "acc.yaml: numerics.accuracy:" in msg and "numerics.rtol" in msg
     with pytest.raises(ScenarioError, match="out of range"):
         scene("accuracy: 0.5")
+    # too tight is caught by hmdyn check already, with the allowed range
+    with pytest.raises(ScenarioError) as info:
+        scene("accuracy: 1.0e-12")
+    msg = str(info.value)
+    lo = min(accuracy.PRESETS["cvode"])
+    assert "numerics.accuracy: 1e-12 is tighter" in msg and f"allowed: {lo:g} .. 0.1" in msg
 
 
 @pytest.fixture(scope="module")
@@ -100,3 +106,61 @@ numerics: {accuracy: 1.0e-6, error_estimate: false}
     assert sim.result.N > accuracy.choose(1e-6)[0]
     grid = dynamics.BeamGrid(sim.result.N)
     assert dynamics.space_error(sim.result.theta[0], grid) < 1e-7
+
+
+def _nosnap(numerics):
+    return loads(f"""
+analysis: dynamics
+beam: {{slenderness: 20.5}}
+field:
+  program:
+    - {{tau: 0, alpha_deg: 90, pstar: 0.004}}
+    - {{tau: 40, alpha_deg: 150, pstar: 0.004}}
+    - {{tau: 70, alpha_deg: 100, pstar: 0.004}}
+initial: {{branch: B2}}
+numerics: {{{numerics}}}
+output: {{every: 0.25}}
+""", "nosnap.yaml")
+
+
+@pytest.mark.parametrize("target", [1e-3, 1e-6])
+def test_a_run_without_a_snap_is_judged_on_its_whole_history(target):
+    """B2 follows a turning field (10x faster than the flagship's) without snapping: there is
+    no snap window and the whole history counts. The presets come from the flagship, so here
+    they might fall short (they do not: measured 1.8e-4 at 1e-3, 2.3e-7 at 1e-6); the contract
+    is that the run's estimate tracks the true error and the summary says whether the target
+    was met."""
+    sc = _nosnap(f"accuracy: {target}")
+    sim = dynamics.simulate(sc)
+    ref = dynamics.simulate(_nosnap("N: 32, rtol: 1.0e-11, atol: 1.0e-13, error_estimate: false"))
+    e = sim.estimates
+    assert not sim.snaps and e["windows"] == 0 and e["snap_measure"] == "none"
+    assert e["smooth"] == e["time_max"]
+    true = np.max(np.abs(sim.result.theta_L - ref.result.theta_L))
+    assert 0.5 * true < e["accuracy"] < 2.0 * true  # measured 0.83-0.90
+    met = e["accuracy"] <= target
+    text = "\n".join(dynamics.summary(sim, sc))
+    assert (": met" in text) == met and ("NOT met" in text) == (not met)
+    if e["accuracy"] < 0.5 * target:
+        assert true < target
+
+
+def test_a_snap_at_constant_alpha_falls_back_to_the_pointwise_error():
+    """Under a P* ramp (alpha fixed) no angle measures the snap: the estimate uses the
+    pointwise difference in its window, which is what the target is then held to."""
+    sc = loads("""
+analysis: dynamics
+beam: {slenderness: 20.5}
+field:
+  program:
+    - {tau: 0, alpha_deg: 170, pstar: 0.0024}
+    - {tau: 200, alpha_deg: 170, pstar: 0.0019}
+    - {tau: 300, alpha_deg: 170, pstar: 0.0019}
+initial: {branch: B3}
+numerics: {accuracy: 1.0e-3}
+output: {every: 0.25}
+""", "pramp.yaml")
+    sim = dynamics.simulate(sc)
+    e = sim.estimates
+    assert len(sim.snaps) == 1 and e["snap_measure"] == "pointwise"
+    assert e["snap"] >= e["smooth"] and e["accuracy"] >= e["snap"]

@@ -72,12 +72,13 @@ def test_recommendation_is_robust():
                 "wall_s": wall, "steps": 1, "err_max": acc}
 
     # rtol 1e-4 meets 1e-3 by luck (its tighter neighbour does not): not recommended
-    rows = [row(1e-3, 5e-3, 0.1), row(1e-4, 5e-4, 0.2), row(1e-5, 2e-3, 0.3),
-            row(1e-6, 1e-4, 0.4), row(1e-7, 3e-6, 0.5)]
-    rec = {r["target"]: r for r in bench.recommend(rows, (1e-3, 1e-5, 1e-6))}
+    rows = [row(1e-3, 5e-3, 0.1), row(1e-4, 4e-4, 0.2), row(1e-5, 2e-3, 0.3),
+            row(1e-6, 1e-4, 0.4), row(1e-7, 2e-6, 0.5)]
+    rec = {r["target"]: r for r in bench.recommend(rows, (1e-3, 1e-5, 4e-6, 1e-6))}
     assert rec[1e-3]["rtol"] == 1e-6
-    # the tightest cell has no neighbour to confirm it: it needs a 2x margin (3e-6 < 1e-5 / 2)
-    assert rec[1e-5]["rtol"] == 1e-7
+    # the tightest cell has no neighbour to confirm it: it needs a 4x margin
+    assert rec[1e-5]["rtol"] == 1e-7  # 2e-6 <= 1e-5 / 4
+    assert rec[4e-6]["integrator"] is None  # 2e-6 meets 4e-6, but not with the margin
     assert rec[1e-6]["integrator"] is None
 
 

@@ -98,16 +98,20 @@ def test_dynamics_at_pstar_0p1_resolves_the_clamp_boundary_layer():
 
 @pytest.mark.parametrize("alpha_deg", [np.degrees(1e-8), 180.0 - np.degrees(1e-8)])
 def test_within_1e8_rad_of_a_symmetric_angle(paper_beam, alpha_deg):
-    """Statics: the diagram is traced correctly or refused with the one-line message naming
-    the limit. Dynamics does not care: the run settles on the static equilibrium."""
-    try:
-        d = statics.branch_diagram(paper_beam, alpha_deg, 0.004)
-    except statics.ContinuationError as exc:
-        msg = str(exc)
-        assert "from a symmetric angle" in msg and "\n" not in msg and "deg away" in msg
-    else:
-        b2 = d.branches["B2"]
-        assert all(b2.stable)  # B2 is the stable branch through the straight beam
+    """Statics: traced correctly or refused in one line naming the limit (at 5.7e-7 deg from
+    180 both happen, depending on the P* window: 0.004 is traced, 0.00315 refused). The
+    dynamics does not care: the run settles on the static equilibrium."""
+    for pmax in (0.004, 0.00315):
+        try:
+            d = statics.branch_diagram(paper_beam, alpha_deg, pmax)
+        except statics.ContinuationError as exc:
+            msg = str(exc)
+            assert alpha_deg > 90  # near 0 deg nothing is sharp
+            assert "from a symmetric angle" in msg and "\n" not in msg and "deg away" in msg
+            continue
+        assert all(d.branches["B2"].stable)  # the stable branch through the straight beam
+        if alpha_deg > 90:
+            assert set(d.labels()) == {"B1", "B2", "B3"}
     s = _run([(0, alpha_deg, 0.004), (40, alpha_deg, 0.004)])
     assert np.all(np.isfinite(s.result.theta))
     assert s.final_static is not None and s.final_static["error"] < 1e-6
@@ -115,7 +119,7 @@ def test_within_1e8_rad_of_a_symmetric_angle(paper_beam, alpha_deg):
 
 def test_undamped_run_conserves_energy_to_the_spatial_accuracy():
     """No damping at the paper's S, N = 8, a sudden 10-deg field turn: T + U* is conserved to
-    the collocation's accuracy (5.6e-6 measured; the tolerance does not change it)."""
+    the collocation's accuracy (4.6e-6 measured; the tolerance does not change it)."""
     s = _run([(0, 170, 0.002), (2, 170, 0.002)], N=8, rtol=1e-6,
              initial="{branch: B3, alpha_deg: 180, pstar: 0.002}",
              model="model: {damping: {viscous: 0.0, kelvin_voigt: 0.0}}", every=0.05)
@@ -187,6 +191,6 @@ def test_lightly_damped_high_modes_keep_bdf_low():
     auto = integrate(m, prog, th, tau_end=40, every=0.5)
     bdf5 = integrate(m, prog, th, tau_end=40, every=0.5, options=SolverOptions(max_order=5))
     assert auto.max_order <= 3
-    assert bdf5.n_steps > 2 * auto.n_steps  # measured 8477 vs 4150
+    assert bdf5.n_steps > 2 * auto.n_steps  # measured 8484 vs 4161
     for r in (auto, bdf5):
         assert np.max(np.abs(r.theta[-1][1:-1] - eq)) < 1e-6
