@@ -66,9 +66,10 @@ class SolverOptions:
         evaluations per step).
     max_total_steps : int
         Most internal steps of the whole run, counted the same way. The run stops early, with
-        the projected total in the message, as soon as its pace (after 2 % of the run, or
-        0.1 % and 20 000 steps) projects past this budget: an undamped beam must resolve its highest
-        excited mode for the whole run, and would otherwise grind for hours.
+        the projected total in the message, as soon as its recent pace (after 2 % of the run,
+        or 0.1 % and 20 000 steps) projects past this budget twice in a row: an undamped beam
+        must resolve its highest excited mode for the whole run, and would otherwise grind for
+        hours.
     first_step : float
         First step after each (re)start; 0 lets SUNDIALS choose.
     """
@@ -328,7 +329,7 @@ class _Watch:
     """
 
     __slots__ = ("t_out", "k", "count", "limit", "progress", "program", "total", "budget",
-                 "tau_end", "next_report")
+                 "tau_end", "next_report", "t_mark", "total_mark", "strikes")
 
     def __init__(self, t_out, limit, progress, program, budget):
         self.t_out = t_out
@@ -341,6 +342,9 @@ class _Watch:
         self.budget = 2 * budget
         self.tau_end = float(t_out[-1])
         self.next_report = 0.0
+        self.t_mark = 0.0
+        self.total_mark = 0
+        self.strikes = 0
 
     def __call__(self, t: float):
         if self.k < self.t_out.size and t > self.t_out[self.k]:
@@ -365,13 +369,22 @@ class _Watch:
             self._pace(t)
 
     def _pace(self, t: float):
-        # project the whole run from its pace so far, once the sample means something: 2 % of
-        # the run, or 0.1 % and 20 000 steps (an early burst, like a damped snap and its
-        # ring-down, takes a few thousand)
-        if t > 0.02 * self.tau_end or (t > 0.001 * self.tau_end and self.total > 40_000):
-            projected = self.total * self.tau_end / max(t, 1e-300)
-            if projected > self.budget:
-                raise _ProjectedTooMuchWork(t, int(projected // 2))
+        # Project the whole run from its recent pace, once the sample means something: 2 % of
+        # the run, or 0.1 % and 20 000 steps. Two projections in a row must exceed the budget,
+        # each over a fresh stretch of at least 0.05 % of the run: an early burst (a snap and
+        # its ring-down) inflates the first but not the second; an undamped run, both.
+        T = self.tau_end
+        if not (t > 0.02 * T or (t > 0.001 * T and self.total > 40_000)):
+            return
+        dt = t - self.t_mark
+        if dt < 0.0005 * T:
+            return
+        rate = (self.total - self.total_mark) / dt
+        self.t_mark, self.total_mark = t, self.total
+        projected = self.total + rate * (T - t)
+        self.strikes = self.strikes + 1 if projected > self.budget else 0
+        if self.strikes >= 2:
+            raise _ProjectedTooMuchWork(t, int(projected // 2))
 
 
 def _cvode_solver(model: BeamModel, piece: _Piece, opts: dict, watch: _Watch):

@@ -131,7 +131,7 @@ def test_undamped_run_conserves_energy_to_the_spatial_accuracy():
 
 
 def test_undamped_long_run_is_refused_early_with_the_limit_named():
-    """N = 32 without damping for 2000 tau would take ~4e7 steps: refused within 0.2 % of the
+    """N = 32 without damping for 2000 tau would take ~4e7 steps: refused within 0.5 % of the
     run, naming max_total_steps, the projected count and what to try (exit code 3)."""
     from hmdyn.integrate import IntegrationError
 
@@ -140,9 +140,30 @@ def test_undamped_long_run_is_refused_early_with_the_limit_named():
              initial="{branch: B3, alpha_deg: 180, pstar: 0.002}",
              model="model: {damping: {viscous: 0.0, kelvin_voigt: 0.0}}", every=5.0)
     exc = info.value
-    assert exc.status == "PROJECTED_TOO_MUCH_WORK" and exc.tau < 0.002 * 2000  # measured 2.1
+    assert exc.status == "PROJECTED_TOO_MUCH_WORK" and exc.tau < 0.005 * 2000
     msg = str(exc)
     assert "max_total_steps" in msg and "no damping" in msg and "kelvin_voigt" in msg
+
+
+def test_an_early_burst_is_not_refused():
+    """A costly start followed by a long quiet hold must not be refused: a 70-deg field jump at
+    N = 12, rtol 1e-10 takes ~11 000 steps in its first 20 tau, then 2e4 tau of hold cost
+    ~57 000 more. Projected from the cumulative pace at 2 % of the run (1.1e6 evaluations)
+    it would blow a 200 000-step budget; the recent pace does not."""
+    from hmdyn.integrate import SolverOptions, integrate
+    from hmdyn.model import BeamModel
+    from hmdyn.schedule import FieldProgram
+
+    m = BeamModel.create(slenderness_to_S(20.5), 12, c_visc=0.3, eta=0.01)
+    P = m.beam.P(0.004)
+    z = m.grid.zeta[1:-1]
+    th = m.equilibrium(-2.5 * np.sin(0.5 * np.pi * z), P, np.pi)
+    prog = FieldProgram(((0, 110, 0.004), (2e4, 110, 0.004)))
+    r = integrate(m, prog, th, tau_end=2e4, every=10.0,
+                  options=SolverOptions(rtol=1e-10, atol=1e-12, max_total_steps=200_000))
+    assert r.n_steps < 200_000
+    assert np.max(np.abs(r.theta[-1][1:-1] - m.equilibrium(r.theta[-1][1:-1], P,
+                                                           np.radians(110)))) < 1e-9
 
 
 def test_heavy_damping_creeps_onto_the_statics():
