@@ -77,6 +77,17 @@ def stability(system: System, u: np.ndarray, lam: float) -> tuple[float, int]:
     return float(ev.min()), int(np.count_nonzero(ev < 0.0))
 
 
+#: a Newton step that stops shrinking (less than halved) while below this relative size has
+#: reached the round-off floor of the solve, cond(G_u) eps: at large P and N (cond ~ 1e8) the
+#: steps stagnate at 1e-12..1e-11 and never pass the 1e-12 test, which stalled continuation at
+#: alpha = 10 deg, P* ~ 0.09 (L/h = 20.5)
+ROUNDOFF_STEP = 1e-10
+
+
+def _converged(step: float, prev: float, tol: float) -> bool:
+    return step <= tol or (step <= ROUNDOFF_STEP and step > 0.5 * prev)
+
+
 def newton(system: System, u0, lam: float, *, tol: float = 1e-12, maxiter: int = 30):
     """Newton on ``G(u, lam) = 0`` at fixed ``lam``; returns ``u``.
 
@@ -86,11 +97,14 @@ def newton(system: System, u0, lam: float, *, tol: float = 1e-12, maxiter: int =
         If it does not converge.
     """
     u = np.array(u0, dtype=float)
+    prev = np.inf
     for _ in range(maxiter):
         du = np.linalg.solve(system.G_u(u, lam), -system.G(u, lam))
         u += du
-        if np.max(np.abs(du)) <= tol * max(1.0, np.max(np.abs(u))):
+        step = float(np.max(np.abs(du))) / max(1.0, float(np.max(np.abs(u))))
+        if _converged(step, prev, tol):
             return u
+        prev = step
     raise ContinuationError(f"Newton did not converge at lam={lam:.10g}")
 
 
@@ -122,6 +136,7 @@ def _correct(system: System, u_p, lam_p, t_u, t_lam, *, tol, maxiter):
     A = np.empty((n + 1, n + 1))
     A[n, :n] = wu * t_u
     A[n, n] = wl * t_lam
+    prev = np.inf
     for k in range(1, maxiter + 1):
         A[:n, :n] = system.G_u(u, lam)
         A[:n, n] = system.G_lam(u, lam)
@@ -136,10 +151,11 @@ def _correct(system: System, u_p, lam_p, t_u, t_lam, *, tol, maxiter):
             return None
         u += d[:n]
         lam += d[n]
-        if np.max(np.abs(d[:n])) <= tol * max(1.0, np.max(np.abs(u))) and abs(d[n]) <= tol * max(
-            1.0, abs(lam)
-        ):
+        step = max(float(np.max(np.abs(d[:n]))) / max(1.0, float(np.max(np.abs(u)))),
+                   abs(float(d[n])) / max(1.0, abs(lam)))
+        if _converged(step, prev, tol):
             return u, lam, k
+        prev = step
     return None
 
 

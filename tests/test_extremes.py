@@ -215,3 +215,16 @@ def test_lightly_damped_high_modes_keep_bdf_low():
     assert bdf5.n_steps > 2 * auto.n_steps  # measured 8484 vs 4161
     for r in (auto, bdf5):
         assert np.max(np.abs(r.theta[-1][1:-1] - eq)) < 1e-6
+
+
+def test_continuation_at_large_pstar_and_small_alpha_reaches_round_off(paper_beam):
+    """alpha = 10 deg up to P* = 0.1: cond(G_u) ~ 2e8 there, Newton steps stagnate at
+    1e-12..1e-11 (round-off), and continuation used to stall ("step fell below 1e-07"). The
+    diagram is traced, and two grids agree on it."""
+    a = statics.branch_diagram(paper_beam, 10.0, 0.1, N=statics.auto_N(paper_beam.P(0.1)))
+    b = statics.branch_diagram(paper_beam, 10.0, 0.1, N=64)
+    assert {"B2", "B3"} <= set(a.labels()) and set(a.labels()) == set(b.labels())
+    for lab in a.labels():
+        assert a.branches[lab].pstar.max() == pytest.approx(0.1)
+        # N = 80 vs 64: 1.8e-8 measured, the N^4 eps round-off of the second derivative
+        assert a.branches[lab].theta_L[-1] == pytest.approx(b.branches[lab].theta_L[-1], abs=1e-6)
