@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, io
+from .cheb import BeamGrid
 from .integrate import IntegrationError, SolverOptions, integrate
 from .model import BeamModel
 
@@ -136,9 +137,9 @@ def crossing_alpha(res) -> tuple[float, float]:
 
 
 def _scene(sc):
-    from .dynamics import build
+    from .dynamics import field_program
 
-    _, prog, _, _ = build(sc)
+    prog = field_program(sc)
     pts = sc.program()
     return prog, float(prog.breakpoints[-1]), pts[0]["alpha_deg"], pts[0]["pstar"]
 
@@ -188,15 +189,9 @@ def _run(sc, starts: Starts, cfg: Config, every: float, N: int | None = None,
          options: SolverOptions | None = None):
     prog, tau_end, _, _ = _scene(sc)
     N = N or cfg.N
-    model = BeamModel(sc.beam, _grid(N), cfg.inertia, cfg.c_visc, cfg.eta)
+    model = BeamModel(sc.beam, BeamGrid(N), cfg.inertia, cfg.c_visc, cfg.eta)
     return integrate(model, prog, starts[N], tau_end=tau_end, every=every,
                      options=options or cfg.options())
-
-
-def _grid(N: int):
-    from .cheb import BeamGrid
-
-    return BeamGrid(N)
 
 
 def _reference(sc, starts, cfg: Config, N: int, rtol: float, max_order, every: float):
@@ -270,11 +265,11 @@ def static_convergence(sc, Ns: Iterable[int], repeat: int = 5) -> list[dict]:
     def start(model):  # Newton on the discrete Eq. 18b from the N = 48 state
         return model.equilibrium(interp(th48, model.grid.zeta)[1:-1], P, alpha)
 
-    ref_model = BeamModel(sc.beam, _grid(128))
+    ref_model = BeamModel(sc.beam, BeamGrid(128))
     th_ref = ref_model.full(start(ref_model))[-1]
     rows = []
     for N in Ns:
-        model = BeamModel(sc.beam, _grid(N))
+        model = BeamModel(sc.beam, BeamGrid(N))
         guess = start(model)
         best = math.inf
         for _ in range(repeat):

@@ -64,11 +64,17 @@ def numerics(sc: Scenario) -> tuple[int, float, float]:
             float(num["atol"] or DEFAULTS["atol"]))
 
 
+def field_program(sc: Scenario):
+    """The scenario's ``field.program`` as a :class:`hmdyn.schedule.FieldProgram`."""
+    from .schedule import FieldProgram
+
+    return FieldProgram(tuple((b["tau"], b["alpha_deg"], b["pstar"]) for b in sc.program()))
+
+
 def build(sc: Scenario, N: int | None = None):
     """``(model, program, options, N)`` of a dynamic scenario (N overrides the scenario's)."""
     from .integrate import SolverOptions
     from .model import BeamModel
-    from .schedule import FieldProgram
 
     num = sc.data["numerics"]
     N0, rtol, atol = numerics(sc)
@@ -76,7 +82,7 @@ def build(sc: Scenario, N: int | None = None):
     dmp = sc.data["model"]["damping"]
     model = BeamModel(sc.beam, BeamGrid(N), inertia=sc.data["model"]["inertia"],
                       c_visc=float(dmp["viscous"]), eta=float(dmp["kelvin_voigt"]))
-    prog = FieldProgram(tuple((b["tau"], b["alpha_deg"], b["pstar"]) for b in sc.program()))
+    prog = field_program(sc)
     opts = SolverOptions(integrator=num["integrator"], rtol=rtol, atol=atol,
                          max_order=num["max_order"] or DEFAULTS["max_order"])
     return model, prog, opts, N
@@ -193,10 +199,15 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     if tau_end <= 0:
         raise ScenarioError(f"{sc.source}: field.program: the last breakpoint must be at tau > 0")
     say(f"integrating {tau_end:g} tau with {opts.integrator.upper()}, N = {N}")
+
+    def run(options, progress=None):
+        return integrate(model, prog, th0[1:-1],
+                         omega0=None if model.inertia == "none" else om0[1:-1], tau_end=tau_end,
+                         every=float(sc.get("output.every", 1.0)), options=options,
+                         progress=progress)
+
     try:
-        res = integrate(model, prog, th0[1:-1],
-                        omega0=None if model.inertia == "none" else om0[1:-1], tau_end=tau_end,
-                        every=float(sc.get("output.every", 1.0)), options=opts, progress=progress)
+        res = run(opts, progress)
     finally:
         if integrated is not None:
             integrated()
@@ -209,10 +220,7 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
         say("estimating the error (rerun at rtol / 10)")
         tight = replace(opts, rtol=max(opts.rtol / 10.0, 1e-14), atol=opts.atol / 10.0,
                         atol_omega=None if opts.atol_omega is None else opts.atol_omega / 10.0)
-        res2 = integrate(model, prog, th0[1:-1],
-                         omega0=None if model.inertia == "none" else om0[1:-1], tau_end=tau_end,
-                         every=float(sc.get("output.every", 1.0)), options=tight)
-        sim.estimates = _estimate(res, res2, model.grid, sim.snaps)
+        sim.estimates = _estimate(res, run(tight), model.grid, sim.snaps)
         sim.error_estimate = sim.estimates["error_estimate"]
     return sim
 

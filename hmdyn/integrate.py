@@ -246,16 +246,22 @@ _BDF_WEDGE_DEG = {1: 90.0, 2: 90.0, 3: 86.03, 4: 73.35, 5: 51.84}
 _ORDER_MARGIN = 1.5
 
 
-def auto_max_order(model: BeamModel, y, P: float, alpha: float) -> int:
+def _spectrum(model: BeamModel, y, P: float, alpha: float) -> np.ndarray:
+    """Eigenvalues of the first-order Jacobian at state y (both automatic limits read them)."""
+    return np.linalg.eigvals(model.rhs_jacobian(np.asarray(y, dtype=float), P, alpha))
+
+
+def auto_max_order(model: BeamModel, y, P: float, alpha: float, lam=None) -> int:
     """Highest BDF order whose stability wedge holds every decaying mode at state y.
 
     The eigenvalues ``lambda`` of the first-order Jacobian (:meth:`BeamModel.rhs_jacobian`)
     give damping ratios ``zeta = -Re(lambda)/|lambda|``; order q is allowed when
     ``min zeta >= 1.5 cos(a_q)`` with the BDF wedge angles ``a_3 = 86.03``, ``a_4 = 73.35``,
     ``a_5 = 51.84`` deg. Orders 1-2 are A-stable and always allowed. Growing modes
-    (``Re lambda > 0``) are physics, not a solver matter, and are left out.
+    (``Re lambda > 0``) are physics, not a solver matter, and are left out. ``lam``: the
+    eigenvalues when already computed.
     """
-    lam = np.linalg.eigvals(model.rhs_jacobian(np.asarray(y, dtype=float), P, alpha))
+    lam = _spectrum(model, y, P, alpha) if lam is None else lam
     mag = np.abs(lam)
     keep = (lam.real <= 0) & (mag > 0)
     if not np.any(keep):
@@ -272,17 +278,17 @@ def auto_max_order(model: BeamModel, y, P: float, alpha: float) -> int:
 _LIGHT_DAMPING = 0.5
 
 
-def auto_max_step(model: BeamModel, y, P: float, alpha: float) -> float:
+def auto_max_step(model: BeamModel, y, P: float, alpha: float, lam=None) -> float:
     """One period ``2 pi / |Im lambda|`` of the slowest lightly damped mode at state y (damping
     ratio below 0.5, smallest ``|lambda|``); 0 (unbounded) for the overdamped level or when
     every mode is heavily damped.
 
     A barely underdamped stiff mode (``lambda = -197 +- 0.3i``) has a long "period" but no
-    oscillation worth resolving: it must not set the cap.
+    oscillation worth resolving: it must not set the cap. ``lam`` as in :func:`auto_max_order`.
     """
     if not model.second_order:
         return 0.0
-    lam = np.linalg.eigvals(model.rhs_jacobian(np.asarray(y, dtype=float), P, alpha))
+    lam = _spectrum(model, y, P, alpha) if lam is None else lam
     mag = np.abs(lam)
     light = (np.abs(lam.imag) > 1e-9 * np.maximum(mag, 1.0)) & (
         -lam.real < _LIGHT_DAMPING * mag)
@@ -562,7 +568,8 @@ def integrate(
     except Exception as exc:  # noqa: BLE001 - e.g. a singular mass matrix
         fail(f"{type(exc).__name__}: {exc}", 0.0, "CALLBACK")
     tic = time.perf_counter()
-    max_order = opts.max_order or auto_max_order(model, y, P0, a0)
+    lam0 = _spectrum(model, y, P0, a0) if opts.max_order is None or opts.max_step is None else None
+    max_order = opts.max_order or auto_max_order(model, y, P0, a0, lam0)
     t0 = 0.0
     k_out = 0
     steps_used = []
@@ -571,7 +578,7 @@ def integrate(
         # the step cap follows the state at the start of each piece (a buckling start on the
         # straight beam has other slow modes than the branch it ends on)
         max_step = (opts.max_step if opts.max_step is not None
-                    else auto_max_step(model, y, *piece.field(t0)))
+                    else auto_max_step(model, y, *piece.field(t0), lam0 if t0 == 0.0 else None))
         steps_used.append(max_step)
         sun_opts = _sundials_options(model, opts, max_order, max_step)
         solver = make(model, piece, sun_opts, watch)

@@ -1,7 +1,7 @@
 """Compiled hot-path kernels of the semi-discrete Eq. 16b (numba).
 
 At the sizes hmdyn integrates (n = N - 1 = 7..63 unknowns) a numpy evaluation of the
-right-hand side costs about 60 us, almost all of it per-call overhead of ~15 small numpy
+right-hand side costs 60-100 us, almost all of it per-call overhead of ~15 small numpy
 operations; the loops below do the same arithmetic in about 10 us, which is what makes a
 flagship ramp run in a tenth of a second (benchmarks/bench_dynamics.py). The kernels are pure
 functions of the state and of the model's constant matrices, which :class:`hmdyn.model.BeamModel`

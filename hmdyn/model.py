@@ -30,6 +30,14 @@ DEFAULT_C_VISC = 0.3
 DEFAULT_ETA = 0.01
 
 
+def _into(r: np.ndarray, out):
+    """``r``, or ``r`` copied into ``out`` when given (the solver callbacks pass their buffer)."""
+    if out is None:
+        return r
+    out[:] = r
+    return out
+
+
 @dataclass(frozen=True)
 class BeamModel:
     r"""Chebyshev collocation of Eq. 16b at the interior nodes; every method is a pure function.
@@ -372,11 +380,7 @@ class BeamModel:
             Written in place and returned (saves an allocation in the solver callback).
         """
         if not self.second_order:
-            r = self._Cinv @ self.static_force(y, P, alpha)
-            if out is None:
-                return r
-            out[:] = r
-            return out
+            return _into(self._Cinv @ self.static_force(y, P, alpha), out)
         # The hot path of CVODE: a compiled kernel (hmdyn.kernels; its numpy definition is
         # mass() and force(), which the tests hold it to).
         out = np.empty(2 * self.n) if out is None else out
@@ -415,11 +419,7 @@ class BeamModel:
         ``C yp - F_static`` for ``"none"``. ``out`` as in :meth:`rhs`.
         """
         if not self.second_order:
-            r = self.damping_matrix @ yp - self.static_force(y, P, alpha)
-            if out is None:
-                return r
-            out[:] = r
-            return out
+            return _into(self.damping_matrix @ yp - self.static_force(y, P, alpha), out)
         # The hot path of IDA: a compiled kernel, M a applied without forming M.
         out = np.empty(2 * self.n) if out is None else out
         return residual_inertial(
