@@ -1,7 +1,9 @@
 """The ``hmdyn`` command line: parse, build a validated object, call the library, write files.
 
-No physics here. User mistakes end in one line on stderr and exit code 2; an interrupt in exit
-code 130 with no partial output (files are written atomically).
+No physics here. User mistakes end in one line on stderr and exit code 2, a solver failure in
+3, a failed write of the results (a full disk, a read-only file system) in 4; SIGINT ends in exit
+code 130 and SIGTERM in 143 (128 + the signal number), with no partial output (``hmdyn run``
+commits its files as one set, hmdyn.outputs; every other file is written atomically).
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -311,9 +314,29 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+#: exit codes (the README's command-line section lists them)
+EXIT_USER, EXIT_SOLVER, EXIT_WRITE = 2, 3, 4
+
+
+def _interrupted(args, exc: KeyboardInterrupt) -> int:
+    """Say what an interrupt left behind (only what is true) and return 128 + the signal."""
+    signum = getattr(exc, "signum", signal.SIGINT)
+    what = f"interrupted by {signal.Signals(signum).name}"
+    done = getattr(exc, "committed", None)
+    if done:
+        msg = f"{what} after the results were written ({', '.join(map(str, done))})"
+    elif args.command == "run":
+        msg = f"{what}; no partial output was written, {args.outdir} is unchanged"
+    else:
+        msg = f"{what}; every file reported as written is complete, no other was written"
+    print(f"hmdyn: {msg}", file=sys.stderr, flush=True)
+    return 128 + int(signum)
+
+
 def main(argv=None) -> int:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from .io import ResultFileError
+    from .outputs import OutputFolderError, OutputWriteError, interrupts_raised, one_line
     from .scenario import ScenarioError
 
     ap = build_parser()
@@ -322,16 +345,20 @@ def main(argv=None) -> int:
         ap.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
-    except (ScenarioError, UserError, ResultFileError) as exc:
-        print(f"hmdyn: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("hmdyn: interrupted; no partial output was written", file=sys.stderr)
-        return 130
+        # SIGINT and SIGTERM both unwind the stack (removing temporaries) and end in one line
+        with interrupts_raised():
+            return int(args.func(args) or 0)
+    except (ScenarioError, UserError, ResultFileError, OutputFolderError) as exc:
+        print(f"hmdyn: error: {one_line(str(exc))}", file=sys.stderr)
+        return EXIT_USER
+    except OutputWriteError as exc:
+        print(f"hmdyn: error: {one_line(str(exc))}", file=sys.stderr)
+        return EXIT_WRITE
+    except KeyboardInterrupt as exc:
+        return _interrupted(args, exc)
     except _solver_errors() as exc:
         print(f"hmdyn: error: {exc}", file=sys.stderr)
-        return 3
+        return EXIT_SOLVER
 
 
 def _solver_errors():

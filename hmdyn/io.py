@@ -11,6 +11,7 @@ import datetime as _dt
 import os
 import platform
 import tempfile
+import uuid
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -54,7 +55,9 @@ def atomic_path(final: str | Path):
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, final)
-    except BaseException:
+    except BaseException as exc:
+        if isinstance(exc, OSError) and exc.strerror and exc.filename is None:
+            exc.filename = str(final)  # a failed write says which file it was writing
         try:
             os.unlink(tmp)
         except FileNotFoundError:
@@ -111,10 +114,34 @@ def _write(group: h5py.Group, tree: dict):
             group.create_dataset(k, data=arr, **kw)
 
 
+def hdf5_image(tree: dict) -> bytes:
+    """The bytes of an HDF5 file holding ``tree``, built in memory.
+
+    HDF5 never touches the disk here: when its own writes failed (a full disk), closing the file
+    left dangling object ids and h5py 3.16 / HDF5 2.0 then crashed with a segmentation fault in
+    ``File.close``. Built in memory, a failed write is an ordinary :class:`OSError` from Python.
+    """
+    # the core driver without a backing store; the name only has to be unique in the process
+    with h5py.File(f"hmdyn-{uuid.uuid4().hex}.h5", "w", driver="core",
+                   backing_store=False) as f:
+        _write(f, tree)
+        f.flush()
+        return f.id.get_file_image()
+
+
+def write_bytes(tmp: str | Path, data: bytes):
+    """Write ``data`` to ``tmp`` and flush it to the disk (a full disk raises here, not later)."""
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
 def write_tree(path: str | Path, tree: dict) -> Path:
     """Write ``tree`` to ``path`` atomically; returns the path."""
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        _write(f, tree)
+    data = hdf5_image(tree)
+    with atomic_path(path) as tmp:
+        write_bytes(tmp, data)
     return Path(path)
 
 

@@ -189,7 +189,12 @@ def _verify(sc: Scenario, say):
 
 def run(sc: Scenario, outdir: str | Path, *, progress: Callable[[str], None] | None = None,
         figures: bool = True) -> RunOutput:
-    """Run a scenario; write ``outdir/<name>.h5`` (atomically) and its figures.
+    """Run a scenario; write ``outdir/<name>.h5`` and its figures as one set.
+
+    The output folder is checked before the computation (:class:`hmdyn.outputs.ResultSet`):
+    it must be a folder, or one that can be made, in which files can be written. The files are
+    written into a staging folder inside it and moved into place together at the end, so an
+    exception or an interrupt leaves ``outdir`` as it was.
 
     Parameters
     ----------
@@ -199,8 +204,25 @@ def run(sc: Scenario, outdir: str | Path, *, progress: Callable[[str], None] | N
         Receives short status strings (the CLI shows them).
     figures : bool
         Draw the PNGs the scenario asks for.
+
+    Raises
+    ------
+    hmdyn.outputs.OutputFolderError
+        The output folder cannot be used (before any work).
+    hmdyn.outputs.OutputWriteError
+        Writing failed (a full disk, a read-only file system, no permission).
     """
-    outdir = Path(outdir)
+    from . import outputs
+
+    with outputs.ResultSet(outdir, sc.name) as rs:
+        out = _run_into(sc, rs.dir, progress, figures)
+        rs.commit()
+    out.h5 = rs.final(out.h5)
+    out.figures = [rs.final(f) for f in out.figures]
+    return out
+
+
+def _run_into(sc: Scenario, outdir: Path, progress, figures: bool) -> RunOutput:
     t0 = time.perf_counter()
     if sc.analysis == "dynamics":
         from . import dynamics

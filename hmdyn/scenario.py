@@ -471,6 +471,9 @@ def loads(text: str, source: str = "<string>", name: str | None = None) -> Scena
     nm = data.get("name") or name or Path(source).stem
     sc = Scenario(name=nm, analysis=ctx.analysis, beam=beam, physical=phys, data=data,
                   text=text, source=source, base_dir=str(Path(source).resolve().parent))
+    from .outputs import check_scenario_paths
+
+    check_scenario_paths(sc, ctx.fail)  # every path built from the text: before any work
     _check_analysis(ctx, sc)
     return sc
 
