@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 import shutil
 import signal
 import tempfile
@@ -161,9 +162,10 @@ def one_line(text: str) -> str:
                    if unicodedata.category(ch) in _BAD_CATEGORIES else ch for ch in text)
 
 
-def _bad_char(text: str):
+def _bad_char(text: str, separators: str = "/\\"):
+    """``(position, character)`` of the first separator or control/format character, or None."""
     for i, ch in enumerate(text):
-        if ch in "/\\" or unicodedata.category(ch) in _BAD_CATEGORIES:
+        if ch in separators or unicodedata.category(ch) in _BAD_CATEGORIES:
             return i, ch
     return None
 
@@ -208,8 +210,7 @@ def _source_path_problem(text) -> str | None:
     """
     if not isinstance(text, str) or not text.strip():
         return "must be the path of a result file, got an empty text"
-    bad = next(((i, ch) for i, ch in enumerate(text)
-                if unicodedata.category(ch) in _BAD_CATEGORIES), None)
+    bad = _bad_char(text, separators="")
     if bad:
         return (f"{_clip(text)} contains {_char_word(bad[1])} at position {bad[0]} "
                 f"(allowed: a path of printable characters)")
@@ -228,7 +229,8 @@ def check_scenario_paths(sc, fail) -> None:
     ``name`` (default: the scenario file's stem) must be one safe file name
     (:func:`name_problem`); the figure names are ``<name>_<plot>`` with plot names from a fixed
     list, so they are safe with it; ``initial.from`` must be a plain path
-    (:func:`_source_path_problem`).
+    (:func:`_source_path_problem`) and, when it exists, a regular file (reading a pipe would
+    block for ever).
     """
     bad = name_problem(sc.name)
     if bad:
@@ -240,6 +242,12 @@ def check_scenario_paths(sc, fail) -> None:
         bad = _source_path_problem(ini["from"])
         if bad:
             fail("initial.from", bad)
+        src = Path(ini["from"])
+        src = src if src.is_absolute() else Path(sc.base_dir) / src
+        if src.exists() and not src.is_file():  # a pipe would block the read for ever
+            kind = "a folder" if src.is_dir() else "not a regular file (a pipe or a device)"
+            fail("initial.from", f"{one_line(str(src))} is {kind}; give a result file of an "
+                 f"'analysis: dynamics' run")
 
 
 def _errname(exc: OSError) -> str:
@@ -462,7 +470,12 @@ class ResultSet:
         if isinstance(exc, KeyboardInterrupt) and self.committed:
             exc.committed = list(self.committed)  # the command line says what was written
         if isinstance(exc, OSError):
-            where = f" ({Path(exc.filename).name})" if getattr(exc, "filename", None) else ""
+            where = ""
+            if getattr(exc, "filename", None):
+                # a temporary of hmdyn.io.atomic_path, .<file>.XXXXXXXX.tmp, is named by <file>
+                f = Path(exc.filename).name
+                m = re.fullmatch(r"\.(.+)\.\w{8}\.tmp", f)
+                where = f" ({one_line(m.group(1) if m else f)})"
             raise OutputWriteError(
                 f"cannot write the results to {self.outdir}{where}: {_errname(exc)}; the "
                 f"output folder is unchanged" + left, exc.errno) from exc

@@ -202,6 +202,22 @@ def test_initial_from_with_a_control_character_is_refused(tmp_path, capsys):
     assert "initial.from" in err and "U+000A" in err
 
 
+@pytest.mark.parametrize("kind", ["fifo", "folder"])
+def test_initial_from_that_is_not_a_regular_file(tmp_path, capsys, kind):
+    """A named pipe would block the read for ever; a folder is no result file either."""
+    src = tmp_path / "prev.h5"
+    if kind == "fifo":
+        os.mkfifo(src)
+    else:
+        src.mkdir()
+    sc = _scenario(tmp_path, **{"initial: {branch: B3}": "initial: {from: prev.h5}"})
+    rc, err = _main(capsys, "run", sc, "-o", tmp_path / "o")
+    assert rc == 2
+    _one_error_line(err)
+    assert "initial.from" in err and ("pipe" if kind == "fifo" else "a folder") in err
+    assert not (tmp_path / "o").exists()
+
+
 # --- pre-flight of the output folder ---------------------------------------------------------
 def _refused_before_work(result, *words):
     """Exit 2 in one line, and the computation never started (its first progress message is
