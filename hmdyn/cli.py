@@ -174,18 +174,24 @@ def cmd_animate(args) -> int:
 
 def cmd_bench(args) -> int:
     from .bench import check_scene, study, write
+    from .outputs import ResultSet
     from .scenario import load
 
     sc = load(args.scenario)
     say = None if args.quiet else _say
-    try:
-        check_scene(sc)
-        result = study(sc, args.grid, every=args.every, progress=say)
-    except ValueError as exc:
-        if type(exc) is not ValueError:  # ScenarioError and friends carry their own context
-            raise
-        raise UserError(str(exc)) from None
-    for p in write(result, args.outdir):
+    # the three files are one set, and -o is checked before the study (minutes), not after it
+    members = [f"workprecision.{x}" for x in ("json", "csv", "png")]
+    with ResultSet(args.outdir, "workprecision", members) as rs:
+        try:
+            check_scene(sc)
+            result = study(sc, args.grid, every=args.every, progress=say)
+        except ValueError as exc:
+            if type(exc) is not ValueError:  # ScenarioError and friends carry their own context
+                raise
+            raise UserError(str(exc)) from None
+        write(result, rs.dir)
+        written = rs.commit()
+    for p in written:
         print(f"wrote {p}")
     print(f"{'target':>8s}  {'use':28s} {'wall [s]':>8s} {'accuracy':>9s} {'max, run':>11s}")
     for r in result["recommend"]["any"] + result["recommend"]["cvode"]:
@@ -325,7 +331,7 @@ def _interrupted(args, exc: KeyboardInterrupt) -> int:
     done = getattr(exc, "committed", None)
     if done:
         msg = f"{what} after the results were written ({', '.join(map(str, done))})"
-    elif args.command == "run":
+    elif args.command in ("run", "bench"):
         msg = f"{what}; no partial output was written, {args.outdir} is unchanged"
     else:
         msg = f"{what}; every file reported as written is complete, no other was written"

@@ -318,11 +318,15 @@ class ResultSet:
         The output folder (made with its parents if missing).
     name : str
         The run's name, already checked by :func:`name_problem`.
+    members : list of str, optional
+        Every file name the set can hold (default: :func:`member_names` of ``name``); those an
+        earlier set left and this one does not write are removed by the commit.
     """
 
-    def __init__(self, outdir, name: str):
+    def __init__(self, outdir, name: str, members: list[str] | None = None):
         self.outdir = Path(outdir)
         self.name = name
+        self.members = list(members) if members is not None else member_names(name)
         self.dir: Path | None = None
         self.committed: list[Path] = []
         self._made: list[Path] = []
@@ -379,7 +383,7 @@ class ResultSet:
         if bad:
             self._remove_staging()
             self._refuse(f"name {bad}")
-        for m in member_names(self.name):
+        for m in self.members:
             t = out / m
             if t.is_dir() and not t.is_symlink():
                 self._remove_staging()
@@ -403,7 +407,7 @@ class ResultSet:
         for p in new:
             _fsync_file(p)
         names = {p.name for p in new}
-        stale = [self.outdir / m for m in member_names(self.name)
+        stale = [self.outdir / m for m in self.members
                  if m not in names and os.path.lexists(self.outdir / m)]
         backups: dict[Path, Path] = {}
         done: list[Path] = []

@@ -470,3 +470,19 @@ def test_handlers_are_restored_after_main(tmp_path):
     before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     assert main(["check", str(_scenario(tmp_path, STATIC))]) == 0
     assert {s: signal.getsignal(s) for s in before} == before
+
+
+def test_bench_output_folder_is_checked_before_the_study(tmp_path, capsys, monkeypatch):
+    """``hmdyn bench`` studies for minutes: a file given as -o is refused before that."""
+    from hmdyn import bench
+
+    def study(*a, **k):
+        raise AssertionError("the study started")
+
+    monkeypatch.setattr(bench, "study", study)
+    f = tmp_path / "afile"
+    f.write_bytes(b"keep")
+    rc, err = _main(capsys, "bench", _scenario(tmp_path), "-o", f)
+    assert rc == 2
+    _one_error_line(err)
+    assert "is a file, not a folder" in err and f.read_bytes() == b"keep"
