@@ -9,6 +9,7 @@ commits its files as one set, hmdyn.outputs; every other file is written atomica
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import os
 import signal
@@ -359,6 +360,12 @@ def main(argv=None) -> int:
         return EXIT_USER
     except OutputWriteError as exc:
         print(f"hmdyn: error: {one_line(str(exc))}", file=sys.stderr)
+        return EXIT_WRITE
+    except OSError as exc:  # a file written outside a run's set (branches -o, animate -o)
+        where = f"{exc.filename}: " if exc.filename else ""
+        code = errno.errorcode.get(exc.errno or 0, "")
+        print(f"hmdyn: error: cannot write {one_line(where)}{exc.strerror or exc}"
+              + (f" ({code})" if code else ""), file=sys.stderr)
         return EXIT_WRITE
     except KeyboardInterrupt as exc:
         return _interrupted(args, exc)

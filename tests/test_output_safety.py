@@ -255,6 +255,30 @@ def test_read_only_output_folder(tmp_path, capsys):
         assert list(ro.iterdir()) == []
 
 
+def test_file_outside_a_run_on_a_read_only_file_system(tmp_path, capsys):
+    """``branches -o`` writes one file, atomically: on a read-only mount, one line and exit 4
+    (the results could not be written), no traceback."""
+    with _tmpfs(tmp_path / "ro", "64k", ro=True) as ro:
+        rc, err = _main(capsys, "branches", "--alpha", "170", "--slenderness", "20.5",
+                        "--pstar-max", "0.003", "-o", ro / "d.h5")
+        assert rc == 4, err
+        _one_error_line(err)
+        assert "Read-only file system (EROFS)" in err and list(ro.iterdir()) == []
+
+
+def test_failed_run_removes_the_folders_it_made(tmp_path, capsys, monkeypatch):
+    """-o new/sub did not exist: a run that fails to write leaves no empty folders behind."""
+    from hmdyn import io
+
+    def fail(tmp, data):
+        raise OSError(28, os.strerror(28))
+
+    monkeypatch.setattr(io, "write_bytes", fail)
+    rc, err = _main(capsys, "run", _scenario(tmp_path, STATIC), "-o", tmp_path / "new" / "sub")
+    assert rc == 4 and "(ENOSPC)" in err
+    assert not (tmp_path / "new").exists()
+
+
 # --- a full disk ------------------------------------------------------------------------------
 @pytest.mark.parametrize("size, fails_at", [
     # 64 KiB: the earlier set takes 5 pages, the new HDF5 file (~60 kB) does not fit. This is
