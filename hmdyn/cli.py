@@ -9,7 +9,6 @@ commits its files as one set, hmdyn.outputs; every other file is written atomica
 from __future__ import annotations
 
 import argparse
-import errno
 import json
 import os
 import signal
@@ -343,7 +342,13 @@ def _interrupted(args, exc: KeyboardInterrupt) -> int:
 def main(argv=None) -> int:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from .io import ResultFileError
-    from .outputs import OutputFolderError, OutputWriteError, interrupts_raised, one_line
+    from .outputs import (
+        OutputFolderError,
+        OutputWriteError,
+        interrupts_raised,
+        one_line,
+        os_error_text,
+    )
     from .scenario import ScenarioError
 
     ap = build_parser()
@@ -363,9 +368,8 @@ def main(argv=None) -> int:
         return EXIT_WRITE
     except OSError as exc:  # a file written outside a run's set (branches -o, animate -o)
         where = f"{exc.filename}: " if exc.filename else ""
-        code = errno.errorcode.get(exc.errno or 0, "")
-        print(f"hmdyn: error: cannot write {one_line(where)}{exc.strerror or exc}"
-              + (f" ({code})" if code else ""), file=sys.stderr)
+        print(f"hmdyn: error: cannot write {one_line(where)}{os_error_text(exc)}",
+              file=sys.stderr)
         return EXIT_WRITE
     except KeyboardInterrupt as exc:
         return _interrupted(args, exc)

@@ -42,6 +42,7 @@ __all__ = [
     "check_scenario_paths",
     "member_names",
     "one_line",
+    "os_error_text",
 ]
 
 #: bytes in one file-name component on the common file systems (ext4, xfs, btrfs, tmpfs, APFS)
@@ -119,11 +120,13 @@ def interrupts_raised():
     import functools
     import sys
 
-    old = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    old = {}
     old_hook = sys.unraisablehook
-    sys.unraisablehook = functools.partial(_redeliver, hook=old_hook)
     _PENDING.clear()
     try:
+        for s in (signal.SIGINT, signal.SIGTERM):
+            old[s] = signal.signal(s, _on_signal)
+        sys.unraisablehook = functools.partial(_redeliver, hook=old_hook)
         yield
     finally:
         for t in _TIMERS:  # a signal already acted on is not delivered again
@@ -250,7 +253,8 @@ def check_scenario_paths(sc, fail) -> None:
                  f"'analysis: dynamics' run")
 
 
-def _errname(exc: OSError) -> str:
+def os_error_text(exc: OSError) -> str:
+    """``'No space left on device (ENOSPC)'``: the system's words and the error's name."""
     code = errno.errorcode.get(exc.errno or 0, "")
     why = exc.strerror or str(exc)
     return f"{why} ({code})" if code else why
@@ -267,9 +271,10 @@ def signals_deferred():
         yield
         return
     got: list[int] = []
-    old = {s: signal.signal(s, lambda n, f: got.append(n)) for s in
-           (signal.SIGINT, signal.SIGTERM)}
-    try:
+    old = {}
+    try:  # a signal between the two swaps still finds both handlers restored
+        for s in (signal.SIGINT, signal.SIGTERM):
+            old[s] = signal.signal(s, lambda n, f: got.append(n))
         yield
     finally:
         for s, h in old.items():
@@ -362,7 +367,7 @@ class ResultSet:
             except FileExistsError:
                 continue
             except OSError as exc:
-                self._refuse(f"cannot make the folder {d}: {_errname(exc)}")
+                self._refuse(f"cannot make the folder {d}: {os_error_text(exc)}")
             self._made.append(d)
         try:
             self.dir = Path(tempfile.mkdtemp(prefix=_STAGING_PREFIX, suffix=".tmp", dir=out))
@@ -374,7 +379,7 @@ class ResultSet:
             probe.unlink()
         except OSError as exc:
             self._remove_staging()
-            self._refuse(f"cannot write files in this folder: {_errname(exc)}")
+            self._refuse(f"cannot write files in this folder: {os_error_text(exc)}")
         try:
             limit = os.pathconf(out, "PC_NAME_MAX")
         except (OSError, ValueError):  # pragma: no cover - no such query here
@@ -455,7 +460,7 @@ class ResultSet:
         try:
             shutil.rmtree(self.dir)
         except OSError as exc:
-            return f"; could not remove the temporary folder {self.dir} ({_errname(exc)})"
+            return f"; could not remove the temporary folder {self.dir} ({os_error_text(exc)})"
         self.dir = None
         return ""
 
@@ -481,6 +486,6 @@ class ResultSet:
                 m = re.fullmatch(r"\.(.+)\.\w{8}\.tmp", f)
                 where = f" ({one_line(m.group(1) if m else f)})"
             raise OutputWriteError(
-                f"cannot write the results to {self.outdir}{where}: {_errname(exc)}; the "
+                f"cannot write the results to {self.outdir}{where}: {os_error_text(exc)}; the "
                 f"output folder is unchanged" + left, exc.errno) from exc
         return False
