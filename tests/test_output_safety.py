@@ -101,8 +101,11 @@ def _tmpfs(path: Path, size: str, ro: bool = False):
     """A real small file system at ``path`` (skips the test where mounting is not allowed)."""
     path.mkdir(parents=True, exist_ok=True)
     opts = f"size={size}" + (",ro" if ro else "")
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", opts, "tmpfs", str(path)],
-                       capture_output=True, text=True)
+    try:
+        r = subprocess.run(["mount", "-t", "tmpfs", "-o", opts, "tmpfs", str(path)],
+                           capture_output=True, text=True)
+    except FileNotFoundError:
+        pytest.skip("no mount command here")
     if r.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here ({r.stderr.strip() or r.returncode})")
     try:
@@ -255,6 +258,24 @@ def test_read_only_output_folder(tmp_path, capsys):
         assert list(ro.iterdir()) == []
 
 
+@pytest.mark.parametrize("code", ["EROFS", "EACCES"])
+def test_unwritable_output_folder_injected(tmp_path, capsys, monkeypatch, code):
+    """Where no read-only mount can be made (and for EACCES, which root never meets): the
+    staging folder cannot be made, so the pre-flight refuses before the work."""
+    import errno
+    import tempfile
+
+    def mkdtemp(*a, **k):
+        raise OSError(getattr(errno, code), os.strerror(getattr(errno, code)))
+
+    monkeypatch.setattr(tempfile, "mkdtemp", mkdtemp)
+    out = tmp_path / "o"
+    before = _earlier(out)
+    _refused_before_work(_main(capsys, "run", _scenario(tmp_path), "-o", out),
+                         "cannot write files in this folder", f"({code})")
+    assert _snapshot(out) == before
+
+
 def test_file_outside_a_run_on_a_read_only_file_system(tmp_path, capsys):
     """``branches -o`` writes one file, atomically: on a read-only mount, one line and exit 4
     (the results could not be written), no traceback."""
@@ -305,6 +326,20 @@ def test_full_disk_leaves_the_earlier_set(tmp_path, size, fails_at):
 def _free(folder) -> int:
     st = os.statvfs(folder)
     return st.f_bfree * st.f_frsize
+
+
+def test_disk_already_full_is_found_before_the_work(tmp_path, capsys):
+    """The pre-flight writes one byte: a disk with no room left is refused before the work."""
+    sc = _scenario(tmp_path)
+    with _tmpfs(tmp_path / "disk", "64k") as disk:
+        fd = os.open(disk / "filler", os.O_WRONLY | os.O_CREAT)
+        with pytest.raises(OSError, match="No space left"):
+            while True:
+                os.write(fd, b"x" * 4096)
+        os.close(fd)
+        before = _snapshot(disk)
+        _refused_before_work(_main(capsys, "run", sc, "-o", disk), "(ENOSPC)")
+        assert _snapshot(disk) == before
 
 
 def _inject(tmp_path, code: str, *args):
