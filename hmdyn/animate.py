@@ -90,7 +90,9 @@ def _check_options(frames, fps, size, dpi):
 
 
 def _load(path: Path) -> dict:
-    tree = io.read_tree(path)
+    from .plots import history
+
+    tree = history(io.read_tree(path))  # the snap windows' dense samples on the time axis
     attrs = tree.get("@attrs", {})
     analysis = attrs.get("analysis")
     if analysis != "dynamics" or "state" not in tree or "theta" not in tree["state"]:
@@ -284,15 +286,24 @@ def animate(h5_path, out_gif, *, frames: int = 150, fps: float = 20,
 
     tipx, tipy = xs[:, -1], ys[:, -1]
     fade = np.linspace(0.05, 1.0, _TRAIL)
+    k_tip = np.searchsorted(tau, tf, side="right")  # first stored sample after each frame
 
     def draw(i: int) -> Image.Image:
         beam.set_data(xs[i], ys[i])
         tipdot.set_data([tipx[i]], [tipy[i]])
         j0 = max(0, i - _TRAIL)
-        pts = np.column_stack([tipx[j0:i + 1], tipy[j0:i + 1]])
+        # the trail through the stored samples between the frames (dense through a snap: a
+        # smooth curve, not a polygon of frame-to-frame chords)
+        k = np.arange(k_tip[j0], k_tip[i])
+        px = np.concatenate([[tipx[j0]], d["dx"][k], [tipx[i]]])
+        py = np.concatenate([[tipy[j0]], d["dy"][k], [tipy[i]]])
+        pt = np.concatenate([[tf[j0]], tau[k], [tf[i]]])
+        pts = np.column_stack([px, py])
         segs = np.stack([pts[:-1], pts[1:]], axis=1) if len(pts) > 1 else np.empty((0, 2, 2))
         trail.set_segments(segs)
-        trail.set_color([(0.84, 0.15, 0.16, a) for a in fade[_TRAIL - len(segs):]])
+        age = (tf[i] - 0.5 * (pt[:-1] + pt[1:])) / max(tf[i] - tf[j0], 1e-300)
+        trail.set_color([(0.84, 0.15, 0.16, a)
+                         for a in np.interp(1.0 - age, np.linspace(0, 1, _TRAIL), fade)])
         a = np.radians(d["alpha_f"][i])
         r = d["pstar_f"][i] / pmax
         u = 0.5 * r * np.array([np.cos(a), np.sin(a)])  # centred on the indicator's origin

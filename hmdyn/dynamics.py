@@ -47,6 +47,7 @@ class Simulation:
     # or the Chebyshev tail if larger, rad
     estimates: dict = field(default_factory=dict)  # the parts of the estimate (see _estimate)
     accuracy: float | None = None  # numerics.accuracy, when the scenario gave one
+    windows: list[dict] = field(default_factory=list)  # dense samples through each snap
 
 
 def numerics(sc: Scenario) -> tuple[int, float, float]:
@@ -174,6 +175,79 @@ def detect_snaps(tau, kinetic, *, fraction: float = SNAP_FRACTION, window: float
     return out
 
 
+
+def step_motion(model, prog, res) -> tuple[np.ndarray, np.ndarray]:
+    """``(tau, motion)`` at the solver's own steps (:func:`motion` there; a breakpoint, which
+    ends one piece and starts the next, appears once)."""
+    from .integrate import sample
+
+    ts = np.unique(res.steps.tau)
+    return ts, motion(_Sampled(sample(model, prog, res, ts), res.inertia))
+
+
+class _Sampled:
+    """A sampled history with the attributes :func:`motion` reads."""
+
+    def __init__(self, d: dict, inertia: str):
+        self.__dict__.update(d)
+        self.inertia = inertia
+
+
+def _motion_at(model, prog, res, t: float) -> float:
+    from .integrate import sample
+
+    return float(motion(_Sampled(sample(model, prog, res, [t]), res.inertia))[0])
+
+
+def locate_snaps(model, prog, res, *, fraction: float = SNAP_FRACTION) -> list[dict]:
+    """Onset and peak of each transition of :func:`detect_snaps`, from the solver's steps.
+
+    The output grid only groups the transitions. On the steps, the peak is the largest motion
+    (kinetic energy, or the mean square rate without inertia) of the transition, refined on
+    the solver's degree-5 interpolant; the onset is where the motion last rises through
+    ``fraction`` of the run's largest peak before that peak, a root of the interpolant
+    (Brent). Neither depends on ``output.every``. Returns dicts ``tau, tau_peak,
+    alpha_deg, pstar, motion_peak`` and the output indices ``k`` = (start, peak, end).
+    """
+    from scipy.optimize import brentq, minimize_scalar
+
+    groups = detect_snaps(res.tau, motion(res), fraction=fraction)
+    if not groups or res.steps is None:
+        return []
+    ts, m = step_motion(model, prog, res)
+    tau = res.tau
+    peaks = []
+    for k0, _, k1 in groups:
+        lo, hi = tau[max(k0 - 1, 0)], tau[min(k1 + 1, len(tau) - 1)]
+        inside = np.nonzero((ts >= lo) & (ts <= hi))[0]
+        j = int(inside[np.argmax(m[inside])])
+        a, b = ts[max(j - 1, 0)], ts[min(j + 1, len(ts) - 1)]
+        opt = minimize_scalar(lambda t: -_motion_at(model, prog, res, t), bounds=(a, b),
+                              method="bounded", options={"xatol": 1e-10 * max(1.0, b)})
+        tp, mp = (float(opt.x), -float(opt.fun)) if -opt.fun > m[j] else (float(ts[j]), m[j])
+        peaks.append((j, tp, mp))
+    level = fraction * max(p[2] for p in peaks)
+    out = []
+    for (k0, kp, k1), (j, tp, mp) in zip(groups, peaks, strict=True):
+        below = np.nonzero(m[: j + 1] < level)[0]
+        if below.size == 0:  # the run starts in motion: the onset is its start
+            t_on = float(ts[0])
+        else:
+            i = int(below[-1])
+
+            def rise(t):
+                return _motion_at(model, prog, res, t) - level
+
+            if rise(ts[i]) < 0 <= rise(ts[i + 1]):
+                t_on = float(brentq(rise, ts[i], ts[i + 1], xtol=1e-12 * max(1.0, ts[i + 1]),
+                                    rtol=1e-14))
+            else:  # the two pieces meeting at a breakpoint disagree by round-off there
+                t_on = float(ts[i + 1])
+        out.append({"tau": t_on, "alpha_deg": float(prog.alpha_deg(t_on)),
+                    "pstar": float(prog.pstar(t_on)), "tau_peak": tp, "motion_peak": mp,
+                    "k": (k0, kp, k1)})
+    return out
+
 def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | None = None,
              say: Callable[[str], None] | None = None,
              integrated: Callable[[], None] | None = None) -> Simulation:
@@ -215,12 +289,15 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
                      model_desc=f"inertia {model.inertia}, c = {model.c_visc:g}, "
                                 f"eta = {model.eta:g}, extensible {sc.beam.extensible}")
     say("identifying events against the static branches")
-    _events(sim, sc, prog, N)
+    _events(sim, sc, prog, N, model)
+    sim.windows = dense_windows(model, prog, res, sim.snaps, sim.final_static)
     if sc.get("numerics.error_estimate", True):
         say("estimating the error (rerun at rtol / 10)")
         tight = replace(opts, rtol=max(opts.rtol / 10.0, 1e-14), atol=opts.atol / 10.0,
                         atol_omega=None if opts.atol_omega is None else opts.atol_omega / 10.0)
-        sim.estimates = _estimate(res, run(tight), model.grid, sim.snaps)
+        res2 = run(tight)
+        sim.estimates = _estimate(res, res2, model.grid, sim.snaps,
+                                  locate_snaps(model, prog, res2))
         sim.error_estimate = sim.estimates["error_estimate"]
     return sim
 
@@ -263,6 +340,42 @@ def snap_windows(res, snaps) -> list[tuple[float, float]]:
     return out
 
 
+
+#: dense output through a snap: at least this many samples per period of the first mode of
+#: the state it settles on, on top of the solver's own steps
+DENSE_PER_PERIOD = 64
+
+
+def dense_windows(model, prog, res, snaps, final=None) -> list[dict]:
+    """Dense samples of each snap window (:func:`snap_windows`): the solver's own steps inside
+    it, plus uniform samples at 1/DENSE_PER_PERIOD of the first-mode period of the final
+    state (of the initial one when the run ends away from equilibrium), all from the solver's
+    interpolant; one dict per window with the keys of :func:`hmdyn.integrate.sample` and
+    ``spacing`` (the largest gap between samples)."""
+    from .integrate import sample
+
+    if not snaps or res.steps is None:
+        return []
+    th = final["theta"] if final is not None else res.theta[0]
+    P, a = res.pstar[-1] * res.S / 3.0, np.radians(res.alpha_deg[-1])
+    try:
+        w = model.frequencies(th[1:-1], P, a)
+        w1 = float(np.min(w[np.isfinite(w) & (w > 0)]))
+    except Exception:  # noqa: BLE001 - no oscillatory mode (overdamped flow): steps only
+        w1 = float("nan")
+    ts_all = np.unique(res.steps.tau)
+    out = []
+    for t0, t1 in snap_windows(res, snaps):
+        t0, t1 = max(t0, float(res.tau[0])), min(t1, float(res.tau[-1]))
+        ts = ts_all[(ts_all >= t0) & (ts_all <= t1)]
+        if np.isfinite(w1):
+            h = 2.0 * np.pi / w1 / DENSE_PER_PERIOD
+            ts = np.union1d(ts, np.linspace(t0, t1, int(np.ceil((t1 - t0) / h)) + 1))
+        d = sample(model, prog, res, ts)
+        d["spacing"] = float(np.max(np.diff(ts))) if ts.size > 1 else 0.0
+        out.append(d)
+    return out
+
 def crossing(tau, x, v, level: float, t0: float, t1: float) -> float:
     """First time in ``[t0, t1]`` where x(tau) crosses ``level`` (cubic Hermite interpolant of
     x and its rate v between outputs); nan when it does not."""
@@ -283,9 +396,10 @@ def crossing(tau, x, v, level: float, t0: float, t1: float) -> float:
     return float(tau[i] - (x[i] - level) * (tau[i + 1] - tau[i]) / (x[i + 1] - x[i]))
 
 
-def _estimate(res, res2, grid, snaps) -> dict:
+def _estimate(res, res2, grid, snaps, snaps2=None) -> dict:
     """A-posteriori error of run ``res`` from ``res2`` (the same run at tolerances ten times
-    tighter) and the Chebyshev tail of its states; ``snaps`` are the transitions of ``res``.
+    tighter) and the Chebyshev tail of its states; ``snaps`` are the transitions of ``res``,
+    ``snaps2`` those of ``res2`` (:func:`locate_snaps`).
 
     Returns a dict (rad):
 
@@ -296,8 +410,13 @@ def _estimate(res, res2, grid, snaps) -> dict:
         crosses halfway between its levels before and after; under a constant alpha (a P*
         ramp, a jump, a hold) no angle measures the snap, and the pointwise difference inside
         its window stands in (the conservative choice); the largest over the snaps;
+        under a turning field it also covers the onset angle, ``onset_alpha_deg``;
     ``snap_measure``
         ``"alpha"``, ``"pointwise"`` or ``"none"`` (no snap);
+    ``onset_tau``, ``onset_alpha_deg``
+        the largest difference of the snap onsets (:func:`locate_snaps`) between the two
+        runs, in tau and in degrees of alpha: the uncertainty of the reported snap instant
+        (inf when the runs do not snap alike, nan without ``snaps2``);
     ``final``, ``space`` (:func:`space_error` outside the windows), ``time_max`` (the
     difference over the whole run), ``windows`` (how many);
     ``error_estimate``
@@ -329,11 +448,24 @@ def _estimate(res, res2, grid, snaps) -> dict:
             e_snap = max(e_snap, abs(float(np.radians(da))))
         else:  # the tighter run did not snap within the window: nothing converged here
             e_snap = float("inf")
+    d_tau = d_alpha = float("nan")
+    if snaps2 is not None:
+        if len(snaps2) != len(snaps):
+            d_tau = d_alpha = float("inf")
+        elif snaps:
+            d_tau = max(abs(a["tau"] - b["tau"]) for a, b in zip(snaps, snaps2, strict=True))
+            d_alpha = max(abs(a["alpha_deg"] - b["alpha_deg"])
+                          for a, b in zip(snaps, snaps2, strict=True))
+        else:
+            d_tau = d_alpha = 0.0
+        if "alpha" in measures:
+            e_snap = max(e_snap, float(np.radians(d_alpha)))
     # the tail inside a snap window is the snap's transient shape, not the accuracy measure
     space = space_error(res.theta[off] if off.any() else res.theta[-1:], grid)
     out = {"smooth": float(d[off].max()) if off.any() else 0.0, "snap": e_snap,
            "snap_measure": "+".join(sorted(measures)) or "none", "final": float(d[-1]),
-           "space": space, "time_max": float(d.max()), "windows": len(wins)}
+           "space": space, "time_max": float(d.max()), "windows": len(wins),
+           "onset_tau": d_tau, "onset_alpha_deg": d_alpha}
     out["error_estimate"] = max(out["time_max"], space)
     out["accuracy"] = max(out["smooth"], e_snap, out["final"], space)
     return out
@@ -360,7 +492,7 @@ def _branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
     return best
 
 
-def _events(sim: Simulation, sc: Scenario, prog, N: int):
+def _events(sim: Simulation, sc: Scenario, prog, N: int, model):
     res = sim.result
     beam = sc.beam
     pts = prog.points
@@ -377,8 +509,8 @@ def _events(sim: Simulation, sc: Scenario, prog, N: int):
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
     known = sc.data["initial"].get("branch")
-    for k0, kp, k1 in detect_snaps(res.tau, motion(res)):
-        a0, p0 = float(res.alpha_deg[k0]), float(res.pstar[k0])
+    for ev in locate_snaps(model, prog, res):
+        k0, kp, k1 = ev["k"]
         lab_from, d_from = _branch_before(beam, res, k0, known)
         ke = min(k1 + 1, len(res.tau) - 1)
         lab_to, d_to = statics.closest_branch(beam, float(res.alpha_deg[ke]),
@@ -387,8 +519,8 @@ def _events(sim: Simulation, sc: Scenario, prog, N: int):
             lab_from = "none"
         if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap
             continue
-        sim.snaps.append({"tau": float(res.tau[k0]), "alpha_deg": a0, "pstar": p0,
-                          "tau_peak": float(res.tau[kp]), "branch_from": lab_from,
+        sim.snaps.append({"tau": ev["tau"], "alpha_deg": ev["alpha_deg"], "pstar": ev["pstar"],
+                          "tau_peak": ev["tau_peak"], "branch_from": lab_from,
                           "branch_to": lab_to, "match_from": d_from, "match_to": d_to})
         known = lab_to
     # static branches followed along the program: the one left and the one settled on
@@ -410,52 +542,78 @@ def _events(sim: Simulation, sc: Scenario, prog, N: int):
     # along the program, so a beam that rings down while the field still moves counts as
     # settled once it rides the moving equilibrium)
     if sim.final_static is not None:
-        ref = np.full(res.tau.shape, sim.final_static["theta_L"])
-        tr = sim.tracks.get(sim.final_static["branch"])
-        if tr is not None:
-            inside = (res.tau >= tr.tau.min()) & (res.tau <= tr.tau.max())
-            ref[inside] = np.interp(res.tau[inside], tr.tau, tr.theta_L)
-        off = np.abs(res.theta_L - ref) >= SETTLE_TOL
-        last_off = np.nonzero(off)[0]
-        if last_off.size == 0:
-            sim.settle = {"tau": float(res.tau[0])}
-        elif last_off[-1] < len(res.tau) - 1:
-            sim.settle = {"tau": float(res.tau[last_off[-1] + 1])}
+        sim.settle = _settle(model, prog, res, sim.final_static,
+                             sim.tracks.get(sim.final_static["branch"]))
+
+
+def _settle(model, prog, res, final: dict, track) -> dict | None:
+    """From when on theta_L stays within SETTLE_TOL of the branch it ends on: the last step
+    where it is farther, then the root of the solver's interpolant after it (Brent)."""
+    from scipy.optimize import brentq
+
+    from .integrate import sample
+
+    ts = np.unique(res.steps.tau)
+
+    def ref(t):
+        r = np.full(np.shape(t), final["theta_L"])
+        if track is not None:
+            inside = (t >= track.tau.min()) & (t <= track.tau.max())
+            r[inside] = np.interp(t[inside], track.tau, track.theta_L)
+        return r
+
+    def gap(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        return np.abs(sample(model, prog, res, t)["theta_L"] - ref(t)) - SETTLE_TOL
+
+    off = np.nonzero(gap(ts) >= 0)[0]
+    if off.size == 0:
+        return {"tau": float(ts[0])}
+    i = int(off[-1])
+    if i == ts.size - 1:
+        return None
+    t = brentq(lambda x: float(gap(x)[0]), ts[i], ts[i + 1], xtol=1e-12 * max(1.0, ts[i + 1]))
+    return {"tau": float(t)}
 
 
 def summary(sim: Simulation, sc: Scenario) -> list[str]:
-    """Human-readable lines: solver work, each snap next to the static fold, settling."""
+    """Human-readable lines: the accuracy and its verdict first, then the solver work, each snap
+    (with its timing uncertainty) next to the static fold, settling."""
     r = sim.result
-    lines = [f"{sc.name}: {r.integrator.upper()}, N = {r.N}, rtol = {r.rtol:g}, atol = {r.atol:g},"
-             f" max order {r.max_order}; {sim.model_desc}",
-             f"  start: {sim.initial}",
-             f"  integrated tau 0..{r.tau[-1]:g} in {r.wall_time:.3f} s ({r.n_steps} steps, "
-             f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"]
     e = sim.estimates
+    lines = [f"{sc.name}: {r.integrator.upper()}, N = {r.N}, rtol = {r.rtol:g}, atol = {r.atol:g},"
+             f" max order {r.max_order}; {sim.model_desc}"]
     if e:
-        lines.append(f"  a-posteriori error of theta_L (rerun at rtol / 10, Chebyshev tail): "
-                     f"{sim.error_estimate:.1e} rad max over the run")
+        verdict = ""
+        if sim.accuracy is not None:
+            verdict = (f"; accuracy target {sim.accuracy:g} rad: met"
+                       if e["accuracy"] <= sim.accuracy
+                       else f"; accuracy target {sim.accuracy:g} rad: NOT met; set numerics N "
+                            "and rtol yourself (raise N if the spatial part dominates, else "
+                            "lower rtol)")
+        lines.append(f"  accuracy {e['accuracy']:.1e} rad (a-posteriori: rerun at rtol / 10 and "
+                     f"the Chebyshev tail){verdict}")
         snap = {"alpha": f", snap angle {e['snap']:.1e} rad of alpha",
                 "pointwise": f", snap window (constant alpha) {e['snap']:.1e}",
                 "none": ""}.get(e["snap_measure"], f", snaps {e['snap']:.1e}")
-        lines.append(f"    away from the snaps {e['smooth']:.1e}{snap}, final state "
-                     f"{e['final']:.1e}, spatial {e['space']:.1e} rad"
-                     + (" (the larger error inside a snap window is its timing error times "
-                        "the tip speed)" if e["snap_measure"] == "alpha" else ""))
-    if sim.accuracy is not None:
-        if not e:
-            lines.append(f"  accuracy target {sim.accuracy:g} rad: not checked "
-                         "(numerics.error_estimate is off)")
-        elif e["accuracy"] <= sim.accuracy:
-            lines.append(f"  accuracy target {sim.accuracy:g} rad: met (estimate "
-                         f"{e['accuracy']:.1e})")
-        else:
-            lines.append(f"  accuracy target {sim.accuracy:g} rad: NOT met (estimate "
-                         f"{e['accuracy']:.1e}); set numerics N and rtol yourself (raise N "
-                         f"if the spatial part dominates, else lower rtol)")
+        lines.append(f"    its parts: away from the snaps {e['smooth']:.1e}{snap}, final state "
+                     f"{e['final']:.1e}, spatial {e['space']:.1e} rad")
+        if e["snap_measure"] == "alpha":
+            lines.append(f"    inside a snap window theta_L differs by up to "
+                         f"{e['time_max']:.1e} rad: the snap's timing uncertainty times the "
+                         "tip speed, not an accuracy")
+    elif sim.accuracy is not None:
+        lines.append(f"  accuracy target {sim.accuracy:g} rad: not checked "
+                     "(numerics.error_estimate is off)")
+    lines += [f"  start: {sim.initial}",
+              f"  integrated tau 0..{r.tau[-1]:g} in {r.wall_time:.3f} s ({r.n_steps} steps, "
+              f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"]
+    d_tau, d_alpha = e.get("onset_tau", float("nan")), e.get("onset_alpha_deg", float("nan"))
     for s in sim.snaps:
-        line = (f"  snap {s['branch_from']} -> {s['branch_to']} at tau = {s['tau']:.2f}: "
-                f"alpha = {s['alpha_deg']:.3f} deg, P* = {s['pstar']:.6g}")
+        unc = (f" +- {d_tau:.1e}" if np.isfinite(d_tau) else "",
+               f" +- {d_alpha:.1e}" if np.isfinite(d_alpha) else "")
+        line = (f"  snap {s['branch_from']} -> {s['branch_to']} at tau = {s['tau']:.4f}{unc[0]}: "
+                f"alpha = {s['alpha_deg']:.5f}{unc[1]} deg, P* = {s['pstar']:.6g}")
         tr = sim.tracks.get(s["branch_from"])
         if tr is not None and tr.fold is not None:
             f = tr.fold
@@ -513,6 +671,14 @@ def _tree(sim: Simulation, sc: Scenario) -> dict:
                               "accuracy_target": (np.nan if sim.accuracy is None
                                                   else sim.accuracy)}},
     }
+    if sim.windows:
+        tree["windows"] = {
+            f"w{k:02d}": {**{q: w[q] for q in ("tau", "alpha_deg", "pstar", "theta", "theta_tau",
+                                               "theta_L", "dx", "dy", "kinetic", "potential")},
+                          "@attrs": {"snap": k, "tau_start": float(w["tau"][0]),
+                                     "tau_end": float(w["tau"][-1]),
+                                     "spacing": w["spacing"]}}
+            for k, w in enumerate(sim.windows)}
     if sim.final_static is not None:
         fs = sim.final_static
         tree["events"]["final"] = {"@attrs": {"branch": fs["branch"], "error": fs["error"]},
@@ -564,7 +730,9 @@ def _progress_bar(sc: Scenario, enabled: bool):
     from tqdm import tqdm
 
     tau_end = sc.program()[-1]["tau"]
-    bar = tqdm(total=tau_end, unit="tau", delay=2.0, leave=False, dynamic_ncols=True,
+    # leave=True: closing the bar ends its line, so the next message starts on a line of its
+    # own (a cleared bar left the cursor inside a line that a wrapped bar had overrun)
+    bar = tqdm(total=tau_end, unit="tau", delay=2.0, leave=True, dynamic_ncols=True,
                bar_format="{l_bar}{bar}| tau {n:.1f}/{total:.0f} [{elapsed}<{remaining}] "
                           "{postfix}")
 

@@ -16,6 +16,8 @@ from .schedule import FieldProgram
 
 __all__ = [
     "INTEGRATORS",
+    "StepHistory",
+    "sample",
     "SolverOptions",
     "IntegrationError",
     "DynamicResult",
@@ -72,6 +74,18 @@ class SolverOptions:
         hours.
     first_step : float
         First step after each (re)start; 0 lets SUNDIALS choose.
+    relax : float
+        Tolerance schedule through a snap's ring-down: at most this factor (>= 1) on rtol and
+        atol; 1 (default) for none. The transient starts where the kinetic energy T rises
+        through ``T_on`` (a root function of the solver, :func:`transient_threshold`); up to
+        the peak of T (the snap's transit, whose timing is measured) the base tolerances
+        hold; then the factor is ``relax``, and it drops by a decade each time the ringing's
+        amplitude (the square root of T's swing over two first-mode periods, against the
+        peak) falls below ``factor / relax``, back to the base tolerances (a solver restart
+        per stage). A ringing onto a stable branch shrinks its errors at its own decay rate,
+        so the tolerance may follow its amplitude down, not more: after the window the
+        error is the ringing's relative phase error times its amplitude. The slow passage
+        through a fold before ``T_on`` keeps the base tolerances.
     """
 
     integrator: str = "cvode"
@@ -83,6 +97,7 @@ class SolverOptions:
     max_num_steps: int = 100_000
     max_total_steps: int = 5_000_000
     first_step: float = 0.0
+    relax: float = 1.0
 
     def __post_init__(self):
         if self.integrator not in INTEGRATORS:
@@ -103,6 +118,8 @@ class SolverOptions:
             v = getattr(self, name)
             if int(v) != v or v < 1:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if not (np.isfinite(self.relax) and self.relax >= 1.0):
+            raise ValueError(f"relax must be a number >= 1, got {self.relax!r}")
         if (self.max_step is not None and self.max_step < 0) or self.first_step < 0:
             raise ValueError("max_step and first_step must be >= 0 (0 = let SUNDIALS choose)")
 
@@ -197,6 +214,11 @@ class DynamicResult:
     success : bool
     message : str
         The last SUNDIALS message.
+    relax, relaxed_tau : float
+        The tolerance schedule's factor (:attr:`SolverOptions.relax`) and the tau it was on.
+    steps : StepHistory
+        The solver's own steps (times and states), for events and dense output
+        (:func:`sample`).
     """
 
     zeta: np.ndarray
@@ -227,6 +249,9 @@ class DynamicResult:
     wall_time: float
     success: bool
     message: str
+    relax: float = 1.0
+    relaxed_tau: float = 0.0
+    steps: StepHistory | None = None
 
 
 def _output_times(tau_end: float, every: float) -> np.ndarray:
@@ -459,6 +484,224 @@ def _dense_output(ts, ys, tq, degree: int = _DENSE_DEGREE):
     return np.einsum("qj,qjs->qs", W, ys[idx])
 
 
+#: a transient (SolverOptions.relax) starts where the kinetic energy exceeds that of first-mode
+#: motion of amplitude RELAX_AMPLITUDE rad, T_on = (A omega_1)^2 / 2 (mass-normalised): far
+#: above a quasi-static drift (T ~ 1e-8..1e-5 on the main job), far below a snap (T ~ 5)
+RELAX_AMPLITUDE = 1e-2
+
+
+def first_mode(lam) -> float:
+    """``|lambda|`` of the slowest oscillatory mode of a spectrum (nan when none oscillates)."""
+    lam = np.asarray(lam)
+    osc = np.abs(lam.imag) > 1e-9 * np.maximum(np.abs(lam), 1.0)
+    return float(np.min(np.abs(lam[osc]))) if np.any(osc) else float("nan")
+
+
+def transient_threshold(lam) -> float:
+    """``T_on = (RELAX_AMPLITUDE omega_1)^2 / 2`` for the spectrum ``lam`` (inf: no transient)."""
+    w1 = first_mode(lam)
+    return 0.5 * (RELAX_AMPLITUDE * w1) ** 2 if np.isfinite(w1) else float("inf")
+
+
+class _Transient:
+    """State of the tolerance schedule on one program piece (SolverOptions.relax)."""
+
+    def __init__(self, model: BeamModel, lam, relax: float):
+        self.model = model
+        self.T_on = transient_threshold(lam)
+        w1 = first_mode(lam)
+        self.window = 2.0 * (2.0 * np.pi / w1) if np.isfinite(w1) else 1.0
+        self.relax = float(relax)
+        self.relaxed = 0.0  # tau spent relaxed
+
+    def kinetic(self, y) -> float:
+        return self.model.kinetic_of_state(y)
+
+
+def _relaxed_options(sun_opts: dict, relax: float) -> dict:
+    return dict(sun_opts, rtol=min(sun_opts["rtol"] * relax, 1e-2),
+                atol=sun_opts["atol"] * relax)
+
+
+class _PeakPassed:
+    """Stop rule: the kinetic energy has passed its peak (it fell below its largest value)."""
+
+    def __init__(self, T0: float):
+        self.peak = float(T0)
+
+    def __call__(self, t: float, T: float) -> bool:
+        if T < self.peak:
+            return True
+        self.peak = T
+        return False
+
+
+class _RungDown:
+    """Stop rule: the kinetic energy swings by less than ``until`` times the transient's peak
+    over the last ``window`` tau (the ringing's share of T: a quasi-static drift keeps a steady
+    T of its own)."""
+
+    def __init__(self, t0: float, peak: float, window: float, until: float):
+        self.t0, self.peak, self.window, self.until = t0, peak, window, until
+        self.t, self.T = [t0], [peak]
+
+    def __call__(self, t: float, T: float) -> bool:
+        self.t.append(t)
+        self.T.append(T)
+        if t - self.t0 <= self.window:
+            return False
+        k = int(np.searchsorted(self.t, t - self.window))
+        return float(np.ptp(self.T[k:])) < self.until * self.peak
+
+
+class _OnsetRoot:
+    """Root function ``T(y) - T_on`` for CVODE (rising, terminal): the transient begins."""
+
+    def __init__(self, kinetic, T_on: float):
+        self.kinetic, self.T_on = kinetic, T_on
+        self.terminal, self.direction = [True], [1]
+
+    def __call__(self, t, y, ev):
+        ev[0] = self.kinetic(y) - self.T_on
+
+
+class _OnsetRootIDA(_OnsetRoot):
+    """The same for IDA (its root functions also get y')."""
+
+    def __call__(self, t, y, yp, ev):
+        ev[0] = self.kinetic(y) - self.T_on
+
+
+def _single_steps(make, model, piece, sun_opts, watch, t, y, t1, is_ida, consistent, kinetic,
+                  stop, fail):
+    """Single solver steps from (t, y) until ``stop(tau, T)`` or t1; ``(t, y, (ts, ys, yps),
+    last result)``."""
+    tr, yr, ypr = [t], [y], ([consistent(y, t)] if is_ida else None)
+    solver = make(model, piece, sun_opts, watch)
+    if is_ida:
+        solver.init_step(t, y, ypr[0])
+    else:
+        solver.init_step(t, y)
+    while t < t1:
+        r = solver.step(t1, method="onestep", tstop=t1)
+        if not r.success:
+            fail(r.message, float(np.ravel(r.t)[-1]), r.status)
+        t, y = float(np.ravel(r.t)[-1]), np.asarray(r.y).reshape(-1).copy()
+        tr.append(t)
+        yr.append(y)
+        if is_ida:
+            ypr.append(np.asarray(r.yp).reshape(-1).copy())
+        if stop(t, kinetic(y)):
+            break
+    return t, y, (np.array(tr), np.array(yr), np.array(ypr) if is_ida else None), r
+
+
+def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fail):
+    """Integrate one program piece; ``(ts, ys, yps, nfev, njev, message)`` of its steps.
+
+    Without a schedule (``ctl`` None) one ``solve`` in SUNDIALS' C loop. With one, that loop
+    runs with a terminal root function ``T - T_on`` (rising); from the root on, a solver at the
+    relaxed tolerances takes single steps until the transient has rung down, and the base
+    solver restarts there (a restart per switch: scikit-sundae cannot change the tolerances of
+    a running solver).
+    """
+    segs, nfev, njev, message = [], 0, 0, ""
+
+    def consistent(yy, t):
+        return model.consistent_yp(yy, *piece.field(t))
+
+    t = t0
+    while True:
+        opts = dict(sun_opts)
+        if ctl is not None and np.isfinite(ctl.T_on):
+            onset = (_OnsetRootIDA if is_ida else _OnsetRoot)(ctl.kinetic, ctl.T_on)
+            opts.update(eventsfn=onset, num_events=1)
+        solver = make(model, piece, opts, watch)
+        span = np.array([t, t1])
+        r = solver.solve(span, y, consistent(y, t)) if is_ida else solver.solve(span, y)
+        if not r.success:
+            fail(r.message, float(r.t[-1]), r.status)
+        nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
+        segs.append((np.asarray(r.t), np.asarray(r.y), np.asarray(r.yp) if is_ida else None))
+        t, y = float(r.t[-1]), np.asarray(r.y[-1]).copy()
+        if t >= t1 or ctl is None:
+            break
+        # the transient, in single steps with the kinetic energy watched after each: at the
+        # base tolerances up to its peak (the snap's transit, whose timing is measured), then
+        # relaxed through the ring-down
+        rising = _PeakPassed(ctl.kinetic(y))
+        t, y, seg, r = _single_steps(make, model, piece, sun_opts, watch, t, y, t1, is_ida,
+                                     consistent, ctl.kinetic, rising, fail)
+        nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
+        segs.append(seg)
+        if t >= t1:
+            break
+        # relaxed through the ring-down in stages a decade apart: the stage at factor f ends
+        # once the ringing's amplitude (the square root of T's swing over two first-mode
+        # periods, against the peak) is below f / relax, so the loosened tolerance follows
+        # the amplitude down (the ringing's errors decay with it, not faster)
+        t_start, f = t, ctl.relax
+        while f > 1.0 and t < t1:
+            ringing = _RungDown(t, rising.peak, ctl.window, (f / ctl.relax) ** 2)
+            t, y, seg, r = _single_steps(make, model, piece, _relaxed_options(sun_opts, f),
+                                         watch, t, y, t1, is_ida, consistent, ctl.kinetic,
+                                         ringing, fail)
+            nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
+            segs.append(seg)
+            f = f / 10.0 if f > 10.0 else 1.0
+        ctl.relaxed += t - t_start
+        if t >= t1:
+            break
+    # one step history (a restart repeats the state it restarts from)
+    ts = np.concatenate([segs[0][0]] + [g[0][1:] for g in segs[1:]])
+    ys = np.concatenate([segs[0][1]] + [g[1][1:] for g in segs[1:]])
+    yps = (np.concatenate([segs[0][2]] + [g[2][1:] for g in segs[1:]]) if is_ida else None)
+    return ts, ys, yps, nfev, njev, message
+
+
+@dataclass(frozen=True)
+class StepHistory:
+    """The solver's own steps, per program piece: ``pieces[k] = (tau, y, yp)`` (``yp`` None for
+    CVODE). The dense output of :func:`sample` interpolates them within a piece, never across a
+    breakpoint of the program."""
+
+    pieces: tuple
+
+    @property
+    def tau(self) -> np.ndarray:
+        """All step times (a breakpoint appears twice: it ends one piece and starts the next)."""
+        return np.concatenate([p[0] for p in self.pieces])
+
+    def states(self, tq) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(Y, YP)`` at times tq (sorted, inside the run) from each piece's interpolant."""
+        tq = np.asarray(tq, dtype=float)
+        Y = np.empty((tq.size, self.pieces[0][1].shape[1]))
+        ida = self.pieces[0][2] is not None
+        YP = np.empty_like(Y) if ida else None
+        lo = 0
+        for ts, ys, yps in self.pieces:
+            hi = int(np.searchsorted(tq, ts[-1], side="right"))
+            if hi > lo:
+                Y[lo:hi] = _dense_output(ts, ys, tq[lo:hi])
+                if ida:
+                    YP[lo:hi] = _dense_output(ts, yps, tq[lo:hi])
+            lo = hi
+        return Y, YP
+
+
+def sample(model: BeamModel, program: FieldProgram, res: DynamicResult, tq) -> dict:
+    """The histories of a :class:`DynamicResult` (field, theta, theta_tau, tip, energies) at
+    arbitrary sorted times tq inside the run, from the solver's steps and its degree-5
+    interpolant (as the outputs are)."""
+    tq = np.asarray(tq, dtype=float)
+    Y, YP = res.steps.states(tq)
+    r = _assemble(model, program, tq, Y, YP, SolverOptions(integrator=res.integrator),
+                  dict(n_steps=0, n_rhs=0, n_jac=0, wall_time=0.0, message="", max_order=1,
+                       max_step=0.0, relax=1.0, relaxed_tau=0.0, steps=res.steps))
+    return {k: getattr(r, k) for k in ("tau", "alpha_deg", "pstar", "theta", "theta_tau",
+                                       "theta_L", "dx", "dy", "kinetic", "potential")}
+
+
 def integrate(
     model: BeamModel,
     program: FieldProgram,
@@ -568,25 +811,30 @@ def integrate(
     except Exception as exc:  # noqa: BLE001 - e.g. a singular mass matrix
         fail(f"{type(exc).__name__}: {exc}", 0.0, "CALLBACK")
     tic = time.perf_counter()
-    lam0 = _spectrum(model, y, P0, a0) if opts.max_order is None or opts.max_step is None else None
+    lam0 = (_spectrum(model, y, P0, a0)
+            if opts.max_order is None or opts.max_step is None or opts.relax > 1.0 else None)
     max_order = opts.max_order or auto_max_order(model, y, P0, a0, lam0)
     t0 = 0.0
     k_out = 0
     steps_used = []
+    history = []  # (ts, ys, yps) per piece: the solver's own steps
+    relaxed = 0.0  # tau spent at the relaxed tolerances
     for t1 in piece_ends:
         piece = _Piece(program, int(np.searchsorted(bps, t0, side="right")) - 1, S)
         # the step cap follows the state at the start of each piece (a buckling start on the
         # straight beam has other slow modes than the branch it ends on)
+        lam = lam0 if t0 == 0.0 else None
+        if opts.relax > 1.0 and model.second_order and lam is None:
+            lam = _spectrum(model, y, *piece.field(t0))
         max_step = (opts.max_step if opts.max_step is not None
-                    else auto_max_step(model, y, *piece.field(t0), lam0 if t0 == 0.0 else None))
+                    else auto_max_step(model, y, *piece.field(t0), lam))
         steps_used.append(max_step)
         sun_opts = _sundials_options(model, opts, max_order, max_step)
-        solver = make(model, piece, sun_opts, watch)
+        ctl = (_Transient(model, lam, opts.relax)
+               if opts.relax > 1.0 and model.second_order else None)
         try:
-            if is_ida:
-                r = solver.solve(np.array([t0, t1]), y, model.consistent_yp(y, *piece.field(t0)))
-            else:
-                r = solver.solve(np.array([t0, t1]), y)
+            ts, ys, yps, nfev, njev, message = _solve_piece(
+                make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fail)
         except _ProjectedTooMuchWork as exc:
             undamped = model.second_order and model.c_visc == 0 and model.eta == 0
             fail(
@@ -604,11 +852,10 @@ def integrate(
                 exc.t,
                 "TOO_MUCH_WORK",
             )
+        except IntegrationError:
+            raise
         except Exception as exc:  # a callback raised (e.g. a singular mass matrix)
             fail(f"{type(exc).__name__}: {exc}", _watch_time(watch, t0), "CALLBACK")
-        if not r.success:
-            fail(r.message, float(r.t[-1]), r.status)
-        ts, ys = np.asarray(r.t), np.asarray(r.y)
         if not np.all(np.isfinite(ys)):
             fail("the state is no longer finite", float(ts[-1]), "NONFINITE")
         if ts[-1] != t1:  # SUNDIALS stops exactly at tstop; anything else is a bug
@@ -616,15 +863,17 @@ def integrate(
                 f"the solver stopped at tau = {ts[-1]!r}, not at {t1!r}", float(ts[-1]), "INTERNAL"
             )
         n_steps += ts.size - 1
-        n_rhs += int(r.nfev)
-        n_jac += int(r.njev)
-        message = r.message
+        n_rhs += nfev
+        n_jac += njev
+        if ctl is not None:
+            relaxed += ctl.relaxed
+        history.append((ts, ys, yps))
         # outputs in [t0, t1] (t0 only at the very start: later it closed the previous piece)
         k_hi = int(np.searchsorted(t_out, t1, side="right"))
         sel = slice(k_out, k_hi)
         Y[sel] = _dense_output(ts, ys, t_out[sel])
         if is_ida:
-            YP[sel] = _dense_output(ts, np.asarray(r.yp), t_out[sel])
+            YP[sel] = _dense_output(ts, yps, t_out[sel])
         k_out = k_hi
         y = ys[-1].copy()
         t0 = t1
@@ -642,6 +891,9 @@ def integrate(
         message=message,
         max_order=int(max_order),
         max_step=float(max(steps_used)),
+        relax=float(opts.relax),
+        relaxed_tau=float(relaxed),
+        steps=StepHistory(tuple(history)),
     )
     return _assemble(model, program, t_out, Y, YP if is_ida else None, opts, stats)
 

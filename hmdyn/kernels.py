@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["rhs_inertial", "residual_inertial"]
+__all__ = ["rhs_inertial", "residual_inertial", "kinetic_inertial"]
 
 
 @njit(cache=True)
@@ -108,3 +108,33 @@ def residual_inertial(y, yp, P, alpha, ET, KR, LIN, rot, kap, out):
         out[i] = yp[i] - y[n + i]
         out[n + i] = rot * yp[n + i] - acc - F[i]
     return out
+
+
+@njit(cache=True)
+def kinetic_inertial(y, ET, J0, w, rot):
+    """``T = 1/2 int [rot omega^2 + u_tau^2 + v_tau^2]`` of one state (Eqs. 16b, 17): the
+    compiled :meth:`hmdyn.model.BeamModel.kinetic_energy`, for root functions evaluated at
+    every solver step."""
+    n = ET.shape[0]
+    m = ET.shape[1]
+    c = np.empty(m)
+    s = np.empty(m)
+    om = np.empty(m)
+    for k in range(m):
+        th = 0.0
+        o = 0.0
+        for j in range(n):
+            th += y[j] * ET[j, k]
+            o += y[n + j] * ET[j, k]
+        om[k] = o
+        c[k] = o * np.cos(th)
+        s[k] = o * np.sin(th)
+    T = 0.0
+    for i in range(m):
+        ut = 0.0
+        vt = 0.0
+        for k in range(m):
+            ut -= J0[i, k] * s[k]
+            vt += J0[i, k] * c[k]
+        T += w[i] * (rot * om[i] * om[i] + ut * ut + vt * vt)
+    return 0.5 * T

@@ -10,7 +10,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from .cheb import BeamGrid
-from .kernels import residual_inertial, rhs_inertial
+from .kernels import kinetic_inertial, residual_inertial, rhs_inertial
 from .physics import Beam, energy_density, torque, torque_dtheta
 
 __all__ = ["INERTIA_LEVELS", "DEFAULT_N", "DEFAULT_C_VISC", "DEFAULT_ETA", "BeamModel"]
@@ -467,6 +467,15 @@ class BeamModel:
         ut = -(omf * np.sin(thf)) @ J0T
         vt = (omf * np.cos(thf)) @ J0T
         return 0.5 * ((self._rotary * omf * omf + ut * ut + vt * vt) @ self.grid.w)
+
+    def kinetic_of_state(self, y) -> float:
+        """:meth:`kinetic_energy` of one first-order state ``y = [theta, omega]`` (interior
+        nodes), compiled (``hmdyn.kernels.kinetic_inertial``): cheap enough for a root
+        function at every solver step; 0 for ``"none"``."""
+        if not self.second_order:
+            return 0.0
+        y = np.ascontiguousarray(y, dtype=float)
+        return float(kinetic_inertial(y, self._ET, self.grid.J0, self.grid.w, self._rotary))
 
     def potential_energy(self, theta, P: float, alpha: float) -> np.ndarray:
         """``U* = int [theta_zeta^2 / 2 + energy_density] dzeta`` (physics.md, Fig. 7), vectorised.

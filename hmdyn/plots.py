@@ -295,6 +295,35 @@ def _branch_tip_path(tree, labels=None):
 DYNAMIC_DEFAULT = ("tip", "branches", "energy")
 
 
+
+#: the histories that /windows/wNN/ repeats densely through each snap
+_WINDOW_KEYS = {"time": ("tau",), "field": ("alpha_deg", "pstar"),
+                "state": ("theta", "theta_tau"), "tip": ("theta_L", "dx", "dy"),
+                "energy": ("kinetic", "potential")}
+
+
+def history(tree: dict) -> dict:
+    """The dynamic result ``tree`` with its histories (time, field, state, tip, energy) merged
+    with the dense samples of its snap windows (``/windows/wNN``), sorted in tau: one
+    irregular time axis that draws the snap smoothly whatever ``output.every`` was. A tree
+    without windows is returned unchanged."""
+    wins = [w for k, w in sorted(tree.get("windows", {}).items()) if k != "@attrs"]
+    if not wins:
+        return tree
+    out = dict(tree)
+    tau = np.concatenate([np.asarray(tree["time"]["tau"])] + [np.asarray(w["tau"]) for w in wins])
+    order = np.argsort(tau, kind="stable")
+    keep = np.concatenate([[True], np.diff(tau[order]) > 0])  # an output repeated in a window
+    idx = order[keep]
+    for grp, keys in _WINDOW_KEYS.items():
+        g = dict(tree[grp])
+        for k in keys:
+            if k in g and all(k in w for w in wins):
+                g[k] = np.concatenate([np.asarray(g[k])] + [np.asarray(w[k]) for w in wins])[idx]
+        out[grp] = g
+    return out
+
+
 def _snap_marks(ax, tree, x_of):
     s = tree["events"]["snap"]
     for i in range(len(np.atleast_1d(s["tau"]))):
@@ -394,8 +423,9 @@ def plot_dynamic_tip_path(tree):
 
 
 def draw_dynamic(h5_path, outdir, name, which=None, *, dpi=150) -> list[Path]:
-    """Draw the figures ``which`` of a dynamic result file into ``outdir/<name>_<plot>.png``."""
-    tree = read_tree(h5_path)
+    """Draw the figures ``which`` of a dynamic result file into ``outdir/<name>_<plot>.png``
+    (through each snap from its dense window samples, :func:`history`)."""
+    tree = history(read_tree(h5_path))
     makers = {"tip": plot_tip_history, "branches": plot_tip_vs_field, "field": plot_field,
               "energy": plot_energy, "tip_path": plot_dynamic_tip_path}
     out = []

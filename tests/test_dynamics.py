@@ -58,7 +58,10 @@ def test_snap_emerges_after_the_fold_and_is_identified(sim):
 def test_rings_down_onto_static_B2(sim):
     fs = sim.final_static
     assert fs["branch"] == "B2" and fs["match"] < 1e-6
-    assert fs["error"] < 1e-6  # final state vs the static B2 equilibrium at the final field
+    # final state vs the static B2 equilibrium at the final field: after the snap the hold
+    # rings down for ~90 tau at a decay rate ~0.5/tau, far below round-off, so only the
+    # Newton solve of the equilibrium and the solver's last steps remain (measured 3e-15)
+    assert fs["error"] < 1e-10
     assert sim.settle is not None and sim.settle["tau"] < 300
 
 
@@ -83,7 +86,8 @@ def test_slower_ramp_snaps_closer_to_the_fold():
 def test_cvode_and_ida_agree(sim):
     """Away from the snap the two histories agree to 1e-4 rad (measured 2e-5); inside its
     window the pointwise difference is the timing difference times the tip speed (7 rad/tau
-    here), so only a loose bound holds there, and the snap angles agree."""
+    here), so only a loose bound holds there. The snap onsets, located on each solver's own
+    steps, agree to 1e-3 deg (measured 8e-6 deg: both are ~3e-5 deg from a tight run)."""
     ida = dynamics.simulate(near_fold(integrator="ida"))
     r = sim.result
     assert ida.result.integrator == "ida"
@@ -92,7 +96,7 @@ def test_cvode_and_ida_agree(sim):
     window = (r.tau > ts - 10) & (r.tau < ts + 50)
     assert d[~window].max() < 1e-4
     assert d[window].max() < 1e-2
-    assert ida.snaps[0]["alpha_deg"] == pytest.approx(sim.snaps[0]["alpha_deg"], abs=0.05)
+    assert abs(ida.snaps[0]["alpha_deg"] - sim.snaps[0]["alpha_deg"]) < 1e-3
 
 
 @pytest.mark.parametrize("sign, branch", [(1.0, "B2"), (-1.0, "B3")])
@@ -214,23 +218,66 @@ def test_flagship_cvode_and_ida_agree(flagship):
         assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
     # away from the snap the two histories agree to a few times their tolerances (measured:
     # 1.4e-4 rad at worst, in the ringing after the ramp starts at tau = 50); the snap instant,
-    # after a slow passage through the fold, to a fraction of a degree
+    # after a slow passage through the fold, located on each solver's steps, to 1e-3 deg
+    # (measured 4e-7 deg: each run's own estimate of its onset angle is ~2e-6 deg)
     t = cv.result.tau
     away = np.abs(t - cv.snaps[0]["tau"]) > 20.0
     assert np.max(np.abs(cv.result.theta_L - ida.result.theta_L)[away]) < 3e-4
-    assert abs(cv.snaps[0]["alpha_deg"] - ida.snaps[0]["alpha_deg"]) < 0.05
+    assert abs(cv.snaps[0]["alpha_deg"] - ida.snaps[0]["alpha_deg"]) < 1e-3
 
 
-def test_error_estimate_tracks_the_true_time_integration_error(sim):
-    """The rtol/10 rerun's estimate is within a factor of a few of the error against a tight
-    reference on the same grid (N = 12)."""
+def test_error_estimate_covers_the_snap_angle_against_a_tight_run(sim):
+    """The onset angle's a-posteriori estimate (the rtol/10 rerun) against its true error, the
+    difference to a run at rtol 1e-10 on the same grid (N = 12; not the run against itself).
+    An rtol/10 rerun sees about 0.9 of a first-order error: measured 0.79 of it (CVODE), so
+    within a factor 2 either way; and the error is far above the tight run's own (~1e-8 deg)."""
     ref = dynamics.simulate(near_fold(
         numerics=", rtol: 1.0e-10, atol: 1.0e-12, error_estimate: false"))
-    true = float(np.max(np.abs(sim.result.theta_L - ref.result.theta_L)))
-    est = sim.error_estimate
-    assert np.isfinite(est) and est > 0
-    assert 0.2 * est < true < 5.0 * est
+    true = abs(sim.snaps[0]["alpha_deg"] - ref.snaps[0]["alpha_deg"])
+    est = sim.estimates["onset_alpha_deg"]
+    assert 1e-6 < true < 1e-3  # measured 3.1e-5 deg: resolved, and well below 1e-3 deg
+    assert 0.5 * true < est < 2.0 * true
+    # the snap part of the accuracy (rad of alpha) covers the onset angle too
+    assert sim.estimates["snap"] >= np.radians(est)
     assert np.isnan(ref.error_estimate)  # switched off
+
+
+def test_snap_events_do_not_depend_on_the_output_grid():
+    """Onset, peak and settling come from the solver's steps, whose sequence does not depend
+    on output.every: every 0.5 and 0.02 give the same events to < 1e-4 deg (the issue's bound;
+    measured equal to 1e-12 deg, round-off of the root finder)."""
+    a, b = (dynamics.simulate(loads(near_fold(numerics=", error_estimate: false").text
+                                    .replace("every: 0.5", f"every: {e}"), "g.yaml"))
+            for e in (0.5, 0.02))
+    sa, sb = a.snaps[0], b.snaps[0]
+    assert abs(sa["alpha_deg"] - sb["alpha_deg"]) < 1e-4
+    assert abs(sa["tau"] - sb["tau"]) < 1e-4 / 0.05  # alpha turns at 0.05 deg/tau
+    assert abs(sa["tau_peak"] - sb["tau_peak"]) < 1e-3
+    assert abs(a.settle["tau"] - b.settle["tau"]) < 1e-3
+    # the old rule (first output past the threshold) was off by up to one output spacing
+    assert sa["tau"] % 0.5 != 0.0
+
+
+def test_snap_window_holds_dense_samples(tmp_path):
+    """The result file holds the snap window at the solver's steps plus samples at 1/64 of
+    the first-mode period, whatever output.every is (here 0.5, ~1/3 of that period)."""
+    out = dynamics.run(near_fold(40.0), tmp_path, figures=False, bar=False)
+    with h5py.File(out.h5) as f:
+        w = f["windows/w00"]
+        tau = w["tau"][:]
+        assert w["theta"].shape == (tau.size, 13) and w["theta_L"].shape == (tau.size,)
+        assert np.all(np.diff(tau) > 0)
+        assert w.attrs["spacing"] < 0.5 / 10  # at least ten samples per output interval
+        snap = f["events/snap/tau"][0]
+        assert tau[0] <= snap <= tau[-1]
+        # the dense samples agree with the regular outputs where both exist (the window's
+        # ends, at least: it starts and ends on output times)
+        t_out = f["time/tau"][:]
+        common = np.intersect1d(t_out, tau)
+        k = np.searchsorted(t_out, common)
+        j = np.searchsorted(tau, common)
+        assert common.size >= 2
+        assert np.max(np.abs(f["tip/theta_L"][k] - w["theta_L"][j])) < 1e-12
 
 
 def test_overdamped_flow_snaps_at_the_same_fold():
