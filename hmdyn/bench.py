@@ -78,6 +78,7 @@ class Config:
     inertia: str = "full"
     c_visc: float = 0.3
     eta: float = 0.01
+    relax: float = 1.0
 
     @property
     def family(self) -> str:
@@ -85,12 +86,20 @@ class Config:
         lvl = "" if self.inertia == "full" else f", inertia {self.inertia}"
         dmp = ("" if (self.c_visc, self.eta) == (0.3, 0.01)
                else f", c {self.c_visc:g} eta {self.eta:g}")
-        return f"{self.integrator.upper()} N={self.N}{lvl}{dmp}"
+        rlx = "" if self.relax == 1.0 else f", ring-down relax {self.relax:g}"
+        return f"{self.integrator.upper()} N={self.N}{lvl}{dmp}{rlx}"
 
     def options(self) -> SolverOptions:
         # atol on theta two decades below rtol (theta_L ~ 1 rad), omega two decades above it
         return SolverOptions(integrator=self.integrator, rtol=self.rtol, atol=self.rtol / 100,
-                             max_num_steps=20_000)
+                             max_num_steps=20_000, relax=self.relax)
+
+
+#: the ring-down tolerance schedule studied (hmdyn.integrate.SolverOptions.relax): measured on
+#: the main job at N = 16, rtol 1e-8, CVODE, against the reference: relax 100 / 1000 / 3000 /
+#: 10000 gave 4878 / 4648 / 4318 / 4004 steps at accuracy 4.0e-7 / 3.9e-7 / 7.5e-7 / 1.8e-6
+#: (7322 steps, 2.4e-7 without), benchmarks/bench_snap.py
+RELAX = 1000.0
 
 
 def _decades(lo: int, hi: int) -> tuple[float, ...]:
@@ -101,9 +110,11 @@ def _decades(lo: int, hi: int) -> tuple[float, ...]:
 GRIDS = {
     "full": {"N": (8, 12, 16, 24, 32, 48, 64), "rtol": _decades(3, 11),
              "integrators": ("cvode", "ida"), "levels_N": 16, "static_N": tuple(range(4, 66, 2)),
+             "relax": {"factor": RELAX, "N": (16, 24), "rtol": _decades(6, 10)},
              "reference": REFERENCE, "reference_undamped": REFERENCE_UNDAMPED},
     "quick": {"N": (12, 16), "rtol": (1e-4, 1e-6), "integrators": ("cvode", "ida"),
               "levels_N": 12, "static_N": (6, 8, 12, 16, 24),
+              "relax": {"factor": RELAX, "N": (12,), "rtol": (1e-6,)},
               "reference": {"N": 24, "rtol": 1e-9, "max_order": 5, "check_N": 20,
                             "check_rtol": 1e-8},
               "reference_undamped": {"rtol": 1e-8, "max_order": None, "check_rtol": 1e-7,
@@ -119,6 +130,10 @@ def configs(grid: dict) -> list[Config]:
         out += [Config("cvode", n, r, **kw) for r in grid["rtol"]]
     out += [Config("cvode", n, r, eta=0.0) for r in grid["rtol"]
             if r >= grid["reference_undamped"]["rtol_min"]]
+    rx = grid.get("relax")
+    if rx:
+        out += [Config(i, N, r, relax=rx["factor"]) for i in grid["integrators"]
+                for N in rx["N"] for r in rx["rtol"]]
     return out
 
 
@@ -384,8 +399,8 @@ def recommend(rows: list[dict], targets: Iterable[float],
                     if best is None or a["wall_s"] < best["wall_s"]:
                         best = a
                     break
-        out.append({"target": T} | ({k: best[k] for k in ("integrator", "N", "rtol", "wall_s",
-                                                         "steps", "accuracy", "err_max")}
+        out.append({"target": T} | ({k: best.get(k, 1.0) for k in (
+            "integrator", "N", "rtol", "relax", "wall_s", "steps", "accuracy", "err_max")}
                                     if best else {"integrator": None}))
     return out
 
@@ -400,7 +415,8 @@ def write(result: dict, outdir) -> list[Path]:
         Path(tmp).write_text(json.dumps(result, indent=1, default=_json) + "\n")
     paths.append(p)
     p = outdir / "workprecision.csv"
-    keys = ["family", "integrator", "N", "rtol", "inertia", "c_visc", "eta", "status", "wall_s",
+    keys = ["family", "integrator", "N", "rtol", "inertia", "c_visc", "eta", "relax", "status",
+            "wall_s",
             "steps", "rhs", "jac", "max_order", "accuracy", "err_pre", "err_snap_alpha",
             "err_final", "err_smooth", "err_window", "err_max", "snap_alpha_deg",
             "model_accuracy", "model_err_snap_alpha", "model_err_max"]

@@ -453,6 +453,8 @@ def plot_workprecision(result: dict, path: str | Path, dpi: int = 130) -> Path:
         if default_model:
             color = cmap(Ns.index(r0["N"]) / max(len(Ns) - 1, 1))
             style = "-o" if r0["integrator"] == "cvode" else "--s"
+            if r0.get("relax", 1.0) != 1.0:  # the ring-down tolerance schedule
+                style = ":d" if r0["integrator"] == "cvode" else ":x"
         else:
             color, style = ("C3", "-^") if r0["inertia"] != "full" else ("C1", "-v")
             if r0["inertia"] == "none":
