@@ -15,19 +15,34 @@ every run reports its own a-posteriori estimate against the target.
 
 from __future__ import annotations
 
-__all__ = ["PRESETS", "choose"]
+__all__ = ["PRESETS", "RELAX", "choose", "relax_for"]
 
 #: target (rad) -> (N, rtol), per integrator (bench/workprecision.json "recommend")
 PRESETS: dict[str, dict[float, tuple[int, float]]] = {
     "cvode": {
-        1e-02: (8, 1e-03), 1e-03: (12, 1e-04), 1e-04: (12, 1e-05), 1e-05: (16, 1e-07),
+        1e-02: (8, 1e-03), 1e-03: (12, 1e-04), 1e-04: (16, 1e-05), 1e-05: (16, 1e-07),
         1e-06: (16, 1e-08), 1e-07: (24, 1e-09), 1e-08: (24, 1e-11),
     },
     "ida": {
-        1e-02: (8, 1e-03), 1e-03: (16, 1e-03), 1e-04: (12, 1e-06), 1e-05: (16, 1e-07),
-        1e-06: (16, 1e-08), 1e-07: (24, 1e-09), 1e-08: (32, 1e-10),
+        1e-02: (8, 1e-03), 1e-03: (12, 1e-04), 1e-04: (12, 1e-05), 1e-05: (16, 1e-07),
+        1e-06: (16, 1e-08), 1e-07: (24, 1e-10), 1e-08: (48, 1e-10),
     },
 }
+
+
+#: target (rad) -> ring-down relax factor (hmdyn.integrate.SolverOptions.relax), per
+#: integrator, where the study recommended the tolerance schedule; 1 (none) elsewhere
+RELAX: dict[str, dict[float, float]] = {
+    "cvode": {1e-06: 1000.0},
+    "ida": {1e-05: 1000.0, 1e-06: 1000.0, 1e-07: 1000.0},
+}
+
+
+def relax_for(target: float, integrator: str = "cvode") -> float:
+    """The ring-down relax factor of the preset :func:`choose` picks (1: no schedule)."""
+    table = PRESETS.get(integrator, {})
+    ok = [t for t in table if t <= target * (1 + 1e-12)]
+    return float(RELAX.get(integrator, {}).get(max(ok), 1.0)) if ok else 1.0
 
 
 def choose(target: float, integrator: str = "cvode") -> tuple[int, float, float]:

@@ -84,8 +84,13 @@ def build(sc: Scenario, N: int | None = None):
     model = BeamModel(sc.beam, BeamGrid(N), inertia=sc.data["model"]["inertia"],
                       c_visc=float(dmp["viscous"]), eta=float(dmp["kelvin_voigt"]))
     prog = field_program(sc)
+    relax = 1.0
+    if num.get("accuracy") is not None:  # the study's ring-down schedule, where it chose one
+        from . import accuracy
+
+        relax = accuracy.relax_for(float(num["accuracy"]), num["integrator"])
     opts = SolverOptions(integrator=num["integrator"], rtol=rtol, atol=atol,
-                         max_order=num["max_order"] or DEFAULTS["max_order"])
+                         max_order=num["max_order"] or DEFAULTS["max_order"], relax=relax)
     return model, prog, opts, N
 
 
@@ -607,7 +612,9 @@ def summary(sim: Simulation, sc: Scenario) -> list[str]:
                      "(numerics.error_estimate is off)")
     lines += [f"  start: {sim.initial}",
               f"  integrated tau 0..{r.tau[-1]:g} in {r.wall_time:.3f} s ({r.n_steps} steps, "
-              f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"]
+              f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"
+              + (f"; tolerances relaxed up to {r.relax:g}x through {r.relaxed_tau:.1f} tau of "
+                 "ring-down" if r.relax > 1.0 else "")]
     d_tau, d_alpha = e.get("onset_tau", float("nan")), e.get("onset_alpha_deg", float("nan"))
     for s in sim.snaps:
         unc = (f" +- {d_tau:.1e}" if np.isfinite(d_tau) else "",
@@ -662,7 +669,8 @@ def _tree(sim: Simulation, sc: Scenario) -> dict:
                               "atol": r.atol, "max_order": r.max_order, "n_steps": r.n_steps,
                               "n_rhs": r.n_rhs, "n_jac": r.n_jac, "wall_time": r.wall_time,
                               "success": bool(r.success), "message": r.message,
-                              "max_step": r.max_step,
+                              "max_step": r.max_step, "relax": r.relax,
+                              "relaxed_tau": r.relaxed_tau,
                               "error_estimate": sim.error_estimate,
                               "error_estimate_method": "max over the run of |theta_L - "
                               "theta_L(rtol/10, atol/10)|, or the Chebyshev tail if larger, rad",
@@ -739,6 +747,6 @@ def _progress_bar(sc: Scenario, enabled: bool):
     def tick(tau, alpha_deg, pstar):
         bar.n = min(float(tau), tau_end)
         bar.set_postfix_str(f"alpha={alpha_deg:.2f} deg P*={pstar:.5g}", refresh=False)
-        bar.refresh() if bar.n >= tau_end else bar.update(0)
+        bar.update(0)  # draws only once the delay has passed (close() draws the final state)
 
     return tick, bar.close

@@ -18,6 +18,9 @@ def test_presets_are_the_committed_study_recommendation():
     for integ in ("cvode", "ida"):
         table = {r["target"]: (r["N"], r["rtol"]) for r in rec[integ] if r["integrator"]}
         assert accuracy.PRESETS[integ] == table
+        relax = {r["target"]: r["relax"] for r in rec[integ]
+                 if r["integrator"] and r.get("relax", 1.0) != 1.0}
+        assert accuracy.RELAX[integ] == relax
         assert set(table) <= set(TARGETS)
 
 

@@ -289,3 +289,27 @@ def test_overdamped_flow_snaps_at_the_same_fold():
     assert [(x["branch_from"], x["branch_to"]) for x in s.snaps] == [("B3", "B2")]
     assert 120.0 < s.snaps[0]["alpha_deg"] < FOLD_ALPHA
     assert s.final_static["error"] < 1e-6
+
+
+def test_ring_down_schedule_keeps_the_onset_and_the_settled_state():
+    """SolverOptions.relax loosens the tolerances only after the kinetic energy's peak, so the
+    onset (before the peak) moves by round-off of the restarts only (measured 1e-8 deg; the
+    issue's bound 1e-4 deg), the run costs fewer steps (measured 5015 against 9132 at relax
+    1000, N = 12, rtol 1e-8), the relaxed span lies inside the snap's window, and the state
+    the ring-down settles on is the same to round-off (measured 5e-15 rad)."""
+    from dataclasses import replace
+
+    from hmdyn.integrate import integrate
+
+    sc = near_fold(numerics=", rtol: 1.0e-8, atol: 1.0e-10")
+    model, prog, opts, N = dynamics.build(sc)
+    th0, _, _ = dynamics.initial_state(sc, N)
+    plain, relaxed = (integrate(model, prog, th0[1:-1], tau_end=300.0, every=0.5,
+                                options=replace(opts, relax=f)) for f in (1.0, 1000.0))
+    a, b = (dynamics.locate_snaps(model, prog, r)[0] for r in (plain, relaxed))
+    assert abs(a["alpha_deg"] - b["alpha_deg"]) < 1e-4
+    assert relaxed.n_steps < 0.7 * plain.n_steps
+    t0, t1 = dynamics.snap_windows(plain, [a])[0]
+    assert 0 < relaxed.relaxed_tau < t1 - a["tau_peak"]
+    assert plain.relaxed_tau == 0.0
+    assert np.max(np.abs(plain.theta[-1] - relaxed.theta[-1])) < 1e-12

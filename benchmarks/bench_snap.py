@@ -1,0 +1,81 @@
+"""What the snap costs and what the ring-down tolerance schedule buys, on the main job.
+
+For CVODE and IDA at the settings ``numerics.accuracy: 1e-6`` chooses on the flagship
+(scenarios/ramp_alpha.yaml: N = 16, rtol = 1e-8, atol = rtol / 100 as in the study), with and
+without the ring-down schedule (hmdyn.integrate.SolverOptions.relax), measured in one run against
+a tight reference computed here (N = 40, rtol = 1e-12, BDF 5: the study's reference):
+
+- internal steps, in all and through the snap and its ring-down (tau 440..470);
+- the accuracy of hmdyn.bench.errors (max of the tip-angle error away from the snap window,
+  the snap angle in rad of alpha, the final state) and its parts;
+- the snap onset (hmdyn.dynamics.locate_snaps) in deg of alpha, against the reference's and
+  against the same integrator without the schedule;
+- the final state against the static equilibrium (Newton at the final field).
+
+Run ``python benchmarks/bench_snap.py`` (about a minute on one core; step counts depend on the
+BLAS kernel, e.g. OPENBLAS_CORETYPE=Haswell against the AVX-512 default).
+"""
+
+import os
+
+os.environ["OMP_NUM_THREADS"] = "1"  # before numpy: small dense solves are slower threaded
+os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from hmdyn import bench, dynamics, statics  # noqa: E402
+from hmdyn.cheb import BeamGrid  # noqa: E402
+from hmdyn.model import BeamModel  # noqa: E402
+from hmdyn.physics import pstar_to_P  # noqa: E402
+from hmdyn.scenario import load  # noqa: E402
+
+SC = load(Path(__file__).resolve().parent.parent / "scenarios" / "ramp_alpha.yaml")
+N, RTOL, EVERY = 16, 1e-8, 0.1
+
+
+def final_error(sc, res) -> float:
+    """Largest nodal difference of the final state to the static equilibrium there."""
+    grid = BeamGrid(res.N)
+    a, p = float(res.alpha_deg[-1]), float(res.pstar[-1])
+    sys_ = statics.Collocation(sc.beam, grid, alpha=np.radians(a), param="P")
+    u = statics.newton(sys_, res.theta[-1][1:-1], pstar_to_P(p, sc.beam.S))
+    return float(np.max(np.abs(res.theta[-1] - grid.full(u))))
+
+
+def main():
+    prog = dynamics.field_program(SC)
+    starts = bench.Starts(SC)
+    cfg0 = bench.Config("cvode", N, RTOL)
+    bench._run(SC, starts, replace(cfg0, rtol=1e-3), EVERY)  # load the compiled kernels
+    ref = bench._reference(SC, starts, bench.Config("cvode", 40, 1e-12), 40, 1e-12, 5, EVERY)
+    wins = bench.reference_windows(ref)
+    ref_model = BeamModel(SC.beam, BeamGrid(40))
+    a_ref = dynamics.locate_snaps(ref_model, prog, ref)[0]["alpha_deg"]
+    model = BeamModel(SC.beam, BeamGrid(N))
+    print(f"reference N = 40, rtol = 1e-12: {ref.n_steps} steps, snap onset {a_ref:.7f} deg")
+    print("| integrator | relax | steps | steps 440..470 | wall [s] | accuracy | away from the "
+          "snap | snap angle [rad] | final | onset [deg] | onset - reference [deg] | onset "
+          "change by the schedule [deg] | final vs static [rad] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for integ in ("cvode", "ida"):
+        a_plain = None
+        for relax in (1.0, bench.RELAX):
+            cfg = bench.Config(integ, N, RTOL, relax=relax)
+            res = min((bench._run(SC, starts, cfg, EVERY) for _ in range(3)),
+                      key=lambda r: r.wall_time)
+            e = bench.errors(res, ref, prog, wins)
+            ts = res.steps.tau
+            a_on = dynamics.locate_snaps(model, prog, res)[0]["alpha_deg"]
+            a_plain = a_on if a_plain is None else a_plain
+            print(f"| {integ.upper()} | {relax:g} | {res.n_steps} | "
+                  f"{int(np.sum((ts > 440) & (ts <= 470)))} | {res.wall_time:.3f} | "
+                  f"{e['accuracy']:.1e} | {e['err_smooth']:.1e} | {e['err_snap_alpha']:.1e} | "
+                  f"{e['err_final']:.1e} | {a_on:.7f} | {a_on - a_ref:.1e} | "
+                  f"{a_on - a_plain:.1e} | {final_error(SC, res):.1e} |")
+
+
+if __name__ == "__main__":
+    main()
