@@ -205,52 +205,54 @@ def _motion_at(model, prog, res, t: float) -> float:
 
 
 def locate_snaps(model, prog, res, *, fraction: float = SNAP_FRACTION) -> list[dict]:
-    """Onset and peak of each transition of :func:`detect_snaps`, from the solver's steps.
+    """The transitions of a run (:func:`detect_snaps`) and their onset and peak, all from the
+    solver's own steps.
 
-    The output grid only groups the transitions. On the steps, the peak is the largest motion
-    (kinetic energy, or the mean square rate without inertia) of the transition, refined on
-    the solver's degree-5 interpolant; the onset is where the motion last rises through
-    ``fraction`` of the run's largest peak before that peak, a root of the interpolant
-    (Brent). Neither depends on ``output.every``. Returns dicts ``tau, tau_peak,
-    alpha_deg, pstar, motion_peak`` and the output indices ``k`` = (start, peak, end).
+    The motion (kinetic energy, or the mean square rate without inertia) is evaluated at every
+    step and grouped by :func:`detect_snaps` there; the peak of a group is its largest motion,
+    refined on the solver's degree-5 interpolant between the neighbouring steps; the onset is
+    where the motion last rises through ``fraction`` of the run's largest peak before that
+    peak, a root of the interpolant (Brent). None of it depends on ``output.every``. Returns
+    dicts ``tau, tau_peak, alpha_deg, pstar, motion_peak`` and ``k``, the output indices at or
+    after the onset, the peak and the group's end.
     """
     from scipy.optimize import brentq, minimize_scalar
 
-    groups = detect_snaps(res.tau, motion(res), fraction=fraction)
-    if not groups or res.steps is None:
+    if res.steps is None:
         return []
     ts, m = step_motion(model, prog, res)
-    tau = res.tau
+    groups = detect_snaps(ts, m, fraction=fraction)
+    if not groups:
+        return []
     peaks = []
-    for k0, _, k1 in groups:
-        lo, hi = tau[max(k0 - 1, 0)], tau[min(k1 + 1, len(tau) - 1)]
-        inside = np.nonzero((ts >= lo) & (ts <= hi))[0]
-        j = int(inside[np.argmax(m[inside])])
+    for _, j, _ in groups:
         a, b = ts[max(j - 1, 0)], ts[min(j + 1, len(ts) - 1)]
         opt = minimize_scalar(lambda t: -_motion_at(model, prog, res, t), bounds=(a, b),
                               method="bounded", options={"xatol": 1e-10 * max(1.0, b)})
         tp, mp = (float(opt.x), -float(opt.fun)) if -opt.fun > m[j] else (float(ts[j]), m[j])
-        peaks.append((j, tp, mp))
-    level = fraction * max(p[2] for p in peaks)
+        peaks.append((tp, mp))
+    level = fraction * max(p[1] for p in peaks)
+
+    def rise(t):
+        return _motion_at(model, prog, res, t) - level
+
     out = []
-    for (k0, kp, k1), (j, tp, mp) in zip(groups, peaks, strict=True):
+    last = len(res.tau) - 1
+    for (_, j, i1), (tp, mp) in zip(groups, peaks, strict=True):
         below = np.nonzero(m[: j + 1] < level)[0]
         if below.size == 0:  # the run starts in motion: the onset is its start
             t_on = float(ts[0])
         else:
             i = int(below[-1])
-
-            def rise(t):
-                return _motion_at(model, prog, res, t) - level
-
             if rise(ts[i]) < 0 <= rise(ts[i + 1]):
                 t_on = float(brentq(rise, ts[i], ts[i + 1], xtol=1e-12 * max(1.0, ts[i + 1]),
                                     rtol=1e-14))
             else:  # the two pieces meeting at a breakpoint disagree by round-off there
                 t_on = float(ts[i + 1])
+        k = tuple(min(int(np.searchsorted(res.tau, t)), last) for t in (t_on, tp, ts[i1]))
         out.append({"tau": t_on, "alpha_deg": float(prog.alpha_deg(t_on)),
                     "pstar": float(prog.pstar(t_on)), "tau_peak": tp, "motion_peak": mp,
-                    "k": (k0, kp, k1)})
+                    "k": k})
     return out
 
 def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | None = None,

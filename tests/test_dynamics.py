@@ -244,11 +244,13 @@ def test_error_estimate_covers_the_snap_angle_against_a_tight_run(sim):
 
 def test_snap_events_do_not_depend_on_the_output_grid():
     """Onset, peak and settling come from the solver's steps, whose sequence does not depend
-    on output.every: every 0.5 and 0.02 give the same events to < 1e-4 deg (the issue's bound;
-    measured equal to 1e-12 deg, round-off of the root finder)."""
-    a, b = (dynamics.simulate(loads(near_fold(numerics=", error_estimate: false").text
-                                    .replace("every: 0.5", f"every: {e}"), "g.yaml"))
-            for e in (0.5, 0.02))
+    on output.every (the grid does not even group them: that is done on the steps too):
+    every 0.5, 0.02 and 20 (longer than the whole snap) give the same events to < 1e-4 deg (the
+    issue's bound; measured equal to 1e-10 deg, round-off of the root finder)."""
+    a, b, c = (dynamics.simulate(loads(near_fold(numerics=", error_estimate: false").text
+                                       .replace("every: 0.5", f"every: {e}"), "g.yaml"))
+               for e in (0.5, 0.02, 20))
+    assert abs(c.snaps[0]["alpha_deg"] - a.snaps[0]["alpha_deg"]) < 1e-4
     sa, sb = a.snaps[0], b.snaps[0]
     assert abs(sa["alpha_deg"] - sb["alpha_deg"]) < 1e-4
     assert abs(sa["tau"] - sb["tau"]) < 1e-4 / 0.05  # alpha turns at 0.05 deg/tau
