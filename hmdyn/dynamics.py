@@ -3,7 +3,9 @@
 :func:`simulate` is a pure function of a validated scenario (picklable, no global state); it
 returns the integrator's :class:`~hmdyn.integrate.DynamicResult` together with the events found
 in it (snaps between static branches, settling) and the static branches followed along the field
-program, which are what the events are checked against. :func:`run` writes it all.
+program, which are what the events are checked against. The events are located on the solver's
+own steps and their interpolant (:func:`locate_snaps`), never on the output grid, and each snap
+window is kept densely (:func:`dense_windows`). :func:`run` writes it all.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ from .cheb import BeamGrid, interp
 from .physics import pstar_to_P
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["DEFAULTS", "Simulation", "simulate", "run", "detect_snaps", "build", "running_max"]
+__all__ = ["DEFAULTS", "Simulation", "simulate", "run", "detect_snaps", "locate_snaps",
+           "dense_windows", "build", "running_max"]
 
 #: default numerics of a dynamic run (chosen from benchmarks/bench_dynamics.py: tip-angle error
 #: below 1e-3 rad on the flagship ramp at the lowest cost). max_order None: the BDF order cap

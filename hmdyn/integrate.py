@@ -755,9 +755,13 @@ def integrate(
     failures, and scikit-sundae keeps event bookkeeping between ``solve`` calls). Each piece is
     one ``solve([t0, t1])`` call, so the internal steps run in SUNDIALS' C loop and come back
     one by one; that gives the exact step count (scikit-sundae reports none) and costs no
-    Python per step. Outputs are a degree-5 Lagrange interpolant of the steps, the same kind as
-    the BDF dense output; the step sequence does not depend on ``every``. IDA starts from the
-    consistent ``yp0`` of :meth:`BeamModel.consistent_yp` (``M a = F``).
+    Python per step. With ``options.relax > 1`` that loop also carries the root function of
+    the ring-down schedule, and the transient after its root is taken in single steps
+    (:attr:`SolverOptions.relax`). Outputs are a degree-5 Lagrange interpolant of the steps,
+    the same kind as the BDF dense output; the step sequence does not depend on ``every``, and
+    the steps themselves are returned (``DynamicResult.steps``, :func:`sample`) for events and
+    dense output. IDA starts (and restarts) from the consistent ``yp0`` of
+    :meth:`BeamModel.consistent_yp` (``M a = F``).
     """
     opts = SolverOptions() if options is None else options
     n = model.n
