@@ -423,9 +423,9 @@ def _estimate(res, res2, grid, snaps, snaps2=None) -> dict:
         under a turning field it also covers the onset angle, ``onset_alpha_deg``;
     ``snap_measure``
         ``"alpha"``, ``"pointwise"`` or ``"none"`` (no snap);
-    ``onset_tau``, ``onset_alpha_deg``
+    ``onset_tau``, ``onset_alpha_deg``, ``onset_pstar``
         the largest difference of the snap onsets (:func:`locate_snaps`) between the two
-        runs, in tau and in degrees of alpha: the uncertainty of the reported snap instant
+        runs, in tau, degrees of alpha and P*: the uncertainty of the reported snap instant
         (inf when the runs do not snap alike, nan without ``snaps2``);
     ``final``, ``space`` (:func:`space_error` outside the windows), ``time_max`` (the
     difference over the whole run), ``windows`` (how many);
@@ -458,16 +458,14 @@ def _estimate(res, res2, grid, snaps, snaps2=None) -> dict:
             e_snap = max(e_snap, abs(float(np.radians(da))))
         else:  # the tighter run did not snap within the window: nothing converged here
             e_snap = float("inf")
-    d_tau = d_alpha = float("nan")
+    d_tau = d_alpha = d_pstar = float("nan")
     if snaps2 is not None:
         if len(snaps2) != len(snaps):
-            d_tau = d_alpha = float("inf")
-        elif snaps:
-            d_tau = max(abs(a["tau"] - b["tau"]) for a, b in zip(snaps, snaps2, strict=True))
-            d_alpha = max(abs(a["alpha_deg"] - b["alpha_deg"])
-                          for a, b in zip(snaps, snaps2, strict=True))
+            d_tau = d_alpha = d_pstar = float("inf")
         else:
-            d_tau = d_alpha = 0.0
+            pairs = list(zip(snaps, snaps2, strict=True))
+            d_tau, d_alpha, d_pstar = (max((abs(a[k] - b[k]) for a, b in pairs), default=0.0)
+                                       for k in ("tau", "alpha_deg", "pstar"))
         if "alpha" in measures:
             e_snap = max(e_snap, float(np.radians(d_alpha)))
     # the tail inside a snap window is the snap's transient shape, not the accuracy measure
@@ -475,7 +473,7 @@ def _estimate(res, res2, grid, snaps, snaps2=None) -> dict:
     out = {"smooth": float(d[off].max()) if off.any() else 0.0, "snap": e_snap,
            "snap_measure": "+".join(sorted(measures)) or "none", "final": float(d[-1]),
            "space": space, "time_max": float(d.max()), "windows": len(wins),
-           "onset_tau": d_tau, "onset_alpha_deg": d_alpha}
+           "onset_tau": d_tau, "onset_alpha_deg": d_alpha, "onset_pstar": d_pstar}
     out["error_estimate"] = max(out["time_max"], space)
     out["accuracy"] = max(out["smooth"], e_snap, out["final"], space)
     return out
@@ -620,12 +618,14 @@ def summary(sim: Simulation, sc: Scenario) -> list[str]:
               f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"
               + (f"; tolerances relaxed up to {r.relax:g}x through {r.relaxed_tau:.1f} tau of "
                  "ring-down" if r.relax > 1.0 else "")]
-    d_tau, d_alpha = e.get("onset_tau", float("nan")), e.get("onset_alpha_deg", float("nan"))
+    def pm(key):  # the onset's uncertainty in one quantity, shown where it moves
+        d = e.get(key, float("nan"))
+        return f" +- {d:.1e}" if np.isfinite(d) and (d > 0 or key == "onset_tau") else ""
+
     for s in sim.snaps:
-        unc = (f" +- {d_tau:.1e}" if np.isfinite(d_tau) else "",
-               f" +- {d_alpha:.1e}" if np.isfinite(d_alpha) else "")
-        line = (f"  snap {s['branch_from']} -> {s['branch_to']} at tau = {s['tau']:.4f}{unc[0]}: "
-                f"alpha = {s['alpha_deg']:.5f}{unc[1]} deg, P* = {s['pstar']:.6g}")
+        line = (f"  snap {s['branch_from']} -> {s['branch_to']} at tau = {s['tau']:.4f}"
+                f"{pm('onset_tau')}: alpha = {s['alpha_deg']:.5f}{pm('onset_alpha_deg')} deg, "
+                f"P* = {s['pstar']:.6g}{pm('onset_pstar')}")
         tr = sim.tracks.get(s["branch_from"])
         if tr is not None and tr.fold is not None:
             f = tr.fold

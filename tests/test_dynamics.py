@@ -280,6 +280,21 @@ def test_snap_window_holds_dense_samples(tmp_path):
         j = np.searchsorted(tau, common)
         assert common.size >= 2
         assert np.max(np.abs(f["tip/theta_L"][k] - w["theta_L"][j])) < 1e-12
+    # the figures and the GIF read one merged, strictly increasing history: every output and
+    # every window sample, each once
+    from hmdyn import io, plots
+
+    tree = io.read_tree(out.h5)
+    h = plots.history(tree)
+    t_all = h["time"]["tau"]
+    assert t_all.size == tree["time"]["tau"].size + tau.size - common.size
+    assert np.all(np.diff(t_all) > 0)
+    for grp, key in (("tip", "theta_L"), ("state", "theta"), ("field", "alpha_deg")):
+        assert len(h[grp][key]) == t_all.size
+    inside = (t_all >= tau[0]) & (t_all <= tau[-1])
+    # inside the window: its samples and the outputs there, nothing else
+    assert np.array_equal(t_all[inside], np.union1d(tau, t_out[(t_out >= tau[0]) &
+                                                          (t_out <= tau[-1])]))
 
 
 def test_overdamped_flow_snaps_at_the_same_fold():
