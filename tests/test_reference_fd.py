@@ -1,0 +1,95 @@
+"""hmdyn's dynamics (Chebyshev collocation + CVODE) against an independent discretisation of
+Eq. 16b (finite differences in zeta, method of lines, scipy's Radau: tests/reference_fd.py).
+
+The scene is a short ramp through the B3 fold of the main job: on B3 at alpha = 126 deg,
+P* = 0.004 (L/h = 20.5, default damping c = 0.3, eta = 0.01), the field turns at 0.05 deg/tau
+(the main job turns at 0.14 deg/tau) to 124 deg and holds. The static fold is at 125.183 deg
+(tau = 16.3); the beam snaps near tau = 23.3. The ramp starts 0.8 deg before the fold so
+that both discretisations stay cheap.
+
+Both time series are reduced by the same criterion written here (the upward zero crossing of
+theta_L, linear between outputs 0.05 tau apart, and the field angle of the program at that
+instant), so the comparison does not depend on how hmdyn reports its events.
+"""
+
+import numpy as np
+import pytest
+from reference_fd import FDBeam, richardson
+from reference_fd import simulate as fd_simulate
+
+from hmdyn import dynamics
+from hmdyn.scenario import loads
+
+PROGRAM = [(0.0, 126.0, 0.004), (40.0, 124.0, 0.004), (50.0, 124.0, 0.004)]
+EVERY = 0.05
+S = 12 * 20.5**2  # Eq. 15 for a rectangular section: S = 12 (L/h)^2
+
+
+def crossing(tau, alpha_deg, theta_L):
+    """``(tau, alpha_deg)`` where theta_L first crosses zero upward (linear between outputs)."""
+    k = int(np.argmax((theta_L[:-1] < 0) & (theta_L[1:] >= 0)))
+    assert theta_L[k] < 0 <= theta_L[k + 1], "no upward zero crossing"
+    t = tau[k] - theta_L[k] * (tau[k + 1] - tau[k]) / (theta_L[k + 1] - theta_L[k])
+    return t, float(np.interp(t, tau, alpha_deg))
+
+
+@pytest.fixture(scope="module")
+def hmdyn_run():
+    pts = ", ".join(f"{{tau: {t}, alpha_deg: {a}, pstar: {p}}}" for t, a, p in PROGRAM)
+    r = dynamics.simulate(loads(f"""
+analysis: dynamics
+beam: {{slenderness: 20.5}}
+field: {{program: [{pts}]}}
+initial: {{branch: B3}}
+model: {{damping: {{viscous: 0.3, kelvin_voigt: 0.01}}}}
+numerics: {{N: 16, rtol: 1.0e-8, atol: 1.0e-10, error_estimate: false}}
+output: {{every: {EVERY}}}
+""", "fd_scene.yaml")).result
+    return r.tau, r.alpha_deg, r.theta_L
+
+
+@pytest.fixture(scope="module")
+def fd_runs():
+    """Grids n = 32 and 64 (2nd order each) and their Richardson combination (4th order)."""
+    P = S * PROGRAM[0][2] / 3.0
+    runs = {}
+    for n in (32, 64):
+        beam = FDBeam(S, n, c=0.3, eta=0.01)
+        runs[n] = fd_simulate(beam, PROGRAM, beam.b3(P, PROGRAM[0][1]), EVERY)
+    return runs
+
+
+def test_snap_angle_agrees_with_finite_differences(hmdyn_run, fd_runs):
+    """The snap angle agrees within 1e-4 deg (measured 5.2e-6 deg against the Richardson value,
+    on both OpenBLAS kernels; the grids n = 32 and 64 alone are 0.038 and 0.0094 deg off, an
+    error ratio of 4.002: second order).
+    The bound asked for is 0.02 deg; 1e-4 is kept near what the methods achieve, and far
+    above the output-grid interpolation both share (the tip crosses zero at ~3 rad/tau, a
+    curvature error of the linear crossing below 1e-4 tau = 5e-6 deg)."""
+    t_hm, a_hm = crossing(*hmdyn_run)
+    a32 = crossing(*fd_runs[32])[1]
+    a64 = crossing(*fd_runs[64])[1]
+    a_fd = richardson(a32, a64)
+    assert 124.0 < a_hm < 125.183  # past the static fold (125.183 deg), before the ramp ends
+    assert abs(a_hm - a_fd) < 1e-4
+    # the FD grids converge toward hmdyn at their formal second order (error ratio 4)
+    assert abs(a32 - a_hm) / abs(a64 - a_hm) == pytest.approx(4.0, rel=0.05)
+
+
+def test_tip_angle_agrees_away_from_the_snap(hmdyn_run, fd_runs):
+    """theta_L agrees within 1e-4 rad before the fold is approached (alpha >= 125.5 deg, 0.3 deg
+    before it: measured 2.6e-5) and within 1e-5 after the ring-down (from 20 tau after the
+    snap: measured 1.1e-6); the FD error itself falls by 3.94 from n = 32 to 64. Between
+    them the beam leaves B3 near a fold, where theta_L goes like the square root of the
+    distance to the fold and any fold shift is amplified."""
+    tau, _, th = hmdyn_run
+    t_snap = crossing(*hmdyn_run)[0]
+    fd = {n: np.interp(tau, r[0], r[2]) for n, r in fd_runs.items()}
+    rich = richardson(fd[32], fd[64])
+    before = tau <= 10.0
+    after = tau >= t_snap + 20.0
+    assert before.sum() > 100 and after.sum() > 50
+    assert np.max(np.abs(rich - th)[before]) < 1e-4
+    assert np.max(np.abs(rich - th)[after]) < 1e-5
+    e32, e64 = (np.max(np.abs(fd[n] - th)[before]) for n in (32, 64))
+    assert e32 / e64 == pytest.approx(4.0, rel=0.05)
