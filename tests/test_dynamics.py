@@ -7,12 +7,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import h5py  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from references import FOLD_ALPHA  # noqa: E402  (the B3 fold at P* = 0.004, by shooting)
 
 from hmdyn import cli, dynamics, statics  # noqa: E402
 from hmdyn.physics import pstar_to_P  # noqa: E402
 from hmdyn.scenario import loads  # noqa: E402
-
-FOLD_ALPHA = 125.1832  # B3 fold at P* = 0.004, L/h = 20.5 (statics, checked below)
 
 
 def near_fold(duration=200.0, integrator="cvode", extra="", numerics=""):
@@ -37,10 +36,17 @@ def sim():
     return dynamics.simulate(near_fold())
 
 
+#: |fold at N = 12 - fold by shooting|: measured 1.1e-4 deg (the N = 12 discretisation error;
+#: N = 16 is 8.6e-8 off, N = 40 4.5e-11)
+FOLD_TOL_N12 = 2e-4
+
+
 def test_static_fold_angle(paper_beam):
+    """The fold where B3 ends along the near-fold program, at the run's N = 12, against the
+    shooting value (references.FOLD_ALPHA)."""
     th = statics.equilibrium(paper_beam, 130.0, 0.004, "B3", N=12)
     tr = statics.track_program(paper_beam, 12, [(0, 130, 0.004), (1, 120, 0.004)], th)
-    assert tr.fold["alpha_deg"] == pytest.approx(FOLD_ALPHA, abs=1e-3)
+    assert tr.fold["alpha_deg"] == pytest.approx(FOLD_ALPHA, abs=FOLD_TOL_N12)
     # the same fold from the P*-fold locus at that angle (two independent continuations)
     # (the locus runs at N = 24, which resolves it to 1e-8; N = 12 differs by ~1e-6)
     cp = statics.fold_locus(paper_beam, [tr.fold["alpha_deg"]], N=24)[0]
@@ -52,14 +58,25 @@ def test_snap_emerges_after_the_fold_and_is_identified(sim):
     s = sim.snaps[0]
     assert (s["branch_from"], s["branch_to"]) == ("B3", "B2")
     assert 120.0 < s["alpha_deg"] < FOLD_ALPHA  # only after the static fold angle is passed
-    assert sim.tracks["B3"].fold["alpha_deg"] == pytest.approx(FOLD_ALPHA, abs=1e-3)
+    assert sim.tracks["B3"].fold["alpha_deg"] == pytest.approx(FOLD_ALPHA, abs=FOLD_TOL_N12)
 
 
-def test_rings_down_onto_static_B2(sim):
+def test_rings_down_onto_static_B2(sim, paper_beam):
+    """The final state is the static B2 at the final field, and the beam settles (theta_L
+    within dynamics.SETTLE_TOL of the moving B2) after the snap's peak and no later than
+    mode 1 of B2 at 120 deg rings down from an amplitude of pi: ln(pi / tol) / (zeta omega)
+    = 16.0 tau for zeta omega = 0.081 * 6.18 (measured: 11.0 tau after the peak)."""
+    from hmdyn.model import BeamModel
+
     fs = sim.final_static
     assert fs["branch"] == "B2" and fs["match"] < 1e-6
     assert fs["error"] < 1e-6  # final state vs the static B2 equilibrium at the final field
-    assert sim.settle is not None and sim.settle["tau"] < 300
+    th = statics.equilibrium(paper_beam, 120.0, 0.004, "B2", N=12)
+    m = BeamModel.create(paper_beam.S, 12, c_visc=0.2, eta=0.01)  # near_fold's damping
+    wn, zr = m.damping_ratios(th[1:-1], paper_beam.P(0.004), np.radians(120.0))
+    ring_down = np.log(np.pi / dynamics.SETTLE_TOL) / (zr[0] * wn[0])
+    peak = sim.snaps[0]["tau_peak"]
+    assert sim.settle is not None and peak < sim.settle["tau"] < peak + ring_down
 
 
 def test_tracks_static_B3_away_from_the_fold(sim, paper_beam):
@@ -179,7 +196,8 @@ def test_solver_failure_reports_where_and_what_to_try(tmp_path, capsys, monkeypa
     err = capsys.readouterr().err
     assert rc == 3
     assert "tau =" in err and "alpha =" in err and "P* =" in err and "Try:" in err
-    assert not list((tmp_path / "o").glob("*.h5")) if (tmp_path / "o").exists() else True
+    # nothing is written: the scenario is the only file anywhere under tmp_path
+    assert [p.name for p in tmp_path.rglob("*") if p.is_file()] == ["f.yaml"]
 
 
 def test_scenario_defaults_are_the_model_defaults():
@@ -209,7 +227,7 @@ def test_flagship_cvode_and_ida_agree(flagship):
     for s in (cv, ida):
         assert [(x["branch_from"], x["branch_to"]) for x in s.snaps] == [("B3", "B2")]
         fold = s.tracks["B3"].fold["alpha_deg"]
-        assert fold == pytest.approx(FOLD_ALPHA, abs=1e-3)
+        assert fold == pytest.approx(FOLD_ALPHA, abs=1e-6)  # N = 16: measured 8.6e-8 off
         assert fold - 2.0 < s.snaps[0]["alpha_deg"] < fold
         assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
     # away from the snap the two histories agree to a few times their tolerances (measured:
@@ -222,14 +240,22 @@ def test_flagship_cvode_and_ida_agree(flagship):
 
 
 def test_error_estimate_tracks_the_true_time_integration_error(sim):
-    """The rtol/10 rerun's estimate is within a factor of a few of the error against a tight
-    reference on the same grid (N = 12)."""
+    """The rtol/10 rerun's estimate against the error to a tight reference on the same grid
+    (N = 12). Away from the snap window it is the true error to 1 % (measured true/estimate
+    1.004 on the SkylakeX kernel, 1.009 on Haswell; asserted within 0.8-1.25); the largest
+    difference over the run sits inside the window (the snap's timing error times the tip
+    speed) and is estimated less well (measured 1.26 and 1.38; asserted 0.7-2)."""
     ref = dynamics.simulate(near_fold(
         numerics=", rtol: 1.0e-10, atol: 1.0e-12, error_estimate: false"))
-    true = float(np.max(np.abs(sim.result.theta_L - ref.result.theta_L)))
+    d = np.abs(sim.result.theta_L - ref.result.theta_L)
     est = sim.error_estimate
     assert np.isfinite(est) and est > 0
-    assert 0.2 * est < true < 5.0 * est
+    assert 0.7 < d.max() / est < 2.0
+    tau = sim.result.tau
+    away = np.ones(tau.shape, bool)
+    for a, b in dynamics.snap_windows(sim.result, sim.snaps):
+        away &= (tau < a) | (tau > b)
+    assert 0.8 < d[away].max() / sim.estimates["smooth"] < 1.25
     assert np.isnan(ref.error_estimate)  # switched off
 
 

@@ -2,7 +2,9 @@
 
 import numpy as np
 import pytest
+from references import FOLD2_PSTAR_170, FOLD_ALPHA
 from scipy.integrate import solve_bvp
+from scipy.optimize import fsolve
 
 from hmdyn import shooting, statics
 from hmdyn.physics import Beam, pstar_to_P, torque
@@ -48,11 +50,56 @@ def test_shooting_tip_and_energy_match_collocation(paper_beam):
     assert shooting.energy_quad(s, P, a, paper_beam) == pytest.approx(U, abs=1e-8)
 
 
-def test_shooting_fold_matches_collocation_fold(paper_beam):
-    cp = statics.critical_points(paper_beam, 170.0, 1)[0]
-    s0 = float(statics.BeamGrid(len(cp.theta) - 1).D[0] @ cp.theta)
-    s, P = shooting.fold(cp.P * 1.001, s0 * 1.001, np.radians(170.0), paper_beam)
-    assert P == pytest.approx(cp.P, rel=1e-8)
+def _born_between(beam, alpha, pstar_below, pstar_above):
+    """Mean ``s`` of the two shooting roots present at ``pstar_above`` but not below: a seed
+    for the fold between, found by the shooting scan alone (no collocation)."""
+    below = shooting.all_equilibria(pstar_to_P(pstar_below, beam.S), alpha, beam)
+    above = shooting.all_equilibria(pstar_to_P(pstar_above, beam.S), alpha, beam)
+    assert above.size == below.size + 2
+    new = list(above)
+    for s in below:  # each old root continues as its nearest new one
+        new.pop(int(np.argmin(np.abs(np.array(new) - s))))
+    return float(np.mean(new))
+
+
+def test_folds_at_170_by_shooting_alone(paper_beam):
+    """Both folds at 170 deg by the paper's method from seeds of its own scan: they equal the
+    collocation's critical points to 1e-10 relative (measured 3e-13 and 1.8e-12) and the
+    README's critical-point table (0.0020502358, 0.0156429411)."""
+    a = np.radians(170.0)
+    cps = statics.critical_points(paper_beam, 170.0, 2)
+    seeds = [(0.0020, 0.0022), (0.0155, 0.0158)]
+    for cp, (lo, hi), table in zip(cps, seeds, (0.0020502358, FOLD2_PSTAR_170), strict=True):
+        s0 = _born_between(paper_beam, a, lo, hi)
+        _, P = shooting.fold(pstar_to_P(hi, paper_beam.S), s0, a, paper_beam)
+        pstar = paper_beam.pstar(P)
+        assert lo < pstar < hi
+        assert pstar == pytest.approx(cp.pstar, rel=1e-10)
+        assert pstar == pytest.approx(table, abs=5e-11)  # the table's last digit
+
+
+def test_main_job_fold_angle_by_shooting(paper_beam):
+    """The B3 fold the main job passes (P* = 0.004), located in alpha by shooting alone: Newton
+    (scipy fsolve) on theta'(1) = 0, d theta'(1)/ds = 0 in (s, alpha) from the B3 root of the
+    scan at 126 deg. It is 125.1831631 deg; the collocation's fold along the field program
+    (statics.track_program, N = 40) agrees to 1e-9 deg (measured 4.5e-11)."""
+    P, a0 = pstar_to_P(0.004, paper_beam.S), np.radians(126.0)
+    s = shooting.all_equilibria(P, a0, paper_beam)
+    tips = [shooting.shoot(si, P, a0, paper_beam).theta[-1, 0] for si in s]
+    n = shooting.default_steps(P)
+
+    def fold(v):
+        sh = shooting.shoot(v[0], P, v[1], paper_beam, n)
+        return [sh.residual[0], sh.dresidual_ds[0]]
+
+    (s_f, a_f), info, ok, msg = fsolve(fold, [s[int(np.argmin(tips))], a0], xtol=1e-13,
+                                       full_output=True)
+    assert ok == 1, msg
+    alpha_fold = np.degrees(a_f)
+    assert alpha_fold == pytest.approx(FOLD_ALPHA, abs=1e-5)
+    th = statics.equilibrium(paper_beam, 130.0, 0.004, "B3")
+    tr = statics.track_program(paper_beam, 40, [(0, 130, 0.004), (1, 120, 0.004)], th)
+    assert tr.fold["alpha_deg"] == pytest.approx(alpha_fold, abs=1e-9)
 
 
 def test_all_equilibria_counts_every_branch(paper_beam, diagram170):
@@ -66,7 +113,14 @@ def test_all_equilibria_counts_every_branch(paper_beam, diagram170):
 
 
 def test_s_bound_contains_every_root():
+    """The first-integral bound on |theta'(0)| holds for equilibria found without it: the
+    collocation's continuation finds five at 120 deg, P* = 0.05, the largest |theta'(0)| is
+    15.91 against the bound 18.37, and the shooting scan inside the bound finds the same five
+    (theta'(0) equal to 1e-5; measured 2.3e-6, the spectral derivative at the clamp, N = 40)."""
     beam = Beam(5043.0)
     P = pstar_to_P(0.05, beam.S)
+    eq = statics.equilibria(beam, 120.0, 0.05)
+    s_colloc = np.sort([statics.BeamGrid(len(th) - 1).D[0] @ th for _, th in eq])
+    assert len(eq) == 5 and np.all(np.abs(s_colloc) < shooting.s_bound(P, beam))
     s = shooting.all_equilibria(P, np.radians(120.0), beam)
-    assert s.size >= 3 and np.all(np.abs(s) < shooting.s_bound(P, beam))
+    np.testing.assert_allclose(s, s_colloc, rtol=0, atol=1e-5)
