@@ -153,7 +153,11 @@ def simulate(beam: FDBeam, program, theta0, every, rtol=1e-8, atol=1e-10, atol_o
     P = beam.S * pts[0, 2] / 3.0  # P = S P* / 3 (Eq. 15, incompressible)
     y = np.concatenate([theta0, np.zeros(beam.n)])
     atol = np.concatenate([np.full(beam.n, atol), np.full(beam.n, atol_omega)])
-    taus, thetas = [np.array([pts[0, 0]])], [np.array([theta0[-1]])]
+    # outputs at k * every from the start (and the end), as hmdyn writes them
+    t_out = pts[0, 0] + every * np.arange(int(np.floor((pts[-1, 0] - pts[0, 0]) / every)) + 1)
+    if t_out[-1] < pts[-1, 0]:
+        t_out = np.append(t_out, pts[-1, 0])
+    taus, thetas = [t_out[:1]], [np.array([theta0[-1]])]
     for (t0, a0, _), (t1, a1, _) in zip(pts[:-1], pts[1:], strict=True):
         rate = np.radians(a1 - a0) / (t1 - t0)
         start = np.radians(a0)
@@ -161,14 +165,16 @@ def simulate(beam: FDBeam, program, theta0, every, rtol=1e-8, atol=1e-10, atol_o
         def alpha(tau, start=start, t0=t0, rate=rate):
             return start + rate * (tau - t0)
 
-        t_eval = np.arange(t0, t1 + 1e-9, every)[1:]
-        sol = solve_ivp(beam.rhs_factory(alpha, P), (t0, t1), y, method="Radau", t_eval=t_eval,
+        t_eval = t_out[(t_out > t0) & (t_out <= t1)]
+        sol = solve_ivp(beam.rhs_factory(alpha, P), (t0, t1), y, method="Radau",
+                        t_eval=np.append(t_eval, t1) if t_eval[-1] < t1 else t_eval,
                         rtol=rtol, atol=atol)
         if not sol.success:
             raise RuntimeError(f"FD reference failed on [{t0}, {t1}]: {sol.message}")
         y = sol.y[:, -1]
-        taus.append(sol.t)
-        thetas.append(sol.y[beam.n - 1])
+        keep = slice(0, t_eval.size)  # the piece's end is not an output unless on the grid
+        taus.append(sol.t[keep])
+        thetas.append(sol.y[beam.n - 1, keep])
     tau = np.concatenate(taus)
     return tau, np.interp(tau, pts[:, 0], pts[:, 1]), np.concatenate(thetas)
 

@@ -9,8 +9,11 @@ import pickle  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from reference_fd import richardson  # noqa: E402
+from references import FOLD_ALPHA  # noqa: E402
+from scipy.integrate import quad  # noqa: E402
+from scipy.interpolate import BarycentricInterpolator  # noqa: E402
 
-from hmdyn.geometry import tip  # noqa: E402
 from hmdyn.integrate import (  # noqa: E402
     DynamicResult,
     IntegrationError,
@@ -250,9 +253,20 @@ def test_result_layout_and_consistency():
     assert r.theta.shape == r.theta_tau.shape == (n_t, 11)
     assert np.all(r.theta[:, 0] == 0) and np.array_equal(r.theta_L, r.theta[:, -1])
     assert np.allclose(r.alpha_deg, prog.alpha_deg(r.tau)) and np.allclose(r.pstar, 0.004)
-    P, alpha = m.beam.P(r.pstar), np.deg2rad(r.alpha_deg)
-    dx, dy = tip(r.theta, m.grid, P[:, None], alpha[:, None], m.beam)
-    assert np.allclose(r.dx, dx) and np.allclose(r.dy, dy)
+    # the tip position against Eq. 17 integrated by QUADPACK over the Chebyshev interpolant of
+    # theta, stretch eps = (P/S) cos(alpha - theta) included (Eq. 18a): agreement to 1e-6
+    # (measured up to 1.0e-7 at N = 10: the Clenshaw-Curtis rule on 11 nodes of the integrand
+    # against adaptive quadrature of theta's interpolant)
+    for k in (0, n_t // 2, n_t - 1):
+        th_k = BarycentricInterpolator(r.zeta, r.theta[k])
+        P, a = m.beam.P(r.pstar[k]), np.deg2rad(r.alpha_deg[k])
+
+        def stretch(z, th_k=th_k, P=P, a=a):
+            return 1.0 + P / m.beam.S * np.cos(a - th_k(z))
+
+        dx = quad(lambda z, th_k=th_k, f=stretch: f(z) * np.cos(th_k(z)), 0, 1, epsabs=1e-14)[0]
+        dy = quad(lambda z, th_k=th_k, f=stretch: f(z) * np.sin(th_k(z)), 0, 1, epsabs=1e-14)[0]
+        assert abs(r.dx[k] - dx) < 1e-6 and abs(r.dy[k] - dy) < 1e-6
     assert np.all(r.kinetic >= 0) and r.kinetic[0] == 0
     assert r.n_steps > 0 and r.n_rhs >= r.n_steps and r.n_jac > 0 and r.wall_time > 0
     assert r.success and r.N == 10 and r.max_order == 3
@@ -310,19 +324,26 @@ def test_sundials_failure_is_raised_not_returned():
         )
 
 
-def test_flagship_ramp_snaps_from_b3_to_b2():
+def test_flagship_ramp_snaps_from_b3_to_b2(fd_main_ramp):
     """The benchmark scenario at the default numerics (benchmarks/bench_dynamics.py): on B3 at
     alpha = 180 deg, P* = 0.004, L/h = 20.5; rotate to 110 deg over 500 tau. The beam leaves B3
-    past its fold (near 125 deg) and settles on B2. Regression value: theta_L crosses 0 at
-    tau = 396.669 in a converged run (N = 32, rtol = 1e-9)."""
+    past its fold (125.183 deg by shooting) and settles on B2. The instant theta_L crosses 0
+    (linear between outputs 0.05 tau apart) is held to the independent finite-difference
+    reference of the same ramp (conftest.fd_main_ramp, Richardson on n = 32/64: tau =
+    396.67844) within 1e-3 tau; measured 2.0e-4 tau early at these numerics (N = 16, rtol =
+    1e-6), the same on the SkylakeX and Haswell kernels. (The value this test held before,
+    396.669, was this code's own output crossed on a 0.25-tau grid, 9e-3 tau early from the
+    linear interpolation.)"""
+    from test_reference_fd import crossing
+
     m, th = ramp_start(16)
     prog = FieldProgram([(0.0, 180.0, 0.004), (500.0, 110.0, 0.004)])
-    r = integrate(m, prog, th, tau_end=750.0, every=0.25)
+    r = integrate(m, prog, th, tau_end=750.0, every=fd_main_ramp["every"])
     assert r.theta_L[0] == pytest.approx(-2.5092, abs=1e-4) and r.max_order == 3
-    i = int(np.argmax(r.theta_L > 0))
-    t_snap = r.tau[i - 1] - r.theta_L[i - 1] * 0.25 / (r.theta_L[i] - r.theta_L[i - 1])
-    assert t_snap == pytest.approx(396.669, abs=5e-3)
-    assert 120.0 < prog.alpha_deg(t_snap) < 126.0
+    t_fd = fd_main_ramp["tau0"] + richardson(*(crossing(*fd_main_ramp[n])[0] for n in (32, 64)))
+    t_snap = crossing(r.tau, r.alpha_deg, r.theta_L)[0]
+    assert t_snap == pytest.approx(t_fd, abs=1e-3)
+    assert prog.alpha_deg(t_snap) < FOLD_ALPHA  # after the static fold
     P = m.beam.P(0.004)
     b2 = m.equilibrium(r.theta[-1][1:-1], P, np.deg2rad(110.0))
     assert r.theta_L[-1] == pytest.approx(m.full(b2)[-1], abs=1e-9) and r.theta_L[-1] > 1.5

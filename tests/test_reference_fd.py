@@ -1,11 +1,10 @@
 """hmdyn's dynamics (Chebyshev collocation + CVODE) against an independent discretisation of
 Eq. 16b (finite differences in zeta, method of lines, scipy's Radau: tests/reference_fd.py).
 
-The scene is a short ramp through the B3 fold of the main job: on B3 at alpha = 126 deg,
-P* = 0.004 (L/h = 20.5, default damping c = 0.3, eta = 0.01), the field turns at 0.05 deg/tau
-(the main job turns at 0.14 deg/tau) to 124 deg and holds. The static fold is at 125.183 deg
-(tau = 16.3); the beam snaps near tau = 23.3. The ramp starts 0.8 deg before the fold so
-that both discretisations stay cheap.
+The scene is the main job's ramp through the B3 fold (L/h = 20.5, P* = 0.004, default damping
+c = 0.3, eta = 0.01; the field turns at 0.14 deg/tau) from 127 deg, 1.8 deg before the fold at
+125.183 deg, to 124 deg, then held (see conftest.fd_main_ramp: both start on B3 at rest). The
+beam snaps about 18 tau after the start.
 
 Both time series are reduced by the same criterion written here (the upward zero crossing of
 theta_L, linear between outputs 0.05 tau apart, and the field angle of the program at that
@@ -14,15 +13,10 @@ instant), so the comparison does not depend on how hmdyn reports its events.
 
 import numpy as np
 import pytest
-from reference_fd import FDBeam, richardson
-from reference_fd import simulate as fd_simulate
+from reference_fd import richardson
 
 from hmdyn import dynamics
 from hmdyn.scenario import loads
-
-PROGRAM = [(0.0, 126.0, 0.004), (40.0, 124.0, 0.004), (50.0, 124.0, 0.004)]
-EVERY = 0.05
-S = 12 * 20.5**2  # Eq. 15 for a rectangular section: S = 12 (L/h)^2
 
 
 def crossing(tau, alpha_deg, theta_L):
@@ -34,8 +28,9 @@ def crossing(tau, alpha_deg, theta_L):
 
 
 @pytest.fixture(scope="module")
-def hmdyn_run():
-    pts = ", ".join(f"{{tau: {t}, alpha_deg: {a}, pstar: {p}}}" for t, a, p in PROGRAM)
+def hmdyn_run(fd_main_ramp):
+    program, every = fd_main_ramp["program"], fd_main_ramp["every"]
+    pts = ", ".join(f"{{tau: {t}, alpha_deg: {a}, pstar: {p}}}" for t, a, p in program)
     r = dynamics.simulate(loads(f"""
 analysis: dynamics
 beam: {{slenderness: 20.5}}
@@ -43,52 +38,40 @@ field: {{program: [{pts}]}}
 initial: {{branch: B3}}
 model: {{damping: {{viscous: 0.3, kelvin_voigt: 0.01}}}}
 numerics: {{N: 16, rtol: 1.0e-8, atol: 1.0e-10, error_estimate: false}}
-output: {{every: {EVERY}}}
+output: {{every: {every}}}
 """, "fd_scene.yaml")).result
     return r.tau, r.alpha_deg, r.theta_L
 
 
-@pytest.fixture(scope="module")
-def fd_runs():
-    """Grids n = 32 and 64 (2nd order each) and their Richardson combination (4th order)."""
-    P = S * PROGRAM[0][2] / 3.0
-    runs = {}
-    for n in (32, 64):
-        beam = FDBeam(S, n, c=0.3, eta=0.01)
-        runs[n] = fd_simulate(beam, PROGRAM, beam.b3(P, PROGRAM[0][1]), EVERY)
-    return runs
-
-
-def test_snap_angle_agrees_with_finite_differences(hmdyn_run, fd_runs):
-    """The snap angle agrees within 1e-4 deg (measured 5.2e-6 deg against the Richardson value,
-    on both OpenBLAS kernels; the grids n = 32 and 64 alone are 0.038 and 0.0094 deg off, an
-    error ratio of 4.002: second order).
-    The bound asked for is 0.02 deg; 1e-4 is kept near what the methods achieve, and far
-    above the output-grid interpolation both share (the tip crosses zero at ~3 rad/tau, a
-    curvature error of the linear crossing below 1e-4 tau = 5e-6 deg)."""
+def test_snap_angle_agrees_with_finite_differences(hmdyn_run, fd_main_ramp):
+    """The snap angle agrees within 1e-4 deg (measured 2.0e-5 deg against the Richardson value,
+    the same on the SkylakeX and Haswell kernels; the grids n = 32 and 64 alone are 0.038 and
+    0.0094 deg off, an error ratio of 4.006: second order). The bound asked for is 0.02 deg;
+    1e-4 is kept near what the two methods achieve. The shared output-grid interpolation
+    cannot fake it: both are sampled on the same 0.05-tau grid."""
     t_hm, a_hm = crossing(*hmdyn_run)
-    a32 = crossing(*fd_runs[32])[1]
-    a64 = crossing(*fd_runs[64])[1]
+    a32 = crossing(*fd_main_ramp[32])[1]
+    a64 = crossing(*fd_main_ramp[64])[1]
     a_fd = richardson(a32, a64)
-    assert 124.0 < a_hm < 125.183  # past the static fold (125.183 deg), before the ramp ends
+    assert 124.0 < a_hm < 125.183  # past the static fold (125.183 deg), before the hold
     assert abs(a_hm - a_fd) < 1e-4
     # the FD grids converge toward hmdyn at their formal second order (error ratio 4)
     assert abs(a32 - a_hm) / abs(a64 - a_hm) == pytest.approx(4.0, rel=0.05)
 
 
-def test_tip_angle_agrees_away_from_the_snap(hmdyn_run, fd_runs):
-    """theta_L agrees within 1e-4 rad before the fold is approached (alpha >= 125.5 deg, 0.3 deg
-    before it: measured 2.6e-5) and within 1e-5 after the ring-down (from 20 tau after the
-    snap: measured 1.1e-6); the FD error itself falls by 3.94 from n = 32 to 64. Between
-    them the beam leaves B3 near a fold, where theta_L goes like the square root of the
-    distance to the fold and any fold shift is amplified."""
+def test_tip_angle_agrees_away_from_the_snap(hmdyn_run, fd_main_ramp):
+    """theta_L agrees within 1e-4 rad before the fold is approached (tau <= 10: alpha >= 125.6
+    deg, 0.4 deg before it; measured 1.4e-5) and within 1e-5 after the ring-down (from 20 tau
+    after the snap; measured 1.8e-7); the FD error itself falls by 3.96 from n = 32 to 64.
+    Between them the beam leaves B3 near a fold, where theta_L goes like the square root of
+    the distance to the fold and any fold shift is amplified."""
     tau, _, th = hmdyn_run
     t_snap = crossing(*hmdyn_run)[0]
-    fd = {n: np.interp(tau, r[0], r[2]) for n, r in fd_runs.items()}
+    fd = {n: np.interp(tau, fd_main_ramp[n][0], fd_main_ramp[n][2]) for n in (32, 64)}
     rich = richardson(fd[32], fd[64])
     before = tau <= 10.0
     after = tau >= t_snap + 20.0
-    assert before.sum() > 100 and after.sum() > 50
+    assert before.sum() > 100 and after.sum() > 100
     assert np.max(np.abs(rich - th)[before]) < 1e-4
     assert np.max(np.abs(rich - th)[after]) < 1e-5
     e32, e64 = (np.max(np.abs(fd[n] - th)[before]) for n in (32, 64))
