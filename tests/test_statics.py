@@ -5,8 +5,15 @@ import re
 import numpy as np
 import pytest
 
-from hmdyn import statics
+from hmdyn import shooting, statics
 from hmdyn.physics import Beam, P_to_pstar, pstar_to_P, slenderness_to_S
+
+
+def _shot_tips(beam, alpha_deg, pstar):
+    """theta_L of every equilibrium at one field by the paper's RK4 shooting, ascending."""
+    P, a = pstar_to_P(pstar, beam.S), np.radians(alpha_deg)
+    return np.sort([shooting.shoot(s, P, a, beam).theta[-1, 0]
+                    for s in shooting.all_equilibria(P, a, beam)])
 
 
 @pytest.mark.parametrize("slenderness", [5.0, 10.0, 20.5, 50.0, 150.0])
@@ -44,7 +51,11 @@ def test_five_branches_with_paper_labels(diagram170, diagram180):
     assert diagram170.labels() == ["B1", "B2", "B3", "B4", "B5"]
     assert diagram180.labels() == ["B1", "B2", "B3", "B4", "B5"]
     b = diagram170.branches
-    assert b["B2"].pstar[0] == 0.0 and b["B2"].theta_L[-1] == pytest.approx(2.9452, abs=1e-3)
+    # B2 ends on the largest-theta_L equilibrium the shooting finds at P* = 0.02 (2.9451825;
+    # the collocation agrees to 1e-9, measured 2e-13)
+    assert b["B2"].pstar[0] == 0.0
+    assert b["B2"].theta_L[-1] == pytest.approx(_shot_tips(diagram170.beam, 170.0, 0.02)[-1],
+                                                abs=1e-9)
     # B3 falls toward -2 pi + alpha, B2 rises toward alpha (Sec. 4)
     assert b["B3"].theta_L[-1] < -np.pi and b["B3"].theta_L[-1] > -2 * np.pi + np.radians(170)
     assert b["B2"].theta_L[-1] < np.radians(170)
@@ -58,12 +69,18 @@ def test_five_branches_with_paper_labels(diagram170, diagram180):
 
 
 def test_eigenvalue_changes_sign_exactly_at_folds(diagram170, diagram180):
+    """At each located critical point the paper's shooting from the same theta'(0) is an
+    equilibrium (theta'(1) < 1e-10) whose Jacobi field is singular: d theta'(1)/ds < 1e-10
+    (measured <= 5e-12), where 1 % off the critical P it is >= 1e-4 (an independent check
+    that the point is a fold or pitchfork, not just that the collocation Jacobian is)."""
     for d in (diagram170, diagram180):
+        a = np.radians(d.alpha_deg)
         for cp in d.critical:
-            sys_ = statics.Collocation(d.beam, statics.BeamGrid(d.N),
-                                       alpha=np.radians(d.alpha_deg))
-            ev = np.linalg.eigvals(-sys_.G_u(cp.theta[1:-1], cp.P)).real
-            assert np.min(np.abs(ev)) < 1e-8 * max(1.0, cp.P)
+            s0 = float(statics.BeamGrid(d.N).D[0] @ cp.theta)
+            sh = shooting.shoot(s0, cp.P, a, d.beam)
+            assert abs(sh.residual[0]) < 1e-10 and abs(sh.dresidual_ds[0]) < 1e-10
+            off = shooting.shoot(shooting.solve(1.01 * cp.P, a, d.beam, s0), 1.01 * cp.P, a, d.beam)
+            assert abs(off.dresidual_ds[0]) > 1e-4
         for b in d.branches.values():
             changes = np.nonzero(np.diff(b.n_unstable))[0]
             cps = np.array([c.P for c in d.critical])
@@ -108,7 +125,14 @@ def test_inextensible_drops_the_stretch(paper_beam):
     # tip lies on the unit-length curve: dx^2 + dy^2 <= 1 with no stretch
     assert np.all(np.hypot(b.dx, b.dy) <= 1.0 + 1e-12)
     d2 = statics.branch_diagram(paper_beam, 90.0, 0.004)
-    assert d2.branches["B2"].theta_L[-1] != pytest.approx(b.theta_L[-1], abs=1e-6)
+    # both tips against the paper's shooting with adaptive quadrature of Eq. 17 (to 1e-9;
+    # measured 3e-13): the stretch moves theta_L by 3.7e-4 and dy by 1.0e-3 at this field
+    P = pstar_to_P(0.004, paper_beam.S)
+    for bm, br in ((beam, b), (paper_beam, d2.branches["B2"])):
+        (s,) = shooting.all_equilibria(P, np.pi / 2, bm)
+        tip = shooting.tip_quad(s, P, np.pi / 2, bm)
+        assert (br.theta_L[-1], br.dx[-1], br.dy[-1]) == pytest.approx(tip, abs=1e-9)
+    assert d2.branches["B2"].theta_L[-1] - b.theta_L[-1] == pytest.approx(3.7e-4, rel=0.01)
 
 
 def test_spectral_convergence_in_N(paper_beam):
@@ -121,8 +145,15 @@ def test_spectral_convergence_in_N(paper_beam):
 
 
 def test_mirror_symmetry(paper_beam, diagram170):
+    """190 deg is the mirror image of 170 deg (theta -> -theta): the shooting finds the
+    negated set of tips independently of any mirroring in the code, and the 190-deg
+    diagram ends on them (to 1e-9, measured 4e-12)."""
     d = statics.branch_diagram(paper_beam, 190.0, 0.02)
     assert d.labels() == diagram170.labels()
+    tips190 = _shot_tips(paper_beam, 190.0, 0.02)
+    np.testing.assert_allclose(tips190, -_shot_tips(paper_beam, 170.0, 0.02)[::-1], atol=1e-12)
+    ends = np.sort([b.theta_L[np.argmax(b.pstar)] for b in d.branches.values()])
+    np.testing.assert_allclose(ends, tips190, atol=1e-9)
     for lab in d.labels():
         assert np.allclose(d.branches[lab].theta_L, -diagram170.branches[lab].theta_L)
 
@@ -138,8 +169,10 @@ def test_fold_locus_trend(paper_beam):
 
 
 def test_alpha_zero_has_no_critical_points(paper_beam):
-    assert statics.critical_points(paper_beam, 0.0, 2) == [] or all(
-        c.pstar > 0.02 for c in statics.critical_points(paper_beam, 0.0, 2))
+    """With the field along the beam the straight beam's second variation
+    -d^2/dzeta^2 + P + P^2/S is positive for every P: nothing bifurcates from it, and the
+    fold locus (Fig. 8) runs off to infinite P* as alpha -> 0."""
+    assert statics.critical_points(paper_beam, 0.0, 2) == []
     d = statics.branch_diagram(paper_beam, 0.0, 0.02)
     assert "B2" in d.branches and np.all(d.branches["B2"].stable)
     assert np.max(np.abs(d.branches["B2"].theta)) < 1e-12
@@ -151,11 +184,21 @@ def test_equilibrium_of_missing_branch_is_a_clear_error(paper_beam):
 
 
 def test_trace_branch_stop_condition(paper_beam):
+    """B3 at 120 deg from its fold to theta_L = 0.999 (-2 pi + alpha): the start is the fold
+    the paper's shooting locates (shooting.fold from a seed 0.1 % off the branch's first
+    point; to 1e-9 relative, measured 5.6e-13), and the end is an equilibrium of the shooting
+    with that tip angle (to 1e-9 rad, measured 1.9e-10)."""
     b = statics.trace_branch(paper_beam, 120.0, "B3", stop_fraction=0.999)
-    assert b.theta_L[-1] == pytest.approx(0.999 * (np.radians(120) - 2 * np.pi), abs=1e-10)
-    assert b.pstar[0] == pytest.approx(statics.critical_points(paper_beam, 120, 1)[0].pstar,
-                                       rel=1e-10)
-    assert pstar_to_P(b.pstar[-1], paper_beam.S) == pytest.approx(b.P[-1])
+    target = 0.999 * (np.radians(120) - 2 * np.pi)
+    assert b.theta_L[-1] == pytest.approx(target, abs=1e-10)
+    a, grid = np.radians(120.0), statics.BeamGrid(b.theta.shape[1] - 1)
+    s_end = shooting.solve(b.P[-1], a, paper_beam, float(grid.D[0] @ b.theta[-1]))
+    assert shooting.shoot(s_end, b.P[-1], a, paper_beam).theta[-1, 0] == pytest.approx(
+        target, abs=1e-9)
+    s0 = float(grid.D[0] @ b.theta[0])
+    _, P_fold = shooting.fold(1.001 * b.P[0], 1.001 * s0, a, paper_beam)
+    assert b.P[0] == pytest.approx(P_fold, rel=1e-9)
+    assert b.pstar[0] == pytest.approx(P_to_pstar(P_fold, paper_beam.S), rel=1e-9)
 
 
 def test_near_symmetric_angles_are_traced_or_refused(paper_beam):
