@@ -243,9 +243,10 @@ def diagram_near180(paper_beam):
 def test_trace_branch_near_180_matches_branch_diagram(paper_beam, diagram_near180, diagram180,
                                                       label):
     """1e-5 deg from 180: trace_branch gives the branch branch_diagram gives the same label
-    (same birth point, same shapes to 1e-10 rad), stable beyond its birth point, and within 50
-    field tilts (rad) of the 180 deg branch of that label past the pitchfork (a linear response
-    to the tilt; the old trace_branch B2 followed the straight, unstable beam instead)."""
+    (same birth point), stable beyond its birth point, an equilibrium of the paper's shooting
+    (theta_L to 1e-9 rad from its own theta'(0); measured <= 1.5e-12), and within 50 field tilts
+    (rad) of the 180 deg branch of that label past the pitchfork (a linear response to the
+    tilt; the old trace_branch B2 followed the straight, unstable beam instead)."""
     b = statics.trace_branch(paper_beam, NEAR180, label, pstar_max=0.02)
     ref = diagram_near180.branches[label]
     assert b.pstar[0] == pytest.approx(ref.pstar[0], rel=1e-9, abs=1e-15)
@@ -253,9 +254,12 @@ def test_trace_branch_near_180_matches_branch_diagram(paper_beam, diagram_near18
     assert np.all(b.n_unstable[1:] == 0)
     tilt = np.radians(180.0 - NEAR180)
     pf = statics.pitchfork_pstar(1, paper_beam)
+    grid, a = statics.BeamGrid(b.theta.shape[1] - 1), np.radians(NEAR180)
     for ps in np.linspace(1.02 * pf, 0.0199, 5):
         th = _polished(b, ps)
-        assert np.max(np.abs(th - _polished(ref, ps))) < 1e-10
+        P = pstar_to_P(ps, paper_beam.S)
+        s = shooting.solve(P, a, paper_beam, float(grid.D[0] @ th))
+        assert abs(shooting.shoot(s, P, a, paper_beam).theta[-1, 0] - th[-1]) < 1e-9
         assert np.max(np.abs(th - _polished(diagram180.branches[label], ps))) < 50 * tilt
 
 
