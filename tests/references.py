@@ -13,3 +13,22 @@ FOLD_ALPHA = 125.18316
 #: from a seed found by the shooting scan alone: 0.0156429411349
 #: (tests/test_shooting.py::test_folds_at_170_by_shooting_alone)
 FOLD2_PSTAR_170 = 0.0156429411349
+
+
+def assert_shooting_critical(beam, alpha_deg, cp):
+    """Hold a located critical point ``cp`` (statics.CriticalPoint) to the paper's shooting:
+    from the same ``theta'(0)`` the shot is an equilibrium (``theta'(1) < 1e-10``) whose Jacobi
+    field is singular (``d theta'(1)/ds < 1e-10``; measured <= 5e-12 at L/h = 3, 20.5 and
+    300), while 1 % off the critical P it is regular (``> 1e-4``; measured >= 4e-4).
+    Independent of the collocation Jacobian whose null vector located the point."""
+    import numpy as np
+
+    from hmdyn import shooting
+    from hmdyn.cheb import BeamGrid
+
+    a = np.radians(alpha_deg)
+    s0 = float(BeamGrid(len(cp.theta) - 1).D[0] @ cp.theta)
+    sh = shooting.shoot(s0, cp.P, a, beam)
+    assert abs(sh.residual[0]) < 1e-10 and abs(sh.dresidual_ds[0]) < 1e-10
+    off = shooting.shoot(shooting.solve(1.01 * cp.P, a, beam, s0), 1.01 * cp.P, a, beam)
+    assert abs(off.dresidual_ds[0]) > 1e-4

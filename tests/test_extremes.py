@@ -7,6 +7,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from references import assert_shooting_critical  # noqa: E402
 
 from hmdyn import dynamics, statics  # noqa: E402
 from hmdyn.cheb import BeamGrid  # noqa: E402
@@ -19,18 +20,24 @@ def test_statics_at_extreme_slenderness(slenderness):
     beam = Beam(slenderness_to_S(slenderness))
     cps = statics.critical_points(beam, 170.0, 1)
     assert len(cps) == 1
-    c = cps[0]
-    sys_ = statics.Collocation(beam, BeamGrid(len(c.theta) - 1), alpha=np.radians(170.0))
-    ev = np.linalg.eigvals(-sys_.G_u(c.theta[1:-1], c.P)).real
-    assert np.min(np.abs(ev)) < 1e-8 * max(1.0, c.P)  # a true fold
+    assert_shooting_critical(beam, 170.0, cps[0])  # a true fold, by the paper's shooting
 
 
 def test_boundary_layers_at_large_pstar_are_resolved(paper_beam):
+    """B2 at 90 deg up to P* = 0.1 (clamp boundary layer 1/sqrt(P) = 0.08): resolved (tail),
+    and its end is an equilibrium of the paper's shooting with the same tip angle (to 1e-9;
+    measured 1.1e-11), just below alpha (pi/2 - theta_L = 6.3e-6)."""
+    from hmdyn import shooting
+
     d = statics.branch_diagram(paper_beam, 90.0, 0.1, N=statics.auto_N(paper_beam.P(0.1)))
     b = d.branches["B2"]
     grid = BeamGrid(d.N)
     assert max(grid.tail(t) for t in b.theta) < statics.RESOLUTION_TOL
-    assert np.all(np.isfinite(b.theta_L)) and b.theta_L[-1] < np.pi / 2
+    P = paper_beam.P(0.1)
+    s = shooting.solve(P, np.pi / 2, paper_beam, float(grid.D[0] @ b.theta[-1]))
+    tip = shooting.shoot(s, P, np.pi / 2, paper_beam).theta[-1, 0]
+    assert b.theta_L[-1] == pytest.approx(tip, abs=1e-9)
+    assert 0 < np.pi / 2 - tip < 1e-5
 
 
 def _run(program, N=12, rtol=1e-6, initial="{imperfection: 0.01}", model="", every=0.5):
@@ -46,14 +53,17 @@ output: {{every: {every}}}
 """, "x.yaml"))
 
 
-@pytest.mark.parametrize("N, rtol", [(4, 1e-3), (12, 1e-3), (12, 1e-10), (48, 1e-6)])
-def test_resolution_and_tolerance_extremes_settle_on_the_statics(N, rtol):
+@pytest.mark.parametrize("N, rtol, tol", [(4, 1e-3, 1e-3), (12, 1e-3, 1e-4), (12, 1e-10, 1e-8),
+                                          (48, 1e-6, 5e-6)])
+def test_resolution_and_tolerance_extremes_settle_on_the_statics(N, rtol, tol):
+    """The settled state against the static B2 of the same discretisation, within ``tol``:
+    measured 1.4e-4, 7.7e-6, 1.7e-9 and 4.3e-8 (SkylakeX kernel) / 6.8e-7 (Haswell) for the
+    four cases; each bound is 7-15x the worst of the two."""
     s = _run([(0, 90, 0.004), (30, 90, 0.004)], N=N, rtol=rtol)
     r = s.result
     assert np.all(np.isfinite(r.theta)) and np.all(np.isfinite(r.theta_tau))
     assert s.final_static is not None and s.final_static["branch"] == "B2"
-    # the settled state against the static B2 of the same discretisation
-    assert s.final_static["error"] < max(1e-6, 1e3 * rtol)
+    assert s.final_static["error"] < tol
 
 
 def test_exactly_zero_degrees_returns_to_the_straight_beam():
@@ -196,14 +206,16 @@ def test_finest_grid_and_tightest_tolerance_keep_an_equilibrium():
 
 
 def test_lightly_damped_high_modes_keep_bdf_low():
-    """The BDF failure of physics.md: viscous damping only (eta = 0) leaves the high modes
-    near the imaginary axis, where BDF 4-5 are unstable; forced to order 5 CVODE takes many
-    times the steps. The automatic cap (auto_max_order) must keep the order at <= 3."""
+    """The BDF failure of physics.md: light viscous damping only (c = 0.15, eta = 0) leaves
+    the high modes near the imaginary axis, where BDF 4-5 are unstable; forced to order 5
+    CVODE takes many times the steps (measured 12.6x on the SkylakeX kernel, 11.9x on
+    Haswell; asserted > 4x). The automatic cap (auto_max_order) keeps the order at <= 3. (At
+    c = 0.3 the ratio was 3.1x / 2.04x: too close to a bound of 2 to survive round-off.)"""
     from hmdyn.integrate import SolverOptions, integrate
     from hmdyn.model import BeamModel
     from hmdyn.schedule import FieldProgram
 
-    m = BeamModel.create(slenderness_to_S(20.5), 16, c_visc=0.3, eta=0.0)
+    m = BeamModel.create(slenderness_to_S(20.5), 16, c_visc=0.15, eta=0.0)
     P = m.beam.P(0.004)
     z = m.grid.zeta[1:-1]
     th = m.equilibrium(-2.5 * np.sin(0.5 * np.pi * z), P, np.pi)
@@ -212,7 +224,7 @@ def test_lightly_damped_high_modes_keep_bdf_low():
     auto = integrate(m, prog, th, tau_end=40, every=0.5)
     bdf5 = integrate(m, prog, th, tau_end=40, every=0.5, options=SolverOptions(max_order=5))
     assert auto.max_order <= 3
-    assert bdf5.n_steps > 2 * auto.n_steps  # measured 8484 vs 4161
+    assert bdf5.n_steps > 4 * auto.n_steps  # measured 97248 vs 7726 (92145 vs 7732)
     for r in (auto, bdf5):
         assert np.max(np.abs(r.theta[-1][1:-1] - eq)) < 1e-6
 

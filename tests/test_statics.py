@@ -4,6 +4,7 @@ import re
 
 import numpy as np
 import pytest
+from references import assert_shooting_critical
 
 from hmdyn import shooting, statics
 from hmdyn.physics import Beam, P_to_pstar, pstar_to_P, slenderness_to_S
@@ -69,18 +70,11 @@ def test_five_branches_with_paper_labels(diagram170, diagram180):
 
 
 def test_eigenvalue_changes_sign_exactly_at_folds(diagram170, diagram180):
-    """At each located critical point the paper's shooting from the same theta'(0) is an
-    equilibrium (theta'(1) < 1e-10) whose Jacobi field is singular: d theta'(1)/ds < 1e-10
-    (measured <= 5e-12), where 1 % off the critical P it is >= 1e-4 (an independent check
-    that the point is a fold or pitchfork, not just that the collocation Jacobian is)."""
+    """Each located critical point is one for the paper's shooting too
+    (references.assert_shooting_critical); index changes bracket critical points."""
     for d in (diagram170, diagram180):
-        a = np.radians(d.alpha_deg)
         for cp in d.critical:
-            s0 = float(statics.BeamGrid(d.N).D[0] @ cp.theta)
-            sh = shooting.shoot(s0, cp.P, a, d.beam)
-            assert abs(sh.residual[0]) < 1e-10 and abs(sh.dresidual_ds[0]) < 1e-10
-            off = shooting.shoot(shooting.solve(1.01 * cp.P, a, d.beam, s0), 1.01 * cp.P, a, d.beam)
-            assert abs(off.dresidual_ds[0]) > 1e-4
+            assert_shooting_critical(d.beam, d.alpha_deg, cp)
         for b in d.branches.values():
             changes = np.nonzero(np.diff(b.n_unstable))[0]
             cps = np.array([c.P for c in d.critical])
