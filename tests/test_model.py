@@ -213,7 +213,9 @@ def test_damping_ratios():
     wi = m.grid.w[1:-1]
     w1 = np.sqrt(lam.real.min())
     predicted = 0.1 * (wi @ phi**2) / (2 * w1 * (wi @ (phi * (Mm @ phi))))
-    assert wn[0] == pytest.approx(w1, rel=1e-3)
+    # the undamped Euler-Bernoulli value 1.8751^2 (Blevins), to 5e-4: measured +1.6e-4 at
+    # S = 5043 (the rotary-inertia and damping corrections are O(1/S))
+    assert wn[0] == pytest.approx(EB_BETA[0] ** 2, rel=5e-4)
     assert zr[0] == pytest.approx(predicted, rel=1e-2)
     kv = BeamModel(Beam(PAPER_S), BeamGrid(16), "full", c_visc=0.0, eta=0.01)
     wn, zr = kv.damping_ratios(th0, 0.0, 0.0)
@@ -223,14 +225,20 @@ def test_damping_ratios():
 
 def test_static_equilibrium_and_energy_minimum():
     """A Newton solve of the discrete Eq. 18b (alpha = 90 deg, P* = 0.004, L/h = 20.5) is a
-    stable minimum of U*: positive Hessian spectrum, zero static force."""
+    stable minimum of U*: positive Hessian spectrum, zero static force, and the equilibrium
+    the paper's shooting finds (the only one at this field; theta_L to 1e-8, measured 3e-10,
+    the N = 16 discretisation)."""
+    from hmdyn import shooting
+
     m = BeamModel(Beam(PAPER_S), BeamGrid(16))
     P = m.beam.P(0.004)
     z = m.grid.zeta[1:-1]
     th = m.equilibrium(np.sin(0.5 * np.pi * z), P, np.pi / 2)
     assert np.max(np.abs(m.static_force(th, P, np.pi / 2))) < 1e-9
     assert np.linalg.eigvals(-m.static_jacobian(th, P, np.pi / 2)).real.min() > 0
-    assert m.frequencies(th, P, np.pi / 2)[0] > 0
+    (s,) = shooting.all_equilibria(P, np.pi / 2, m.beam)
+    tip = shooting.shoot(s, P, np.pi / 2, m.beam).theta[-1, 0]
+    assert m.full(th)[-1] == pytest.approx(tip, abs=1e-8)
     with pytest.raises(RuntimeError, match="did not converge"):
         m.equilibrium(np.full(m.n, np.nan), P, np.pi / 2, maxiter=3)
 
