@@ -14,11 +14,27 @@ STUDY = Path(__file__).resolve().parent.parent / "bench" / "workprecision.json"
 
 
 def test_presets_are_the_committed_study_recommendation():
-    rec = json.loads(STUDY.read_text())["recommend"]
+    """The presets are the study's recommendation, and the study's raw measurements (its rows,
+    not its recommendation) satisfy the README's rule for each: the preset beats its target
+    twice over and the next tighter rtol of the same N meets it too, or, at the tightest rtol
+    studied, the preset beats it four times over."""
+    study = json.loads(STUDY.read_text())
+    rows = [r for r in study["rows"] if r["status"] == "ok" and r["inertia"] == "full"
+            and r["c_visc"] == 0.3 and r["eta"] == 0.01]
     for integ in ("cvode", "ida"):
-        table = {r["target"]: (r["N"], r["rtol"]) for r in rec[integ] if r["integrator"]}
+        rec = study["recommend"][integ]
+        table = {r["target"]: (r["N"], r["rtol"]) for r in rec if r["integrator"]}
         assert accuracy.PRESETS[integ] == table
         assert set(table) <= set(TARGETS)
+        for target, (N, rtol) in table.items():
+            same_N = [r for r in rows if r["integrator"] == integ and r["N"] == N]
+            (row,) = [r for r in same_N if r["rtol"] == rtol]
+            tighter = [r for r in same_N if r["rtol"] < rtol]
+            if tighter:
+                nxt = max(tighter, key=lambda r: r["rtol"])
+                assert row["accuracy"] <= target / 2 and nxt["accuracy"] <= target
+            else:
+                assert row["accuracy"] <= target / 4
 
 
 def test_choose_never_picks_a_looser_preset():
@@ -126,10 +142,10 @@ output: {{every: 0.25}}
 @pytest.mark.parametrize("target", [1e-3, 1e-6])
 def test_a_run_without_a_snap_is_judged_on_its_whole_history(target):
     """B2 follows a turning field (10x faster than the flagship's) without snapping: there is
-    no snap window and the whole history counts. The presets come from the flagship, so here
-    they might fall short (they do not: measured 1.8e-4 at 1e-3, 2.3e-7 at 1e-6); the contract
-    is that the run's estimate tracks the true error and the summary says whether the target
-    was met."""
+    no snap window and the whole history counts. The presets come from the flagship; here
+    they meet their targets too (true error measured 1.75e-4 at 1e-3, 2.31e-7 at 1e-6, on
+    both kernels), the summary says so, and the estimate is 0.90 and 0.85 of the true error
+    (asserted 0.7-1.1: the rtol/10 rerun misses the rerun's own error, a tenth or so)."""
     sc = _nosnap(f"accuracy: {target}")
     sim = dynamics.simulate(sc)
     ref = dynamics.simulate(_nosnap("N: 32, rtol: 1.0e-11, atol: 1.0e-13, error_estimate: false"))
@@ -137,17 +153,18 @@ def test_a_run_without_a_snap_is_judged_on_its_whole_history(target):
     assert not sim.snaps and e["windows"] == 0 and e["snap_measure"] == "none"
     assert e["smooth"] == e["time_max"]
     true = np.max(np.abs(sim.result.theta_L - ref.result.theta_L))
-    assert 0.5 * true < e["accuracy"] < 2.0 * true  # measured 0.83-0.90
-    met = e["accuracy"] <= target
+    assert 0.7 * true < e["accuracy"] < 1.1 * true
+    assert true < 0.5 * target and e["accuracy"] < 0.5 * target
     text = "\n".join(dynamics.summary(sim, sc))
-    assert (": met" in text) == met and ("NOT met" in text) == (not met)
-    if e["accuracy"] < 0.5 * target:
-        assert true < target
+    assert ": met" in text and "NOT met" not in text
 
 
 def test_a_snap_at_constant_alpha_falls_back_to_the_pointwise_error():
     """Under a P* ramp (alpha fixed) no angle measures the snap: the estimate uses the
-    pointwise difference in its window, which is what the target is then held to."""
+    pointwise difference in its window, which is what the target is then held to. That
+    difference is the true one (against a tight run on the same grid) to 3 % (measured
+    true/estimate 0.974 on both kernels; asserted 0.8-1.25), and at 6e-2 rad it misses the
+    1e-3 target, which the summary says."""
     sc = loads("""
 analysis: dynamics
 beam: {slenderness: 20.5}
@@ -163,4 +180,14 @@ output: {every: 0.25}
     sim = dynamics.simulate(sc)
     e = sim.estimates
     assert len(sim.snaps) == 1 and e["snap_measure"] == "pointwise"
-    assert e["snap"] >= e["smooth"] and e["accuracy"] >= e["snap"]
+    ref = dynamics.simulate(loads(sc.text.replace(
+        "{accuracy: 1.0e-3}", f"{{N: {sim.result.N}, rtol: 1.0e-10, atol: 1.0e-12, "
+        "error_estimate: false}"), "pramp_ref.yaml"))
+    tau = sim.result.tau
+    window = np.zeros(tau.shape, bool)
+    for a, b in dynamics.snap_windows(sim.result, sim.snaps):
+        window |= (tau >= a) & (tau <= b)
+    true = np.max(np.abs(sim.result.theta_L - ref.result.theta_L)[window])
+    assert 0.8 < true / e["snap"] < 1.25
+    assert e["accuracy"] == e["snap"] > 1e-3
+    assert "NOT met" in "\n".join(dynamics.summary(sim, sc))
