@@ -86,7 +86,10 @@ def predicted_rate(model, theta_int, P: float, alpha: float) -> float:
 
 def perturbation_shapes(sys_: statics.Collocation, u, P: float, n_modes: int = 2, seed: int = 0):
     """``[(name, shape_int), ...]``: the lowest modes of the second variation and a smooth
-    random shape, each scaled to a unit tip angle (or unit max when the tip is a node)."""
+    random shape, each scaled to a unit largest nodal value, signed so that the tip angle is
+    positive (or, when the tip is a node, the largest value). The sign matters: an
+    eigenvector's sign is whatever LAPACK returns, which differs between BLAS kernels, and a
+    perturbation of an unstable equilibrium ends on one side or the other by its sign."""
     H = -sys_.G_u(u, P)
     ev, V = np.linalg.eig(H)
     order = np.argsort(ev.real)
@@ -101,8 +104,10 @@ def perturbation_shapes(sys_: statics.Collocation, u, P: float, n_modes: int = 2
     out.append(("random", sum(ck * np.sin((2 * k + 1) * np.pi * z / 2) for k, ck in enumerate(c))))
     scaled = []
     for name, v in out:
-        s = np.max(np.abs(grid.full(v)))
-        scaled.append((name, v / s if s > 0 else v))
+        full = grid.full(v)
+        s = np.max(np.abs(full))
+        lead = full[-1] if abs(full[-1]) > 1e-6 * s else full[np.argmax(np.abs(full))]
+        scaled.append((name, v / (np.copysign(s, lead)) if s > 0 else v))
     return scaled
 
 

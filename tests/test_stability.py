@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from hmdyn import stability  # noqa: E402
+from hmdyn.physics import Beam, slenderness_to_S  # noqa: E402
 
 FIELDS = [(180.0, 0.004), (170.0, 0.004), (180.0, 0.016)]  # before/after the 2nd bifurcation
 
@@ -23,19 +24,37 @@ def verdicts(request, paper_beam):
 
 
 def test_perturbation_agrees_with_second_variation(verdicts):
+    """Perturbation, linearisation and second variation agree on every equilibrium. Every
+    departing run ends on a stable branch; from the straight beam at 180 deg the run along
+    mode 1 (signed so that its tip angle is positive) ends on B2, the branch with theta_L > 0,
+    which is where the mirror symmetry theta -> -theta and the sign of the perturbation put
+    it. (Before the sign was fixed, LAPACK's eigenvector sign decided, and the SkylakeX and
+    Haswell kernels disagreed.)"""
     a, p, rows = verdicts
     assert len(rows) == (5 if p > 0.0133 else 3)
+    stable = {w.branch for w in rows if w.hessian_stable}
+    assert stable == {"B2", "B3"}
     for v in rows:
         assert not v.marginal
         assert v.hessian_stable == (v.predicted_rate < 0) == (v.perturbation == "returns"), v
-        if v.perturbation == "departs":  # an unstable equilibrium ends on a stable branch
-            assert v.ends_on in {w.branch for w in rows if w.hessian_stable}
+        for name, verdict, _, ends_on, _ in v.trials:
+            if verdict == "departs":
+                assert ends_on in stable, (v.branch, name, ends_on)
+        if v.branch == "B1" and a == 180.0:
+            assert dict((t[0], t[3]) for t in v.trials)["mode1"] == "B2"
 
 
 def test_growth_rate_matches_linearisation(verdicts):
-    for v in verdicts[2]:
+    """Measured growth rates against the rightmost eigenvalue of the linearised damped
+    dynamics: within 2 % where one mode is unstable (measured 0.05-1.2 %, the same on the
+    SkylakeX and Haswell kernels), 10 % for B1 at 180 deg past the second pitchfork, where
+    two modes grow and the short fit window mixes them (measured +4.9 %, against a 5 % bound
+    before: too close); decay rates within 10 % (measured 0.2-3.3 %)."""
+    a, p, rows = verdicts
+    for v in rows:
         if v.perturbation == "departs":
-            assert v.rate == pytest.approx(v.predicted_rate, rel=0.05)
+            two_unstable = (a, p, v.branch) == (180.0, 0.016, "B1")
+            assert v.rate == pytest.approx(v.predicted_rate, rel=0.10 if two_unstable else 0.02)
         else:
             assert v.rate == pytest.approx(v.predicted_rate, rel=0.10)
 
@@ -55,7 +74,10 @@ def test_verify_json_cli():
     assert {e["branch"] for e in d["equilibria"]} == {"B1", "B2", "B3"}
     b1 = next(e for e in d["equilibria"] if e["branch"] == "B1")
     assert b1["perturbation"] == "departs" and not b1["hessian_stable"]
-    assert b1["ends_on"] in ("B2", "B3")
+    # the JSON reports the verdict of the library (stability.verify_field)
+    ref = next(v for v in stability.verify_field(Beam(slenderness_to_S(20.5)), 180.0, 0.004)
+               if v.branch == "B1")
+    assert b1["ends_on"] == ref.ends_on and b1["rate"] == pytest.approx(ref.rate, rel=1e-9)
     assert set(b1) == {"branch", "theta_L", "min_eig", "hessian_stable", "perturbation", "rate",
                        "predicted_rate", "ends_on"}
     assert np.isfinite(b1["rate"])
