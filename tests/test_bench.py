@@ -60,9 +60,13 @@ def test_references_agree_and_the_statics_converge_spectrally(result):
         assert ref["floor"]["accuracy"] < 1e-5
     err = {r["N"]: r["err"] for r in result["static"]}
     assert err[16] < 1e-3 * err[6]
-    # cheaper model levels are compared with the full model too
-    od = [r for r in result["rows"] if r["inertia"] == "none"]
-    assert all(np.isfinite(r["model_err_snap_alpha"]) for r in od)
+    # cheaper model levels are compared with the full model too: the overdamped flow snaps
+    # 0.68-0.71 deg (1.19e-2..1.24e-2 rad) away from it, the translational model (no O(1/S)
+    # rotary term) 2.7e-4..6.5e-4 rad; asserted 5e-3..3e-2 and below a tenth of that
+    od = [r["model_err_snap_alpha"] for r in result["rows"] if r["inertia"] == "none"]
+    tr = [r["model_err_snap_alpha"] for r in result["rows"] if r["inertia"] == "translational"]
+    assert len(od) == len(tr) == 3
+    assert all(5e-3 < e < 3e-2 for e in od) and max(tr) < 0.1 * min(od)
 
 
 def test_recommendation_is_robust():
