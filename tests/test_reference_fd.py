@@ -76,3 +76,23 @@ def test_tip_angle_agrees_away_from_the_snap(hmdyn_run, fd_main_ramp):
     assert np.max(np.abs(rich - th)[after]) < 1e-5
     e32, e64 = (np.max(np.abs(fd[n] - th)[before]) for n in (32, 64))
     assert e32 / e64 == pytest.approx(4.0, rel=0.05)
+
+
+@pytest.mark.slow
+def test_finer_fd_grid_confirms_the_richardson_value(hmdyn_run, fd_main_ramp):
+    """(slow: n = 128 takes one to two minutes.) A third grid confirms the extrapolation: the
+    FD snap angles' differences shrink by 4 per halving of h (measured 4.003: second order),
+    and Richardson on n = 64/128 agrees with hmdyn to within 3e-5 deg (measured 1.35e-5, from
+    2.0e-5 on n = 32/64; eliminating the h^4 term too leaves 1.3e-5 deg = 2.3e-7 rad, the
+    size of the time-integration errors at rtol = 1e-8, not of the FD grid)."""
+    from reference_fd import FDBeam
+    from reference_fd import simulate as fd_simulate
+
+    program, every = fd_main_ramp["program"], fd_main_ramp["every"]
+    beam = FDBeam(12 * 20.5**2, 128, c=0.3, eta=0.01)
+    P = beam.S * program[0][2] / 3.0
+    fine = fd_simulate(beam, program, beam.b3(P, program[0][1]), every)
+    a32, a64, a128 = (crossing(*r)[1] for r in (fd_main_ramp[32], fd_main_ramp[64], fine))
+    a_hm = crossing(*hmdyn_run)[1]
+    assert (a32 - a64) / (a64 - a128) == pytest.approx(4.0, rel=0.02)
+    assert abs(richardson(a64, a128) - a_hm) < 3e-5
