@@ -96,7 +96,7 @@ def test_main_job_fold_angle_by_shooting(paper_beam):
                                        full_output=True)
     assert ok == 1, msg
     alpha_fold = np.degrees(a_f)
-    assert alpha_fold == pytest.approx(FOLD_ALPHA, abs=1e-5)
+    assert alpha_fold == pytest.approx(FOLD_ALPHA, abs=1e-7)  # its printed digits
     th = statics.equilibrium(paper_beam, 130.0, 0.004, "B3")
     tr = statics.track_program(paper_beam, 40, [(0, 130, 0.004), (1, 120, 0.004)], th)
     assert tr.fold["alpha_deg"] == pytest.approx(alpha_fold, abs=1e-9)
