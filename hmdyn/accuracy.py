@@ -15,7 +15,9 @@ every run reports its own a-posteriori estimate against the target.
 
 from __future__ import annotations
 
-__all__ = ["PRESETS", "choose"]
+import numpy as np
+
+__all__ = ["PRESETS", "choose", "shapes_tail", "tree_tail"]
 
 #: target (rad) -> (N, rtol), per integrator (bench/workprecision.json "recommend")
 PRESETS: dict[str, dict[float, tuple[int, float]]] = {
@@ -51,3 +53,45 @@ def choose(target: float, integrator: str = "cvode") -> tuple[int, float, float]
                          "numerics N, rtol and atol yourself, and check the error estimate")
     N, rtol = table[max(ok)]
     return N, rtol, rtol / 100.0
+
+
+#: a shape whose largest Chebyshev coefficient is below this (rad) counts as the straight beam:
+#: its relative tail is round-off (about 1e-16 / 1e-16), not under-resolution
+TAIL_FLOOR = 1e-6
+
+
+def shapes_tail(theta) -> tuple[float, int]:
+    """Resolution of a set of shapes (rows of nodal theta on one Chebyshev grid): the largest
+    of the last three Chebyshev coefficients over the rows, relative to the largest coefficient
+    of any row (floored at :data:`TAIL_FLOOR` rad), and the row where it is largest.
+
+    The same measure as :meth:`hmdyn.cheb.BeamGrid.tail`, which the fold locus holds below
+    ``hmdyn.statics.RESOLUTION_TOL``; relative to the whole set, so a near-straight point of a
+    branch is judged against the branch's scale rather than its own round-off."""
+    from .cheb import BeamGrid
+
+    th = np.atleast_2d(np.asarray(theta, dtype=float))
+    if th.size == 0:
+        return 0.0, 0
+    c = np.abs(th @ BeamGrid(th.shape[1] - 1).Vinv.T)
+    last = c[:, -3:].max(axis=1)
+    i = int(np.argmax(last))
+    return float(last[i] / max(float(c.max()), TAIL_FLOOR)), i
+
+
+def tree_tail(tree: dict, path: str = "") -> tuple[float, str]:
+    """``(tail, where)``: the worst :func:`shapes_tail` over every ``theta`` array of a static
+    result tree (branches, family curves, fold loci), and where it is (group and P*)."""
+    worst, where = 0.0, ""
+    for k, v in tree.items():
+        if isinstance(v, dict):
+            t, w = tree_tail(v, f"{path}/{k}")
+            if t > worst:
+                worst, where = t, w
+        elif k == "theta" and np.ndim(v) == 2 and np.shape(v)[1] >= 5:
+            t, i = shapes_tail(v)
+            if t > worst:
+                ps = tree.get("pstar")
+                at = f" at P* = {float(ps[i]):.6g}" if ps is not None and np.size(ps) > i else ""
+                worst, where = t, f"{path or '/'}{at}"
+    return worst, where

@@ -42,16 +42,56 @@ def _positive(name):
     return _number(name, positive=True)
 
 
+def _key(spec):
+    """argparse type: a flag checked exactly as the scenario key ``spec`` (a dotted path of
+    hmdyn.scenario.SCHEMA, or a Key) checks its value; a one-line error naming the flag."""
+    from .scenario import Key, ScenarioError, check_value
+    from .scenario import key as schema_key
+
+    k = spec if isinstance(spec, Key) else schema_key(spec)
+
+    def conv(s):
+        try:
+            v = int(s) if k.kind == "int" else float(s)
+        except ValueError:
+            what = "an integer" if k.kind == "int" else "a number"
+            raise argparse.ArgumentTypeError(f"must be {what}, got {s!r}") from None
+        try:
+            return check_value(v, k)
+        except ScenarioError as exc:
+            where = f", as scenario key {spec}" if isinstance(spec, str) else ""
+            raise argparse.ArgumentTypeError(f"{str(exc).removesuffix(')')}{where})"
+                                             if str(exc).endswith(")") else str(exc)) from None
+
+    return conv
+
+
+def _suffix(*suffixes):
+    """argparse type: a file name ending in one of ``suffixes`` (the format it is written in)."""
+
+    def conv(s):
+        if not s or Path(s).suffix.lower() not in suffixes or Path(s).name.startswith("."):
+            raise argparse.ArgumentTypeError(
+                f"{s!r} must be a file name ending in {' or '.join(suffixes)} (the format it is "
+                "written in)")
+        return s
+
+    return conv
+
+
 def _say(msg: str):
     print(f"hmdyn: {msg}", file=sys.stderr, flush=True)
 
 
 def cmd_check(args) -> int:
+    from .preflight import preflight
     from .scenario import load
 
     for path in args.scenario:
         sc = load(path)
-        print(f"{path}: ok ({sc.analysis}, name {sc.name})")
+        est = preflight(sc)  # the same checks hmdyn run makes before it starts
+        print(f"{path}: ok ({sc.analysis}, name {sc.name}; about {est.memory / 2**20:.3g} MiB "
+              f"of memory, {est.output / 2**20:.3g} MiB of output)")
     return 0
 
 
@@ -109,6 +149,7 @@ def cmd_branches(args) -> int:
 
 def cmd_folds(args) -> int:
     from . import statics
+    from .physics import deg_text
 
     beam = _beam(args)
     cps = statics.critical_points(beam, args.alpha, args.count, N=args.N or statics.DEFAULT_N)
@@ -116,7 +157,8 @@ def cmd_folds(args) -> int:
         print(json.dumps({"alpha_deg": args.alpha, "S": beam.S,
                           "folds": [c.as_dict() for c in cps]}))
     else:
-        print(f"alpha = {args.alpha:g} deg, S = {beam.S:.6g} (L/h = {beam.slenderness:.5g})")
+        print(f"alpha = {deg_text(args.alpha)} deg, S = {beam.S:.6g} "
+              f"(L/h = {beam.slenderness:.5g})")
         for c in cps:
             print(f"  {c.kind:9s} P* = {c.pstar:.10f}  P = {c.P:.8f}  theta_L = "
                   f"{c.theta_L:+.6f}  (dx, dy) = ({c.dx:.6f}, {c.dy:+.6f})")
@@ -125,20 +167,28 @@ def cmd_folds(args) -> int:
 
 def cmd_verify(args) -> int:
     from . import stability
+    from .physics import deg_text
 
     beam = _beam(args)
     if not args.pstar > 0:
         raise UserError(f"--pstar must be > 0, got {args.pstar}")
-    rows = stability.verify_field(beam, args.alpha, args.pstar, N=args.N or 16,
-                                  amplitude=args.amplitude)
+    from .dynamics import rehint
+    from .integrate import IntegrationError
+
+    try:
+        rows = stability.verify_field(beam, args.alpha, args.pstar, N=args.N or 16,
+                                      amplitude=args.amplitude)
+    except IntegrationError as exc:  # hints in this command's flags
+        raise rehint(exc, "change --N or --amplitude (the perturbation), or the field "
+                     "(--alpha, --pstar)") from None
     if args.json:
         keys = ("branch", "theta_L", "min_eig", "hessian_stable", "perturbation", "rate",
                 "predicted_rate", "ends_on")
         print(json.dumps({"alpha_deg": args.alpha, "pstar": args.pstar, "S": beam.S,
                           "equilibria": [{k: getattr(v, k) for k in keys} for v in rows]}))
         return 0
-    print(f"alpha = {args.alpha:g} deg, P* = {args.pstar:g}, S = {beam.S:.6g}; perturbation "
-          f"amplitude {args.amplitude:g} rad; marginal when |predicted rate| < "
+    print(f"alpha = {deg_text(args.alpha)} deg, P* = {args.pstar:g}, S = {beam.S:.6g}; "
+          f"perturbation amplitude {args.amplitude:g} rad; marginal when |predicted rate| < "
           f"{stability.MARGIN:g}")
     print(f"{'branch':6s} {'theta_L':>9s} {'min_eig':>10s} {'Hessian':>9s} {'predicted':>10s} "
           f"{'perturbation':>12s} {'rate':>10s} {'ends on':>7s}  agree")
@@ -228,7 +278,8 @@ def _add_beam_args(p):
     p.add_argument("--slenderness", type=_positive("--slenderness"), help="aspect ratio L/h")
     p.add_argument("--S", type=_positive("--S"), help="slenderness ratio A L^2/I instead")
     p.add_argument("--inextensible", action="store_true", help="drop the P^2/2S term")
-    p.add_argument("--N", type=int, help="Chebyshev degree (default: automatic)")
+    p.add_argument("--N", type=_key("numerics.N"),
+                   help="Chebyshev degree (default: automatic)")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -240,6 +291,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .scenario import Key
+
+    count = Key("int", "critical points", lo=1, hi=50)
     ap = _Parser(prog="hmdyn", description="Statics and dynamics of "
                  "hard-magnetic soft cantilevers.")
     ap.add_argument("--version", action="version", version=f"hmdyn {__version__}")
@@ -259,14 +313,17 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("branches", help="static branch diagram at one angle")
     p.add_argument("--alpha", type=_number("--alpha"), required=True, help="field angle, deg")
     p.add_argument("--pstar-max", type=_positive("--pstar-max"), default=0.02)
-    p.add_argument("-o", "--output", help="write the diagram to this HDF5 file")
-    p.add_argument("--plot", help="draw theta_L against P* to this PNG")
+    p.add_argument("-o", "--output", type=_suffix(".h5"),
+                   help="write the diagram to this HDF5 file")
+    p.add_argument("--plot", type=_suffix(".png"),
+                   help="draw theta_L against P* to this PNG")
     _add_beam_args(p)
     p.set_defaults(func=cmd_branches)
 
     p = sub.add_parser("folds", help="the first critical points at one angle")
     p.add_argument("--alpha", type=_number("--alpha"), required=True, help="field angle, deg")
-    p.add_argument("--count", type=int, default=2, help="how many (default 2)")
+    p.add_argument("--count", type=_key(count), default=2,
+                   help=f"how many (default 2, at most {count.hi:g})")
     p.add_argument("--json", action="store_true", help="print JSON")
     _add_beam_args(p)
     p.set_defaults(func=cmd_folds)
@@ -283,12 +340,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("animate", help="animated GIF of a dynamic result file")
     p.add_argument("result", help="a result file of an 'analysis: dynamics' run")
-    p.add_argument("-o", "--output", default="beam.gif", help="GIF to write (default beam.gif)")
-    p.add_argument("--frames", type=int, default=150)
-    p.add_argument("--fps", type=_positive("--fps"), default=20.0)
+    p.add_argument("-o", "--output", type=_suffix(".gif"), default="beam.gif",
+                   help="GIF to write (default beam.gif)")
+    p.add_argument("--frames", type=_key("output.gif.frames"), default=150)
+    p.add_argument("--fps", type=_key("output.gif.fps"), default=20.0)
     p.add_argument("--size", type=_positive("--size"), nargs=2, metavar=("W", "H"),
                    help="figure size in inches (default 6 4.5)")
-    p.add_argument("--dpi", type=int, default=80)
+    p.add_argument("--dpi", type=_key("output.gif.dpi"), default=80)
     p.add_argument("--no-inset", action="store_true", help="no theta_L inset")
     p.add_argument("--no-warp", action="store_true", help="uniform time (no slow-motion snap)")
     p.add_argument("-q", "--quiet", action="store_true")
@@ -314,7 +372,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from .io import ResultFileError
-    from .scenario import ScenarioError
+    from .scenario import ScenarioError, one_line
 
     ap = build_parser()
     args = ap.parse_args(argv)
@@ -324,13 +382,13 @@ def main(argv=None) -> int:
     try:
         return int(args.func(args) or 0)
     except (ScenarioError, UserError, ResultFileError) as exc:
-        print(f"hmdyn: error: {exc}", file=sys.stderr)
+        print(f"hmdyn: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("hmdyn: interrupted; no partial output was written", file=sys.stderr)
         return 130
     except _solver_errors() as exc:
-        print(f"hmdyn: error: {exc}", file=sys.stderr)
+        print(f"hmdyn: error: {one_line(str(exc))}", file=sys.stderr)
         return 3
 
 

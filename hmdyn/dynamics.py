@@ -17,7 +17,7 @@ import numpy as np
 
 from . import io, statics
 from .cheb import BeamGrid, interp
-from .physics import pstar_to_P
+from .physics import deg_text, pstar_to_P
 from .scenario import Scenario, ScenarioError
 
 __all__ = ["DEFAULTS", "Simulation", "simulate", "run", "detect_snaps", "build", "running_max"]
@@ -113,24 +113,57 @@ def initial_state(sc: Scenario, N: int):
             th = statics.equilibrium(sc.beam, a, p, ini["branch"], N=N)
         except ValueError as exc:
             raise ScenarioError(f"{sc.source}: initial.branch: {exc}") from None
-        return th, np.zeros(N + 1), f"static {ini['branch']} at alpha = {a:g} deg, P* = {p:g}"
+        return th, np.zeros(N + 1), (f"static {ini['branch']} at alpha = {deg_text(a)} deg, "
+                                     f"P* = {p:g}")
     if ini.get("imperfection") is not None:
         amp = float(ini["imperfection"])
         # first clamped-free mode shape of the rotation: theta(0) = 0, theta'(1) = 0
         return amp * np.sin(0.5 * np.pi * z), np.zeros(N + 1), f"straight, tip imperfection {amp:g}"
+    from .preflight import restart_state
+
     src = Path(ini["from"])
-    if not src.is_absolute():
-        src = Path(sc.base_dir) / src
-    try:
-        tree = io.read_tree(src)
-        st = tree["state"]
-        th, om, zeta = st["theta"][-1], st["theta_tau"][-1], tree["grid"]["zeta"]
-    except (io.ResultFileError, KeyError):
-        raise ScenarioError(f"{sc.source}: initial.from: {src} is not a dynamic result file "
-                            "(it needs /state/theta, /state/theta_tau and /grid/zeta)") from None
+    th, om, zeta, tau = restart_state(sc)  # each kind of bad file is its own one-line error
     if len(zeta) != N + 1:  # another resolution: interpolate the Chebyshev data
         th, om = interp(th, z), interp(om, z)
-    return th, om, f"last state of {src.name} (tau = {tree['time']['tau'][-1]:g} there)"
+    return th, om, f"last state of {src.name} (tau = {tau:g} there)"
+
+
+def rehint(exc, hint: str):
+    """The :class:`~hmdyn.integrate.IntegrationError` ``exc`` with another hint (what to try,
+    in the settings the caller's user can change)."""
+    return type(exc)(exc.reason, exc.integrator, exc.tau, exc.alpha_deg, exc.pstar, exc.status,
+                     hint)
+
+
+def scenario_hint(status, sc: Scenario, max_order: int | None = None) -> str:
+    """What to try after a failed integration, naming only keys of the scenario ``sc``: a
+    dynamic scenario's numerics, damping, output and program (numerics.accuracy, when given,
+    stands for N, rtol and atol, which it excludes); a verify scenario's numerics.N and
+    verify.amplitude."""
+    if sc.analysis != "dynamics":
+        return ("raise numerics.N, or change verify.amplitude (the perturbation) or the field "
+                "(field.alpha_deg, field.pstar)")
+    acc = sc.get("numerics.accuracy") is not None
+    tol = "numerics.accuracy" if acc else "numerics.rtol and numerics.atol"
+    N = "numerics.accuracy (it sets N)" if acc else "numerics.N"
+    damp = "model.damping.viscous, or model.damping.kelvin_voigt for the stiff high modes"
+    if status in (-3, -4):  # repeated error-test or convergence failures
+        mo = max_order or 5
+        cap = (f"set numerics.max_order: 2 (BDF 3-5 are unstable for lightly damped modes; this "
+               f"run used {mo}), " if mo > 2 else "")
+        return f"{cap}add damping ({damp}), tighten or loosen {tol}, or lower {N}"
+    if status == -2:
+        return f"loosen {tol} (they are below what double precision can deliver)"
+    if status in (-1, "TOO_MUCH_WORK"):
+        return f"add damping ({damp}), lower {N}, or output more often (smaller output.every)"
+    if status == "PROJECTED_TOO_MUCH_WORK":
+        return ("add Kelvin-Voigt damping (model.damping.kelvin_voigt: 0.01 overdamps every "
+                f"mode above omega = 2/eta = 200), lower {N} (the highest mode grows like "
+                f"N^2), loosen {tol}, or shorten field.program")
+    if status == "NONFINITE":
+        return f"tighten {tol}, add damping ({damp}), or raise {N}"
+    return (f"check initial and field.program; tighten {tol}, add damping ({damp}), or raise "
+            f"{N}")
 
 
 def running_max(x, tau, width):
@@ -182,7 +215,7 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     ``progress(tau, alpha_deg, pstar)`` is called during the integration, ``integrated()`` once
     it is over (the CLI closes its progress bar there), ``say(text)`` for status lines.
     """
-    from .integrate import integrate
+    from .integrate import IntegrationError, integrate
 
     say = say or (lambda m: None)
     model, prog, opts, N = build(sc)
@@ -201,10 +234,13 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     say(f"integrating {tau_end:g} tau with {opts.integrator.upper()}, N = {N}")
 
     def run(options, progress=None):
-        return integrate(model, prog, th0[1:-1],
-                         omega0=None if model.inertia == "none" else om0[1:-1], tau_end=tau_end,
-                         every=float(sc.get("output.every", 1.0)), options=options,
-                         progress=progress)
+        try:
+            return integrate(model, prog, th0[1:-1],
+                             omega0=None if model.inertia == "none" else om0[1:-1],
+                             tau_end=tau_end, every=float(sc.get("output.every", 1.0)),
+                             options=options, progress=progress)
+        except IntegrationError as exc:  # hints in the scenario's own keys
+            raise rehint(exc, scenario_hint(exc.status, sc, options.max_order)) from None
 
     try:
         res = run(opts, progress)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "deg_text",
     "Beam",
     "slenderness_to_S",
     "S_to_slenderness",
@@ -26,6 +27,12 @@ __all__ = [
     "strain",
     "hessian_potential",
 ]
+
+
+def deg_text(alpha_deg: float) -> str:
+    """An angle in degrees as text with the digits that distinguish it (15 significant): at
+    179.99999 deg a diagram has folds, at 180 deg pitchforks, and ``:g`` prints both as 180."""
+    return f"{float(alpha_deg):.15g}"
 
 
 def slenderness_to_S(slenderness: float) -> float:

@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .io import atomic_path, read_tree  # noqa: E402
+from .physics import deg_text  # noqa: E402
 
 __all__ = ["draw", "save", "plot_branches", "plot_shapes", "plot_family", "plot_locus",
            "DEFAULT_PLOTS"]
@@ -57,7 +58,7 @@ def _diagrams(tree):
     """``[(title, group), ...]``: the single root diagram or each of /diagrams/*."""
     if "branches" in tree:
         return [("", tree)]
-    return [(f"alpha = {g['@attrs']['alpha_deg']:g} deg", g)
+    return [(f"alpha = {deg_text(g['@attrs']['alpha_deg'])} deg", g)
             for _, g in sorted(tree.get("diagrams", {}).items()) if isinstance(g, dict)
             and "branches" in g]
 
@@ -86,7 +87,7 @@ def plot_branches(tree, quantity="theta_L", axis="pstar", labels=None):
         if quantity == "min_eig":
             ax.axhline(0.0, color="k", lw=0.6)
         at = d["@attrs"]
-        ax.set_title(title or f"alpha = {at['alpha_deg']:g} deg, L/h = "
+        ax.set_title(title or f"alpha = {deg_text(at['alpha_deg'])} deg, L/h = "
                      f"{np.sqrt(at['S'] / 12):.4g}", fontsize=10)
         ax.set_xlabel(_xlabel(axis))
         ax.set_ylabel(YLABEL.get(quantity, quantity))
@@ -121,8 +122,8 @@ def plot_shapes(tree, axis="pstar", labels=None, n_shapes=6):
         ax.set_title(lab, color=COLORS.get(lab, "k"))
         ax.legend(fontsize=6, loc="lower left")
         ax.grid(alpha=0.3)
-    fig.suptitle(title or f"deformed configurations, alpha = {d['@attrs']['alpha_deg']:g} deg",
-                 fontsize=10)
+    fig.suptitle(title or "deformed configurations, alpha = "
+                 f"{deg_text(d['@attrs']['alpha_deg'])} deg", fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -130,7 +131,7 @@ def plot_shapes(tree, axis="pstar", labels=None, n_shapes=6):
 def _curve_label(g, sweep):
     at = g["@attrs"]
     return (f"L/h = {at['slenderness']:.4g}" if sweep == "slenderness"
-            else f"alpha = {at['alpha_deg']:g}")
+            else f"alpha = {deg_text(at['alpha_deg'])}")
 
 
 def plot_family(tree, quantity="theta_L", axis="pstar"):

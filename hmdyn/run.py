@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from . import io, statics
-from .physics import P_to_pstar, pstar_to_P
-from .scenario import Scenario
+from .physics import P_to_pstar, deg_text, pstar_to_P
+from .scenario import Scenario, ScenarioError
 
 __all__ = ["RunOutput", "run", "compute_static"]
 
@@ -58,17 +58,18 @@ def compute_static(sc: Scenario, progress: Callable[[str], None] | None = None):
         lo, hi = sc.pstar_window()
         N = _N(sc, pstar_to_P(hi, beam.S))
         labels = sc.get("branches")
-        diags = []
+        diags, found = [], []
         for a in sc.alphas_deg:
-            say(f"branch diagram at alpha = {a:g} deg")
+            say(f"branch diagram at alpha = {deg_text(a)} deg")
             t0 = time.perf_counter()
             d = statics.branch_diagram(beam, a, hi, N=N)
             if labels:
+                found.append((a, d.labels()))
                 d.branches = {k: v for k, v in d.branches.items() if k in labels}
             diags.append(d)
-            summary.append(f"alpha = {a:g} deg, L/h = {beam.slenderness:.4g} (S = {beam.S:.6g}),"
-                           f" P* in [0, {hi:g}]: branches {', '.join(d.labels())} "
-                           f"({time.perf_counter() - t0:.2f} s)")
+            summary.append(f"alpha = {deg_text(a)} deg, L/h = {beam.slenderness:.4g} "
+                           f"(S = {beam.S:.6g}), P* in [0, {hi:g}]: branches "
+                           f"{', '.join(d.labels())} ({time.perf_counter() - t0:.2f} s)")
             for c in d.critical:
                 summary.append("  " + _fmt_cp(c) + f"  [{', '.join(c.branches)}]")
             for lab in d.labels():
@@ -77,6 +78,8 @@ def compute_static(sc: Scenario, progress: Callable[[str], None] | None = None):
                 state = "stable" if st.all() else "unstable" if not st.any() else "mixed"
                 summary.append(f"  {lab}: {len(b.P)} points, P* {b.pstar.min():.5f}.."
                                f"{b.pstar.max():.5f}, {state}")
+        if labels:
+            _check_labels(sc, labels, found, summary)
         if len(diags) == 1:
             tree = io.diagram_tree(diags[0])
         else:
@@ -101,6 +104,23 @@ def compute_static(sc: Scenario, progress: Callable[[str], None] | None = None):
     if sc.analysis == "verify":
         return _verify(sc, say)
     raise ValueError(f"not a static analysis: {sc.analysis}")
+
+
+def _check_labels(sc: Scenario, labels, found, summary):
+    """``branches:`` names labels: refuse one that matches no branch at any angle (the file
+    would hold an empty or partial diagram), note one missing at some angles."""
+    anywhere = {lab for _, labs in found for lab in labs}
+    lost = [lab for lab in labels if lab not in anywhere]
+    if lost:
+        at = "; ".join(f"alpha = {deg_text(a)} deg: {', '.join(labs) or 'none'}"
+                       for a, labs in found)
+        raise ScenarioError(f"{sc.source}: branches: {', '.join(lost)} matched no branch "
+                            f"(found: {at}); list only branches that exist")
+    for a, labs in found:
+        missing = [lab for lab in labels if lab not in labs]
+        if missing:
+            summary.append(f"  note: {', '.join(missing)} not found at alpha = {deg_text(a)} "
+                           "deg")
 
 
 def _family(sc: Scenario, say):
@@ -128,7 +148,7 @@ def _family(sc: Scenario, say):
         starts = [loc.get(a) for a in alphas]
     out, summary = [], []
     for beam, a, start in zip(beams, alphas, starts, strict=True):
-        say(f"{lab} at alpha = {a:g} deg, L/h = {beam.slenderness:.4g}")
+        say(f"{lab} at alpha = {deg_text(a)} deg, L/h = {beam.slenderness:.4g}")
         pmax = None
         if hi is not None:
             pmax = P_to_pstar(pstar_to_P(hi, sc.beam.S), beam.S) if use_P else hi
@@ -137,7 +157,7 @@ def _family(sc: Scenario, say):
         b = statics.trace_branch(beam, a, lab, pstar_max=pmax, stop_fraction=frac, N=N,
                                  start=start)
         out.append(b)
-        summary.append(f"{lab} alpha = {a:g} deg, L/h = {beam.slenderness:.4g}: P* "
+        summary.append(f"{lab} alpha = {deg_text(a)} deg, L/h = {beam.slenderness:.4g}: P* "
                        f"{b.pstar.min():.5f}..{b.pstar.max():.5f}, theta_L {b.theta_L[0]:+.4f}"
                        f"..{b.theta_L[-1]:+.4f}, tip ({b.dx[-1]:.4f}, {b.dy[-1]:+.4f})")
     tree = {"@attrs": _root_attrs(sc, branch=lab, stop_fraction=frac),
@@ -156,35 +176,83 @@ def _family(sc: Scenario, say):
 
 def _verify(sc: Scenario, say):
     from . import stability
+    from .dynamics import rehint, scenario_hint
+    from .integrate import IntegrationError
 
     lo, hi = sc.pstar_window()
     ver = sc.data["verify"]
     pst = ver.get("pstar")
     diags, rows, summary = [], [], []
     for a in sc.alphas_deg:
-        say(f"branch diagram at alpha = {a:g} deg")
+        say(f"branch diagram at alpha = {deg_text(a)} deg")
         d = statics.branch_diagram(sc.beam, a, hi, N=_N(sc, pstar_to_P(hi, sc.beam.S)))
         diags.append(d)
-        rows += stability.verify_diagram(d, samples=ver["samples"], amplitude=ver["amplitude"],
-                                         pstars=pst["values"] if pst else None, say=say)
+        try:
+            rows += stability.verify_diagram(d, samples=ver["samples"],
+                                             amplitude=ver["amplitude"],
+                                             pstars=pst["values"] if pst else None, say=say)
+        except IntegrationError as exc:  # hints in this scenario's keys
+            raise rehint(exc, scenario_hint(exc.status, sc)) from None
     summary.append(f"stability by perturbation (amplitude {ver['amplitude']:g} rad), marginal "
                    f"when |predicted rate| < {stability.MARGIN:g}:")
     summary.append(f"  {'alpha':>6s} {'P*':>9s} {'branch':6s} {'min_eig':>9s} {'predicted':>10s} "
                    f"{'perturbation':>12s} {'rate':>9s} {'ends on':>7s} agree")
     for v in rows:
         agree = "marginal" if v.marginal else "yes" if v.agree else "NO"
-        summary.append(f"  {v.alpha_deg:6g} {v.pstar:9.5f} {v.branch:6s} {v.min_eig:9.3g} "
-                       f"{v.predicted_rate:+10.4g} {v.perturbation:>12s} {v.rate:+9.4g} "
-                       f"{v.ends_on:>7s} {agree}")
+        summary.append(f"  {deg_text(v.alpha_deg):>6s} {v.pstar:9.5f} {v.branch:6s} "
+                       f"{v.min_eig:9.3g} {v.predicted_rate:+10.4g} {v.perturbation:>12s} "
+                       f"{v.rate:+9.4g} {v.ends_on:>7s} {agree}")
     bad = [v for v in rows if not v.agree]
     summary.append(f"  disagreements: {len(bad)} of {len(rows)}"
-                   + "".join(f"; {v.branch} at alpha {v.alpha_deg:g}, P* {v.pstar:.5g}"
+                   + "".join(f"; {v.branch} at alpha {deg_text(v.alpha_deg)}, P* {v.pstar:.5g}"
                              for v in bad))
     tree = io.diagram_tree(diags[0]) if len(diags) == 1 else {
         "diagrams": {f"d{i:02d}": io.diagram_tree(d) for i, d in enumerate(diags)}}
     tree.setdefault("@attrs", {}).update(_root_attrs(sc))
     tree["verify"] = io.verify_tree(rows, stability.MARGIN)
     return tree, summary
+
+
+def _with_N(sc: Scenario, N: int | None) -> Scenario:
+    import copy
+    import dataclasses
+
+    data = copy.deepcopy(sc.data)
+    data["numerics"]["N"] = N
+    return dataclasses.replace(sc, data=data)
+
+
+def check_resolution(sc: Scenario, tree: dict, progress=None, tries: int = 3):
+    """Refuse a static result whose explicit ``numerics.N`` leaves a Chebyshev tail above
+    ``statics.RESOLUTION_TOL`` (:func:`hmdyn.accuracy.tree_tail`: such a diagram can hold
+    branches and folds that are artefacts of the grid), naming an N that resolves it: the
+    automatic one, then 1.5 times larger, up to ``tries`` recomputations."""
+    from .accuracy import tree_tail
+    from .preflight import static_N
+
+    tol = statics.RESOLUTION_TOL
+    N = int(sc.get("numerics.N"))
+    tail, where = tree_tail(tree)
+    if tail <= tol:
+        return
+    say = progress or (lambda msg: None)
+    head = (f"{sc.source}: numerics.N: {N} does not resolve the result (Chebyshev tail "
+            f"{tail:.1e} on {where}; allowed: <= {tol:g})")
+    auto = static_N(_with_N(sc, None), sc.pstar_window()[1] if sc.analysis != "fold_locus"
+                    and (sc.get("field.pstar") or sc.get("field.P") or sc.physical) else None)
+    n = auto if auto > N else int(np.ceil(1.5 * N / 8) * 8)
+    for _ in range(tries):
+        say(f"numerics.N = {N} is under-resolved; trying N = {n}")
+        t2, _ = tree_tail(compute_static(_with_N(sc, n))[0])
+        if t2 <= tol:
+            fix = "remove numerics.N (automatic) or set" if n == auto else "set"
+            raise ScenarioError(f"{head}: N = {n} resolves it (tail {t2:.1e}); {fix} "
+                                f"numerics.N: {n}")
+        if n >= 512:
+            break
+        n = min(512, int(np.ceil(1.5 * n / 8) * 8))
+    raise ScenarioError(f"{head}: N up to {n} does not either (tail {t2:.1e}); narrow the P* "
+                        "window")
 
 
 def run(sc: Scenario, outdir: str | Path, *, progress: Callable[[str], None] | None = None,
@@ -200,13 +268,18 @@ def run(sc: Scenario, outdir: str | Path, *, progress: Callable[[str], None] | N
     figures : bool
         Draw the PNGs the scenario asks for.
     """
+    from .preflight import preflight
+
     outdir = Path(outdir)
     t0 = time.perf_counter()
+    preflight(sc)  # the checks hmdyn check makes: refuse before the work
     if sc.analysis == "dynamics":
         from . import dynamics
 
         return dynamics.run(sc, outdir, progress=progress, figures=figures)
     tree, summary = compute_static(sc, progress)
+    if sc.get("numerics.N"):
+        check_resolution(sc, tree, progress)
     tree["@attrs"]["wall_time"] = time.perf_counter() - t0
     h5 = io.write_tree(outdir / f"{sc.name}.h5", tree)
     out = RunOutput(h5=h5, summary=summary)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
+import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,7 +20,8 @@ import yaml
 from .physics import Beam, P_to_pstar, slenderness_to_S
 from .scaling import Physical
 
-__all__ = ["ScenarioError", "Scenario", "load", "loads", "SCHEMA", "describe_keys", "ANALYSES"]
+__all__ = ["ScenarioError", "Scenario", "load", "loads", "SCHEMA", "describe_keys", "ANALYSES",
+           "excerpt", "one_line", "check_value", "key", "Key"]
 
 SCHEMA_VERSION = 1
 ANALYSES = ("branches", "fold_locus", "family", "dynamics", "verify")
@@ -29,6 +31,9 @@ FAMILY_PLOTS = ("theta_L", "dy", "dx", "tip_path")
 LOCUS_PLOTS = ("theta_L", "dy", "pstar")
 DYNAMIC_PLOTS = ("tip", "field", "energy", "tip_path", "branches")
 VERIFY_PLOTS = ("verified",)
+#: the figures each analysis draws (hmdyn.plots)
+PLOTS = {"branches": STATIC_PLOTS, "fold_locus": LOCUS_PLOTS, "family": FAMILY_PLOTS,
+         "dynamics": DYNAMIC_PLOTS, "verify": VERIFY_PLOTS}
 
 
 class _Loader(yaml.SafeLoader):
@@ -45,6 +50,32 @@ _Loader.add_implicit_resolver(
 
 class ScenarioError(ValueError):
     """A user mistake in a scenario; ``str()`` is the complete one-line message."""
+
+
+#: most nodes that YAML aliases may add to a document beyond those written out: a scenario
+#: reuses a block a few times at most, while a 1 KB alias bomb expands to 10^9 nodes
+ALIAS_LIMIT = 1000
+#: deepest nesting of YAML collections a scenario may use (the schema is 4 levels deep)
+DEPTH_LIMIT = 32
+#: longest excerpt of a value an error message prints (a scenario value may be huge)
+EXCERPT = 60
+
+_repr = reprlib.Repr()
+_repr.maxlevel, _repr.maxlist, _repr.maxtuple, _repr.maxdict = 3, 6, 6, 4
+_repr.maxstring = _repr.maxother = _repr.maxlong = EXCERPT
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+
+
+def one_line(text: str) -> str:
+    """``text`` with every control character (newlines included) escaped: one printable line."""
+    return _CONTROL.sub(lambda m: m.group().encode("unicode_escape").decode("ascii"), text)
+
+
+def excerpt(v) -> str:
+    """A short, clipped, one-line rendering of a value for an error message (repr for text)."""
+    s = _repr.repr(v) if isinstance(v, str | list | dict | tuple | int) else str(v)
+    s = one_line(s)
+    return s if len(s) <= EXCERPT + 10 else s[:EXCERPT] + "..."
 
 
 class _Required:
@@ -68,6 +99,8 @@ class Key:
     children: dict = field(default_factory=dict)
     analyses: tuple = ANALYSES
     lo_inclusive: bool = False
+    hi_inclusive: bool = True
+    per_analysis: dict | None = None  # choices: the allowed values per analysis
 
 
 def _sec(doc, children, analyses=ANALYSES):
@@ -158,8 +191,8 @@ SCHEMA: dict[str, Key] = {
         "N": Key("int", "Chebyshev degree (N + 1 nodes).", default=None, lo=4, hi=512),
         "integrator": Key("choice", "SUNDIALS integrator.", default="cvode",
                           choices=("cvode", "ida"), analyses=("dynamics",)),
-        "rtol": Key("number", "Relative tolerance.", default=None, lo=0.0,
-                    analyses=("dynamics",)),
+        "rtol": Key("number", "Relative tolerance.", default=None, lo=0.0, hi=1.0,
+                    hi_inclusive=False, analyses=("dynamics",)),
         "atol": Key("number", "Absolute tolerance.", default=None, lo=0.0,
                     analyses=("dynamics",)),
         "max_order": Key("int", "Cap on the BDF order (1-5); default: from the damping.",
@@ -174,9 +207,11 @@ SCHEMA: dict[str, Key] = {
                               default=True, analyses=("dynamics",)),
     }),
     "output": _sec("What to write besides OUTDIR/<name>.h5.", {
-        "plots": Key("choices", "Figures to draw (PNG).", default=None,
+        "plots": Key("choices", "Figures to draw (PNG); per analysis: " + "; ".join(
+                         f"{a}: {', '.join(v)}" for a, v in PLOTS.items()) + ".", default=None,
                      choices=tuple(sorted(set(STATIC_PLOTS + FAMILY_PLOTS + LOCUS_PLOTS
-                                              + DYNAMIC_PLOTS + VERIFY_PLOTS)))),
+                                              + DYNAMIC_PLOTS + VERIFY_PLOTS))),
+                     per_analysis=PLOTS),
         "axis": Key("choice", "Horizontal axis of static plots.", default="pstar",
                     choices=("pstar", "P")),
         "dpi": Key("int", "Figure resolution.", default=150, lo=30, hi=1200),
@@ -194,15 +229,28 @@ SCHEMA: dict[str, Key] = {
                          "branches.", default=True),
         }, analyses=("dynamics",)),
     }),
+    "limits": _sec("Resource limits checked before a run starts (hmdyn check says the same).", {
+        "memory_gib": Key("number", "Refuse a run whose estimated memory exceeds this, GiB.",
+                          default=4.0, lo=0.0),
+        "output_gib": Key("number", "Refuse a run whose estimated output (result file and "
+                          "figures) exceeds this, GiB.", default=2.0, lo=0.0),
+    }),
 }
 
 
 # ---------------------------------------------------------------------------------------------
 def _fmt(v) -> str:
-    return repr(v) if isinstance(v, str) else str(v)
+    return excerpt(v)
+
+
+def _kfmt(k) -> str:
+    """A key as it appears in a key path (a clipped excerpt unless it is plain text)."""
+    return k if isinstance(k, str) and re.fullmatch(r"[\w.-]{1,40}", k) else excerpt(k)
 
 
 def _closest(word, options) -> str:
+    if not isinstance(word, str | int | float) or len(str(word)) > 100:
+        return ""
     m = difflib.get_close_matches(str(word), [str(o) for o in options], n=1, cutoff=0.5)
     return f"; did you mean {m[0]}?" if m else ""
 
@@ -213,7 +261,7 @@ class _Ctx:
         self.analysis = analysis
 
     def fail(self, path: str, msg: str):
-        raise ScenarioError(f"{self.source}: {path}: {msg}")
+        raise ScenarioError(one_line(f"{self.source}: {path}: {msg}"))
 
 
 def _is_number(v) -> bool:
@@ -230,11 +278,15 @@ def _check_number(ctx, path, v, key: Key, integer=False):
         ctx.fail(path, f"{_fmt(v)} is not allowed (allowed: {', '.join(map(str, key.choices))})")
     # ints and zero-default numbers take lo inclusively; physical sizes must be > lo
     inclusive = integer or key.default == 0.0 or key.lo_inclusive
-    if key.lo is not None and (v < key.lo if inclusive else v <= key.lo):
-        ctx.fail(path, f"{_fmt(v)} is out of range (allowed: {'>=' if inclusive else '>'} "
-                 f"{key.lo:g})")
-    if key.hi is not None and v > key.hi:
-        ctx.fail(path, f"{_fmt(v)} is out of range (allowed: <= {key.hi:g})")
+    bounds = []
+    if key.lo is not None:
+        bounds.append(f"{'>=' if inclusive else '>'} {key.lo:g}")
+    if key.hi is not None:
+        bounds.append(f"{'<=' if key.hi_inclusive else '<'} {key.hi:g}")
+    low = key.lo is not None and (v < key.lo if inclusive else v <= key.lo)
+    high = key.hi is not None and (v > key.hi if key.hi_inclusive else v >= key.hi)
+    if low or high:
+        ctx.fail(path, f"{_fmt(v)} is out of range (allowed: {', '.join(bounds)})")
     return v
 
 
@@ -284,7 +336,7 @@ def _check_program(ctx, path, v):
             ctx.fail(p, f"{_fmt(bp)} must be a mapping {{tau, alpha_deg, pstar}}")
         for k in bp:
             if k not in allowed:
-                ctx.fail(f"{p}.{k}", f"unknown key{_closest(k, allowed)} "
+                ctx.fail(f"{p}.{_kfmt(k)}", f"unknown key{_closest(k, allowed)} "
                          f"(allowed: {', '.join(allowed)})")
         for k in ("tau", "alpha_deg"):
             if k not in bp:
@@ -303,6 +355,9 @@ def _check_program(ctx, path, v):
                      f"breakpoint's tau ({out[-1]['tau']:g})")
         out.append({"tau": float(bp["tau"]), "alpha_deg": float(bp["alpha_deg"]),
                     fk: float(bp[fk])})
+    if len(out) < 2:
+        ctx.fail(path, "needs at least two breakpoints (the first at tau = 0, the last at the "
+                 "end of the run); add one with the tau where the run ends")
     return tuple(out)
 
 
@@ -313,7 +368,7 @@ def _walk(ctx, spec: dict, data, path: str) -> dict:
         ctx.fail(path or "(top level)", f"{_fmt(data)} must be a mapping of keys")
     out = {}
     for k, v in data.items():
-        p = f"{path}.{k}" if path else str(k)
+        p = f"{path}.{_kfmt(k)}" if path else _kfmt(k)
         if k not in spec:
             ctx.fail(p, f"unknown key{_closest(k, spec)} (allowed: {', '.join(spec)})")
         key = spec[k]
@@ -357,23 +412,51 @@ def _value(ctx, p, v, key: Key):
             ctx.fail(p, f"{_fmt(v)} must be a non-empty string")
         return v
     if kind == "choice":
-        if v not in key.choices:
+        if not isinstance(v, str | int | float) or v not in key.choices:
             ctx.fail(p, f"{_fmt(v)} is not allowed{_closest(v, key.choices)} "
                      f"(allowed: {', '.join(map(str, key.choices))})")
         return v
     if kind == "choices":
         vs = v if isinstance(v, list) else [v]
+        choices = key.choices
+        if key.per_analysis and ctx.analysis in key.per_analysis:
+            choices = key.per_analysis[ctx.analysis]
         for i, x in enumerate(vs):
-            if x not in key.choices:
+            if not isinstance(x, str | int | float) or x not in choices:
+                what = (f"not drawn by analysis {ctx.analysis!r}" if x in key.choices else
+                        f"not allowed{_closest(x, choices)}")
                 ctx.fail(f"{p}[{i}]" if isinstance(v, list) else p,
-                         f"{_fmt(x)} is not allowed{_closest(x, key.choices)} "
-                         f"(allowed: {', '.join(map(str, key.choices))})")
+                         f"{_fmt(x)} is {what} (allowed: {', '.join(map(str, choices))})")
         return tuple(vs)
     if kind == "range":
         return _check_range(ctx, p, v)
     if kind == "program":
         return _check_program(ctx, p, v)
     return v  # pragma: no cover
+
+
+class _ValueCtx(_Ctx):
+    """Checks one value outside a file (a command-line flag): the message is the problem only."""
+
+    def fail(self, path: str, msg: str):
+        raise ScenarioError(one_line(msg))
+
+
+def key(dotted: str) -> Key:
+    """The schema entry of a dotted key path (``"numerics.N"``)."""
+    spec, k = SCHEMA, None
+    for part in dotted.split("."):
+        k = spec[part]
+        spec = k.children
+    return k
+
+
+def check_value(v, spec: Key | str, analysis: str | None = None):
+    """``v`` checked and normalised as the key ``spec`` (a :class:`Key` or a dotted path)
+    checks it in a scenario; raises :class:`ScenarioError` with the problem (no file, no path).
+    The command line checks its flags with this, so a flag and its key allow the same values."""
+    spec = key(spec) if isinstance(spec, str) else spec
+    return _value(_ValueCtx("", analysis), "", v, spec)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -443,18 +526,94 @@ def _beam(ctx: _Ctx, b: dict) -> tuple[Beam, Physical | None]:
         E = p["E"] if p.get("E") is not None else 3.0 * p["G"]
         phys = Physical(L=p["L"], h=p["h"], E=E, Br=p["Br"], rho=p.get("rho"), Ba=p.get("Ba"))
         S = phys.S
+    if not (math.isfinite(S) and 0 < S < 1e200):
+        # S ** 1.5 enters the stretching term (Eq. 18a): beyond 1e200 it overflows
+        ctx.fail(f"beam.{given[0]}", f"gives S = {S:g} (allowed: 0 < S < 1e200)")
     return Beam(S=S, extensible=b["extensible"]), phys
 
 
-def loads(text: str, source: str = "<string>", name: str | None = None) -> Scenario:
-    """Validate scenario YAML text. ``source`` names the file in error messages."""
+def _where(node) -> str:
+    m = node.start_mark
+    return f"line {m.line + 1} column {m.column + 1}"
+
+
+def _check_nodes(source: str, root) -> None:
+    """Refuse duplicate keys, recursive or expanding aliases and deep nesting in a composed
+    YAML document, before anything is constructed from it.
+
+    An alias is the same node object reached twice: the expanded size is counted per node
+    (memoised), so a billion-laughs document is measured in microseconds and never built.
+    """
+    size: dict[int, int] = {}
+    busy: set[int] = set()
+
+    def fail(path, msg):
+        raise ScenarioError(one_line(f"{source}: {path or '(top level)'}: {msg}"))
+
+    def walk(node, path, depth):
+        if id(node) in size:
+            return size[id(node)]
+        if id(node) in busy:
+            fail(path, f"a recursive YAML alias (line {node.start_mark.line + 1})")
+        if depth > DEPTH_LIMIT:
+            fail(path, f"nested deeper than {DEPTH_LIMIT} levels")
+        busy.add(id(node))
+        n = 1
+        if isinstance(node, yaml.SequenceNode):
+            for i, item in enumerate(node.value):
+                n += walk(item, f"{path}[{i}]", depth + 1)
+        elif isinstance(node, yaml.MappingNode):
+            seen: dict = {}
+            for k, v in node.value:
+                key = k.value if isinstance(k, yaml.ScalarNode) else None
+                sub = f"{path}.{_kfmt(key)}" if path else _kfmt(key)
+                if key is not None and k.tag != "tag:yaml.org,2002:merge":
+                    ident = (k.tag, key)
+                    if ident in seen:
+                        fail(sub, f"duplicate key (at {seen[ident]} and {_where(k)}); give it "
+                             "once")
+                    seen[ident] = _where(k)
+                n += walk(k, sub, depth + 1) + walk(v, sub, depth + 1)
+        busy.discard(id(node))
+        size[id(node)] = n
+        return n
+
+    total = walk(root, "", 0)
+    if total - len(size) > ALIAS_LIMIT:
+        fail("", f"YAML aliases expand the document by {total - len(size)} values "
+             f"(allowed: {ALIAS_LIMIT}); write the values out")
+
+
+def _parse(text: str, source: str):
+    """The YAML document as Python data, bounded (see :func:`_check_nodes`)."""
+    loader = _Loader(text)
     try:
-        raw = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_nodes(source, node)
+        return loader.construct_document(node)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ScenarioError(f"{source}: YAML syntax error{where}: {problem}") from None
+        raise ScenarioError(one_line(f"{source}: YAML syntax error{where}: "
+                                     f"{excerpt(problem)[:200]}")) from None
+    except ScenarioError:
+        raise
+    except RecursionError:
+        raise ScenarioError(f"{source}: YAML nested too deeply (allowed: {DEPTH_LIMIT} "
+                            "levels)") from None
+    except ValueError as exc:  # e.g. a 5000-digit integer, a date that does not exist
+        raise ScenarioError(one_line(f"{source}: a YAML value cannot be read: "
+                                     f"{excerpt(str(exc))}")) from None
+    finally:
+        loader.dispose()
+
+
+def loads(text: str, source: str = "<string>", name: str | None = None) -> Scenario:
+    """Validate scenario YAML text. ``source`` names the file in error messages."""
+    raw = _parse(text, source)
     if raw is None:
         raw = {}
     ctx = _Ctx(source, None)
@@ -475,16 +634,35 @@ def loads(text: str, source: str = "<string>", name: str | None = None) -> Scena
     return sc
 
 
+def decode(data: bytes, source: str) -> str:
+    """Scenario bytes as text: UTF-8 (a BOM allowed), else one line saying what it is."""
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise ScenarioError(f"{source}: not UTF-8 text (it starts with a UTF-16/32 byte order "
+                            "mark); save it as UTF-8")
+    if b"\x00" in data:
+        raise ScenarioError(f"{source}: not UTF-8 text (it contains NUL bytes: a binary "
+                            "file?)")
+    try:
+        return data.decode("utf-8").removeprefix("\ufeff")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise ScenarioError(f"{source}: not UTF-8 text (byte 0x{data[exc.start]:02x} at line "
+                            f"{line}); save it as UTF-8") from None
+
+
 def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     p = Path(path)
+    src = one_line(str(p))
     try:
-        text = p.read_text()
+        data = p.read_bytes()
     except FileNotFoundError:
-        raise ScenarioError(f"{p}: no such file") from None
+        raise ScenarioError(f"{src}: no such file") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{src}: is a folder, not a scenario file") from None
     except OSError as exc:
-        raise ScenarioError(f"{p}: cannot read ({exc.strerror})") from None
-    return loads(text, source=str(p))
+        raise ScenarioError(f"{src}: cannot read ({exc.strerror})") from None
+    return loads(decode(data, src), source=str(p))
 
 
 def _check_analysis(ctx: _Ctx, sc: Scenario):
@@ -554,7 +732,9 @@ def describe_keys(spec: dict | None = None, prefix: str = "") -> list[tuple[str,
             continue
         allowed = {
             "number": "number" + (f" {'>=' if key.default == 0.0 or key.lo_inclusive else '>'} "
-                                  f"{key.lo:g}" if key.lo is not None else ""),
+                                  f"{key.lo:g}" if key.lo is not None else "")
+                      + (f", {'<=' if key.hi_inclusive else '<'} {key.hi:g}"
+                         if key.hi is not None else ""),
             "int": "integer" + (f" in [{key.lo}, {key.hi}]" if key.lo is not None else ""),
             "bool": "true | false",
             "str": "text",

@@ -40,6 +40,7 @@ from .geometry import centerline, tip
 from .physics import (
     Beam,
     P_to_pstar,
+    deg_text,
     energy_density,
     pstar_to_P,
     torque,
@@ -645,7 +646,7 @@ def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: i
     d = branch_diagram(beam, alpha_deg, top, N=N)
     if branch not in d.branches:
         raise ValueError(
-            f"branch {branch} does not exist at alpha={alpha_deg:g} deg for P* <= {top:g}; "
+            f"branch {branch} does not exist at alpha={deg_text(alpha_deg)} deg for P* <= {top:g}; "
             f"found {', '.join(d.labels()) or 'none'}"
         )
     b = d.branches[branch]
@@ -653,7 +654,7 @@ def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: i
     i = np.nonzero((ps[:-1] - pstar) * (ps[1:] - pstar) <= 0)[0]
     if i.size == 0:
         raise ValueError(
-            f"branch {branch} at alpha={alpha_deg:g} deg spans P* in "
+            f"branch {branch} at alpha={deg_text(alpha_deg)} deg spans P* in "
             f"[{ps.min():.6g}, {ps.max():.6g}]; {pstar:g} is outside"
         )
     k = int(i[0])
@@ -930,7 +931,7 @@ def trace_branch(beam: Beam, alpha_deg: float, label: str, *, pstar_max: float |
             raise _near_symmetric_error(a_deg, N, why="the fold locus B3 is born at could not "
                                         "be followed that close", limit_deg=1e-7)
         if not cps:
-            raise ValueError(f"{label} does not exist at alpha={a_deg:g} deg")
+            raise ValueError(f"{label} does not exist at alpha={deg_text(a_deg)} deg")
         cp = cps[0]
         u_c = cp.theta[1:-1]
         cpd = {"u": u_c, "lam": cp.P, "v": _null_guess_static(sys_, u_c, cp.P)}
@@ -946,7 +947,7 @@ def trace_branch(beam: Beam, alpha_deg: float, label: str, *, pstar_max: float |
         pts = [_fold_point(sys_, cpd)] + cur.points
     if target is not None:
         if not reached(pts[-1].u, pts[-1].lam):
-            raise ValueError(f"{label} at alpha={a_deg:g} deg does not reach theta_L = "
+            raise ValueError(f"{label} at alpha={deg_text(a_deg)} deg does not reach theta_L = "
                              f"{target:.4f} rad for P <= {cap:g}")
         pts[-1] = _land_on_tip(sys_, pts[-2], pts[-1], target)
     arr = _curve_arrays(sys_, pts)

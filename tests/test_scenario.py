@@ -27,7 +27,7 @@ def test_there_is_a_scenario_per_paper_figure():
     ("analysis: branches\nbeam: {slendernes: 20.5}\n",
      "x.yaml: beam.slendernes: unknown key; did you mean slenderness?"),
     ("analysis: branchs\n", "x.yaml: analysis: 'branchs' is not allowed; did you mean branches?"),
-    (BASE + "numerics: {N: 2}\n", "x.yaml: numerics.N: 2 is out of range (allowed: >= 4)"),
+    (BASE + "numerics: {N: 2}\n", "x.yaml: numerics.N: 2 is out of range (allowed: >= 4, <= 512)"),
     (BASE + "numerics: {integrator: ida}\n",
      "x.yaml: numerics.integrator: not used by analysis 'branches'"),
     (BASE + "output: {plots: [theta_l]}\n",

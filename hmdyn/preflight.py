@@ -1,0 +1,200 @@
+"""Pre-flight: everything about a validated scenario that can be checked before the work starts.
+
+:func:`preflight` is the one path that ``hmdyn check`` and ``hmdyn run`` (and :func:`hmdyn.run.run`)
+share, so ``check`` says yes exactly when ``run`` would start. It estimates the memory and the
+output size a run needs, from the sizes that dominate them (dense Chebyshev operators and stored
+shapes for the statics, the stored state history for a dynamic run, the GIF frames), and refuses
+above ``limits.memory_gib`` / ``limits.output_gib``, naming the key that drives the size; and it
+reads the restart file of ``initial.from``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .physics import pstar_to_P
+from .scenario import Scenario, ScenarioError, excerpt, one_line
+
+__all__ = ["Estimate", "preflight", "estimate", "restart_state", "static_N"]
+
+GIB = 2.0**30
+#: dense (N+1)^2 float64 matrices alive at once in the statics (Vandermonde and its inverse,
+#: D, D2, the boundary extension, the Jacobian and its LU, the bordered continuation system and
+#: the eigenproblem of the second variation), with a margin
+STATIC_DENSE = 16
+#: stored points per branch (continuation points; 120 nominal, more through folds) and the
+#: most branches a diagram labels (B1..B9)
+STATIC_POINTS, STATIC_BRANCHES = 400, 9
+#: copies of the (outputs x nodes) state history alive during a dynamic run: the integrator's
+#: states and rates, theta and theta_tau of the result, the same for the rerun at rtol/10 of the
+#: error estimate, and the tree read back for the figures
+DYNAMIC_COPIES = 12
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What a run will need: bytes of memory and of output, and the key that drives each."""
+
+    memory: float
+    output: float
+    N: int
+    what: str  # the dominant size in words (for the messages)
+    key: str  # the scenario key that drives the size
+
+
+def static_N(sc: Scenario, pstar_max: float | None = None) -> int:
+    """Chebyshev degree a static analysis uses: numerics.N, else the automatic one."""
+    from . import statics
+
+    if sc.get("numerics.N"):
+        return int(sc.get("numerics.N"))
+    if sc.analysis == "fold_locus" or pstar_max is None:
+        return statics.DEFAULT_N
+    P = float(pstar_to_P(pstar_max, sc.beam.S))
+    if not math.isfinite(P):
+        return 2**62
+    return statics.auto_N(P)
+
+
+def _static(sc: Scenario) -> Estimate:
+    f = sc.data.get("field", {})
+    has_window = bool(f.get("pstar") or f.get("P") or (sc.physical and sc.physical.Ba))
+    pmax = sc.pstar_window()[1] if has_window else None
+    N = static_N(sc, pmax)
+    if sc.analysis == "family" and (sc.get("family.slenderness") or pmax is None):
+        # each curve takes its own N (from its slenderness), 80 without a window (run.py)
+        sl = sc.get("family.slenderness")
+        S_max = max(12.0 * s * s for s in sl["values"]) if sl else sc.beam.S
+        if not sc.get("numerics.N"):
+            from . import statics
+
+            P = 80.0 if pmax is None else float(pstar_to_P(pmax, S_max))
+            N = statics.auto_N(P) if math.isfinite(P) else 2**62
+    n_curves = max(1, len(sc.alphas_deg))
+    if sc.get("family.slenderness"):
+        n_curves = len(sc.get("family.slenderness")["values"])
+    n = float(N + 1)
+    memory = STATIC_DENSE * n * n * 8.0
+    output = n_curves * STATIC_BRANCHES * STATIC_POINTS * n * 3 * 8.0  # theta, x, y per point
+    memory += output
+    if sc.get("numerics.N"):
+        key = "numerics.N"
+    elif f.get("P"):
+        key = "field.P"
+    elif f.get("pstar"):
+        key = "field.pstar"
+    elif sc.physical is not None:
+        key = "beam.physical"
+    else:
+        key = "beam"
+    return Estimate(memory, output, N, f"Chebyshev degree N = {N:.6g}", key)
+
+
+def _dynamic(sc: Scenario) -> Estimate:
+    from .dynamics import N_MAX, numerics
+
+    N, _, _ = numerics(sc)
+    if sc.get("numerics.accuracy") is not None:
+        N = max(N, N_MAX)  # an accuracy target may raise N up to N_MAX (hmdyn.dynamics)
+    tau_end = sc.program()[-1]["tau"]
+    every = float(sc.get("output.every", 1.0))
+    n_out = math.floor(tau_end / every * (1 + 1e-12)) + 2.0
+    state = n_out * (N + 1) * 8.0
+    memory = DYNAMIC_COPIES * state
+    output = 2 * state + 16 * n_out * 8.0  # theta, theta_tau; the per-time series
+    gif = sc.data["output"]["gif"]
+    if gif["enabled"]:
+        px = (6.0 * gif["dpi"]) * (4.5 * gif["dpi"])
+        output += gif["frames"] * px  # one byte per pixel, before compression
+        memory += 4 * px * 8  # a few RGBA frames at a time
+    key = "numerics.N" if N + 1 > n_out else "output.every"
+    return Estimate(memory, output, N, f"{n_out:.6g} output times of {N + 1} nodes", key)
+
+
+def estimate(sc: Scenario) -> Estimate:
+    """Memory and output size (bytes) of a run of ``sc``, before anything is built."""
+    return _dynamic(sc) if sc.analysis == "dynamics" else _static(sc)
+
+
+def _gib(b: float) -> str:
+    return f"{b / GIB:.3g} GiB"
+
+
+def _check_limits(sc: Scenario, est: Estimate):
+    lim = sc.data["limits"]
+    for kind, need, limit in (("memory", est.memory, lim["memory_gib"]),
+                              ("output", est.output, lim["output_gib"])):
+        if need > limit * GIB:
+            value = sc.get(est.key)
+            shown = f" = {excerpt(value)}" if isinstance(value, int | float) else ""
+            extra = (", shorten field.program" if est.key == "output.every" else "")
+            if est.key.startswith("field.") and sc.analysis != "dynamics":
+                extra += " or the beam's slenderness (N grows like sqrt(P), P = S P*/3)"
+            if kind == "output" and sc.analysis == "dynamics" and est.key != "numerics.N":
+                extra += ", fewer or smaller GIF frames (output.gif)"
+            raise ScenarioError(one_line(
+                f"{sc.source}: {est.key}{shown}: the run needs about {_gib(need)} of {kind} "
+                f"({est.what}), above the limit of {limit:g} GiB: change {est.key}{extra}, "
+                f"or raise limits.{kind}_gib"))
+
+
+def _resolve(sc: Scenario) -> Path:
+    src = Path(sc.data["initial"]["from"])
+    return src if src.is_absolute() else Path(sc.base_dir) / src
+
+
+def restart_state(sc: Scenario):
+    """``(theta, theta_tau, zeta, tau)`` of the last state of ``initial.from``, checked: the file
+    exists, is HDF5, is a dynamic result (/state/theta, /state/theta_tau, /grid/zeta,
+    /time/tau), the widths agree and the last state is finite. Each failure is one line."""
+    from . import io
+
+    src = _resolve(sc)
+    where = f"{sc.source}: initial.from: {one_line(str(src))}"
+    if not src.exists():
+        raise ScenarioError(f"{where}: no such file")
+    if src.is_dir():
+        raise ScenarioError(f"{where}: is a folder, not a result file")
+    try:
+        tree = io.read_tree(src)
+    except io.ResultFileError:
+        raise ScenarioError(f"{where}: not an HDF5 file, or a truncated one (it cannot be "
+                            "opened)") from None
+    try:
+        st = tree["state"]
+        th, om, zeta, tau = (np.asarray(x, dtype=float) for x in
+                             (st["theta"], st["theta_tau"], tree["grid"]["zeta"],
+                              tree["time"]["tau"]))
+    except (KeyError, TypeError, ValueError):
+        raise ScenarioError(f"{where}: not a dynamic result file (it needs /state/theta, "
+                            "/state/theta_tau, /grid/zeta and /time/tau)") from None
+    n = zeta.size
+    if zeta.ndim != 1 or n < 5:
+        raise ScenarioError(f"{where}: /grid/zeta has {zeta.shape} values (allowed: one row "
+                            "of N + 1 >= 5 nodes)")
+    for name, a in (("theta", th), ("theta_tau", om)):
+        if a.ndim != 2 or a.shape[1] != n or a.shape[0] < 1:
+            raise ScenarioError(f"{where}: /state/{name} has shape {a.shape}, not (times, "
+                                f"{n}) as /grid/zeta ({n} nodes)")
+    if th.shape[0] != om.shape[0] or tau.shape != (th.shape[0],):
+        raise ScenarioError(f"{where}: /state/theta, /state/theta_tau and /time/tau hold "
+                            f"different numbers of times ({th.shape[0]}, {om.shape[0]}, "
+                            f"{tau.size})")
+    if not (np.isfinite(th[-1]).all() and np.isfinite(om[-1]).all() and np.isfinite(tau[-1])):
+        raise ScenarioError(f"{where}: the last state (tau = {tau[-1]:g}) is not finite "
+                            "(NaN or inf in /state/theta or /state/theta_tau)")
+    return th[-1], om[-1], zeta, float(tau[-1])
+
+
+def preflight(sc: Scenario) -> Estimate:
+    """Check what can be checked before the work starts; raise :class:`ScenarioError` (one line)
+    or return the :class:`Estimate` of the run."""
+    est = estimate(sc)
+    _check_limits(sc, est)
+    if sc.analysis == "dynamics" and sc.data["initial"].get("from") is not None:
+        restart_state(sc)
+    return est
