@@ -106,13 +106,18 @@ def _dynamic(sc: Scenario) -> Estimate:
     state = n_out * (N + 1) * 8.0
     memory = DYNAMIC_COPIES * state
     output = 2 * state + 16 * n_out * 8.0  # theta, theta_tau; the per-time series
+    key = "numerics.N" if N + 1 > n_out else "output.every"
+    what = f"{n_out:.6g} output times of {N + 1} nodes"
     gif = sc.data["output"]["gif"]
     if gif["enabled"]:
         px = (6.0 * gif["dpi"]) * (4.5 * gif["dpi"])
-        output += gif["frames"] * px  # one byte per pixel, before compression
+        frames = gif["frames"] * px  # one byte per pixel, before compression
         memory += 4 * px * 8  # a few RGBA frames at a time
-    key = "numerics.N" if N + 1 > n_out else "output.every"
-    return Estimate(memory, output, N, f"{n_out:.6g} output times of {N + 1} nodes", key)
+        if frames > output:
+            key, what = "output.gif.frames", (f"{gif['frames']} GIF frames of "
+                                              f"{px / 1e6:.3g} Mpixel")
+        output += frames
+    return Estimate(memory, output, N, what, key)
 
 
 def estimate(sc: Scenario) -> Estimate:
@@ -134,8 +139,8 @@ def _check_limits(sc: Scenario, est: Estimate):
             extra = (", shorten field.program" if est.key == "output.every" else "")
             if est.key.startswith("field.") and sc.analysis != "dynamics":
                 extra += " or the beam's slenderness (N grows like sqrt(P), P = S P*/3)"
-            if kind == "output" and sc.analysis == "dynamics" and est.key != "numerics.N":
-                extra += ", fewer or smaller GIF frames (output.gif)"
+            if est.key == "output.gif.frames":
+                extra += " or output.gif.dpi"
             raise ScenarioError(one_line(
                 f"{sc.source}: {est.key}{shown}: the run needs about {_gib(need)} of {kind} "
                 f"({est.what}), above the limit of {limit:g} GiB: change {est.key}{extra}, "

@@ -17,7 +17,7 @@ from . import io, statics
 from .physics import P_to_pstar, deg_text, pstar_to_P
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["RunOutput", "run", "compute_static"]
+__all__ = ["RunOutput", "run", "prepare", "compute_static", "check_resolution"]
 
 
 @dataclass
@@ -255,6 +255,15 @@ def check_resolution(sc: Scenario, tree: dict, progress=None, tries: int = 3):
                         "window")
 
 
+def prepare(sc: Scenario, outdir: str | Path | None = None):
+    """Everything :func:`run` checks before the work starts, and nothing else: the pre-flight
+    that ``hmdyn check`` makes too (:func:`hmdyn.preflight.preflight`), so check says yes
+    exactly when run would start. Returns the run's :class:`~hmdyn.preflight.Estimate`."""
+    from .preflight import preflight
+
+    return preflight(sc)
+
+
 def run(sc: Scenario, outdir: str | Path, *, progress: Callable[[str], None] | None = None,
         figures: bool = True) -> RunOutput:
     """Run a scenario; write ``outdir/<name>.h5`` (atomically) and its figures.
@@ -268,11 +277,9 @@ def run(sc: Scenario, outdir: str | Path, *, progress: Callable[[str], None] | N
     figures : bool
         Draw the PNGs the scenario asks for.
     """
-    from .preflight import preflight
-
     outdir = Path(outdir)
     t0 = time.perf_counter()
-    preflight(sc)  # the checks hmdyn check makes: refuse before the work
+    prepare(sc, outdir)
     if sc.analysis == "dynamics":
         from . import dynamics
 

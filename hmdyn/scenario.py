@@ -586,8 +586,9 @@ def _check_nodes(source: str, root) -> None:
 
 def _parse(text: str, source: str):
     """The YAML document as Python data, bounded (see :func:`_check_nodes`)."""
-    loader = _Loader(text)
+    loader = None
     try:
+        loader = _Loader(text)  # the reader refuses control characters here already
         node = loader.get_single_node()
         if node is None:
             return None
@@ -608,7 +609,8 @@ def _parse(text: str, source: str):
         raise ScenarioError(one_line(f"{source}: a YAML value cannot be read: "
                                      f"{excerpt(str(exc))}")) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def loads(text: str, source: str = "<string>", name: str | None = None) -> Scenario:
