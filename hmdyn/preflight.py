@@ -29,10 +29,15 @@ STATIC_DENSE = 16
 #: stored points per branch (continuation points; 120 nominal, more through folds) and the
 #: most branches a diagram labels (B1..B9)
 STATIC_POINTS, STATIC_BRANCHES = 400, 9
-#: copies of the (outputs x nodes) state history alive during a dynamic run: the integrator's
-#: states and rates, theta and theta_tau of the result, the same for the rerun at rtol/10 of the
-#: error estimate, and the tree read back for the figures
-DYNAMIC_COPIES = 12
+#: bytes per output time of a dynamic run: DYNAMIC_COPIES float64 values per node (the
+#: integrator's states and rates, theta and theta_tau of the result, the same for the rerun at
+#: rtol/10 of the error estimate, the temporaries of the events and of the HDF5 write) plus
+#: DYNAMIC_SERIES per-time values (field, tip, energies, envelopes). Measured peak RSS above the
+#: interpreter's (benchmarks/bench_preflight.py): 13 per node and 137 per time; the estimate
+#: keeps 1.25x over that
+DYNAMIC_COPIES, DYNAMIC_SERIES = 16, 200
+#: the interpreter with numpy, scipy, numba and the solvers loaded (measured: 215 MB)
+BASE = 256 * 2**20
 
 
 @dataclass(frozen=True)
@@ -78,7 +83,7 @@ def _static(sc: Scenario) -> Estimate:
     if sc.get("family.slenderness"):
         n_curves = len(sc.get("family.slenderness")["values"])
     n = float(N + 1)
-    memory = STATIC_DENSE * n * n * 8.0
+    memory = BASE + STATIC_DENSE * n * n * 8.0
     output = n_curves * STATIC_BRANCHES * STATIC_POINTS * n * 3 * 8.0  # theta, x, y per point
     memory += output
     if sc.get("numerics.N"):
@@ -104,7 +109,7 @@ def _dynamic(sc: Scenario) -> Estimate:
     every = float(sc.get("output.every", 1.0))
     n_out = math.floor(tau_end / every * (1 + 1e-12)) + 2.0
     state = n_out * (N + 1) * 8.0
-    memory = DYNAMIC_COPIES * state
+    memory = BASE + DYNAMIC_COPIES * state + DYNAMIC_SERIES * n_out * 8.0
     output = 2 * state + 16 * n_out * 8.0  # theta, theta_tau; the per-time series
     key = "numerics.N" if N + 1 > n_out else "output.every"
     what = f"{n_out:.6g} output times of {N + 1} nodes"

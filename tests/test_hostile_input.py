@@ -154,13 +154,14 @@ def test_runs_too_large_for_memory_are_refused_by_check(tmp_path, capsys, text, 
 
 
 def test_the_memory_limit_can_be_raised(tmp_path, capsys):
-    """A 1e5-output run at N = 512 needs about 1e5 * 513 * 8 B * 12 copies = 4.6 GiB (the
-    estimate's model, hmdyn.preflight): refused under the 4 GiB default, allowed under 8."""
+    """A 1e5-output run at N = 512 holds at least theta and theta_tau, 2 * 1e5 * 513 * 8 B =
+    0.76 GiB, and several copies of them (the estimate is calibrated against measured peaks in
+    benchmarks/bench_preflight.py): refused under the 4 GiB default, allowed under 8 GiB."""
     text = DYN.replace("tau: 10,", "tau: 1e5,") + "numerics: {N: 512}\n"
     text += "output: {gif: {enabled: false}}\n"
     line = _check(tmp_path, capsys, text, match="of memory")
     need = float(re.search(r"about ([0-9.e+]+) GiB", line).group(1))
-    assert need == pytest.approx(1e5 * 513 * 8 * 12 / 2**30, rel=0.01)
+    assert 2 * 1e5 * 513 * 8 / 2**30 < need < 8
     p = tmp_path / "raised.yaml"
     p.write_text(text + "limits: {memory_gib: 8, output_gib: 8}\n")
     code, out, err = _main(capsys, "check", str(p))
