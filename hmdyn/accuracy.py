@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["PRESETS", "choose", "shapes_tail", "tree_tail"]
+__all__ = ["PRESETS", "choose", "shapes_tail", "tree_tail", "unresolved"]
 
 #: target (rad) -> (N, rtol), per integrator (bench/workprecision.json "recommend")
 PRESETS: dict[str, dict[float, tuple[int, float]]] = {
@@ -95,3 +95,33 @@ def tree_tail(tree: dict, path: str = "") -> tuple[float, str]:
                 at = f" at P* = {float(ps[i]):.6g}" if ps is not None and np.size(ps) > i else ""
                 worst, where = t, f"{path or '/'}{at}"
     return worst, where
+
+
+def unresolved(tree: dict, N: int, auto: int, compute, flag: str, *, sep: str = " ",
+               tries: int = 3, say=None) -> str | None:
+    """Why a static result computed at an explicit Chebyshev degree ``N`` is not to be trusted,
+    or None when it is: its :func:`tree_tail` above ``hmdyn.statics.RESOLUTION_TOL`` (such a
+    diagram can hold branches and folds that are artefacts of the grid, e.g. B6, B7 and a fold
+    at 0.01448 instead of 0.01564 at 170 deg with N = 4). The text names an N that resolves
+    it: ``auto`` (the automatic degree) when larger, then 1.5 times larger, up to ``tries``
+    recomputations ``compute(n) -> tree``; ``flag`` is how the user sets N (a scenario key or a
+    command-line flag), ``sep`` what goes between it and a value."""
+    from .statics import RESOLUTION_TOL as tol
+
+    tail, where = tree_tail(tree)
+    if tail <= tol:
+        return None
+    head = (f"{N} does not resolve the result (Chebyshev tail {tail:.1e} on {where}; "
+            f"allowed: <= {tol:g})")
+    n = auto if auto > N else int(np.ceil(1.5 * N / 8) * 8)
+    for _ in range(tries):
+        if say is not None:
+            say(f"N = {N} is under-resolved; trying N = {n}")
+        t2, _ = tree_tail(compute(n))
+        if t2 <= tol:
+            fix = f"remove {flag} (automatic) or set" if n == auto else "set"
+            return f"{head}: N = {n} resolves it (tail {t2:.1e}); {fix} {flag}{sep}{n}"
+        if n >= 512:
+            break
+        n = min(512, int(np.ceil(1.5 * n / 8) * 8))
+    return f"{head}: N up to {n} does not either (tail {t2:.1e}); narrow the P* window"

@@ -125,8 +125,15 @@ def cmd_branches(args) -> int:
     from . import io, plots, statics
 
     beam = _beam(args)
-    d = statics.branch_diagram(beam, args.alpha, args.pstar_max, N=args.N or statics.auto_N(
-        beam.P(args.pstar_max)))
+    auto = statics.auto_N(beam.P(args.pstar_max))
+    d = statics.branch_diagram(beam, args.alpha, args.pstar_max, N=args.N or auto)
+    if args.N:  # an explicit N must resolve the diagram, as numerics.N must
+        from .accuracy import unresolved
+
+        why = unresolved(io.diagram_tree(d), args.N, auto, lambda n: io.diagram_tree(
+            statics.branch_diagram(beam, args.alpha, args.pstar_max, N=n)), "--N")
+        if why:
+            raise UserError(f"--N {why}")
     for c in d.critical:
         print(f"{c.kind:9s} P* = {c.pstar:.8f}  theta_L = {c.theta_L:+.5f}  "
               f"[{', '.join(c.branches)}]")

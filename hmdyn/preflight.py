@@ -19,7 +19,7 @@ import numpy as np
 from .physics import pstar_to_P
 from .scenario import Scenario, ScenarioError, excerpt, one_line
 
-__all__ = ["Estimate", "preflight", "estimate", "restart_state", "static_N"]
+__all__ = ["Estimate", "preflight", "estimate", "restart_state", "static_N", "window_max"]
 
 GIB = 2.0**30
 #: dense (N+1)^2 float64 matrices alive at once in the statics (Vandermonde and its inverse,
@@ -65,10 +65,18 @@ def static_N(sc: Scenario, pstar_max: float | None = None) -> int:
     return statics.auto_N(P)
 
 
+def window_max(sc: Scenario) -> float | None:
+    """Upper end of a static scenario's P* window, None when it gives none (a family that
+    stops at a fraction of its limit, a fold locus)."""
+    f = sc.data.get("field", {})
+    if f.get("pstar") or f.get("P") or (sc.physical is not None and sc.physical.Ba):
+        return sc.pstar_window()[1]
+    return None
+
+
 def _static(sc: Scenario) -> Estimate:
     f = sc.data.get("field", {})
-    has_window = bool(f.get("pstar") or f.get("P") or (sc.physical and sc.physical.Ba))
-    pmax = sc.pstar_window()[1] if has_window else None
+    pmax = window_max(sc)
     N = static_N(sc, pmax)
     if sc.analysis == "family" and (sc.get("family.slenderness") or pmax is None):
         # each curve takes its own N (from its slenderness), 80 without a window (run.py)

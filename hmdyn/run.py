@@ -222,37 +222,29 @@ def _with_N(sc: Scenario, N: int | None) -> Scenario:
     return dataclasses.replace(sc, data=data)
 
 
-def check_resolution(sc: Scenario, tree: dict, progress=None, tries: int = 3):
-    """Refuse a static result whose explicit ``numerics.N`` leaves a Chebyshev tail above
-    ``statics.RESOLUTION_TOL`` (:func:`hmdyn.accuracy.tree_tail`: such a diagram can hold
-    branches and folds that are artefacts of the grid), naming an N that resolves it: the
-    automatic one, then 1.5 times larger, up to ``tries`` recomputations."""
-    from .accuracy import tree_tail
-    from .preflight import static_N
+def check_resolution(sc: Scenario, tree: dict, progress=None):
+    """Refuse a static result whose explicit ``numerics.N`` does not resolve it
+    (:func:`hmdyn.accuracy.unresolved`), naming an N that does; no file is written."""
+    from .accuracy import unresolved
+    from .preflight import static_N, window_max
 
-    tol = statics.RESOLUTION_TOL
     N = int(sc.get("numerics.N"))
-    tail, where = tree_tail(tree)
-    if tail <= tol:
-        return
-    say = progress or (lambda msg: None)
-    head = (f"{sc.source}: numerics.N: {N} does not resolve the result (Chebyshev tail "
-            f"{tail:.1e} on {where}; allowed: <= {tol:g})")
-    auto = static_N(_with_N(sc, None), sc.pstar_window()[1] if sc.analysis != "fold_locus"
-                    and (sc.get("field.pstar") or sc.get("field.P") or sc.physical) else None)
-    n = auto if auto > N else int(np.ceil(1.5 * N / 8) * 8)
-    for _ in range(tries):
-        say(f"numerics.N = {N} is under-resolved; trying N = {n}")
-        t2, _ = tree_tail(compute_static(_with_N(sc, n))[0])
-        if t2 <= tol:
-            fix = "remove numerics.N (automatic) or set" if n == auto else "set"
-            raise ScenarioError(f"{head}: N = {n} resolves it (tail {t2:.1e}); {fix} "
-                                f"numerics.N: {n}")
-        if n >= 512:
-            break
-        n = min(512, int(np.ceil(1.5 * n / 8) * 8))
-    raise ScenarioError(f"{head}: N up to {n} does not either (tail {t2:.1e}); narrow the P* "
-                        "window")
+    auto = static_N(_with_N(sc, None), window_max(sc))
+    why = unresolved(tree, N, auto, lambda n: compute_static(_with_N(sc, n))[0],
+                     "numerics.N", sep=": ", say=progress)
+    if why:
+        raise ScenarioError(f"{sc.source}: numerics.N: {why}")
+    if sc.analysis == "fold_locus" and auto > N:
+        # the locus continuation stops where the shapes outgrow the grid (hmdyn.statics): an
+        # angle it did not reach at this N but reaches at the automatic one is lost to N
+        got, want = len(tree["fold_locus"]["pstar"]), len(sc.alphas_deg)
+        if got < want:
+            more = len(compute_static(_with_N(sc, auto))[0]["fold_locus"]["pstar"])
+            if more > got:
+                raise ScenarioError(
+                    f"{sc.source}: numerics.N: {N} reaches the fold at {got} of {want} angles, "
+                    f"N = {auto} at {more}: remove numerics.N (automatic) or set numerics.N: "
+                    f"{auto}")
 
 
 def prepare(sc: Scenario, outdir: str | Path | None = None):

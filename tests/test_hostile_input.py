@@ -280,6 +280,26 @@ def test_an_explicit_N_refused_at_90_deg_names_a_finer_one(tmp_path, capsys):
     assert "numerics.N: 24 does not resolve" in line and "N = 80 resolves it" in line
 
 
+def test_an_explicit_N_is_checked_in_every_static_analysis(tmp_path, capsys):
+    """The same check for a family (B2 at 170 and 150 deg, P* <= 0.05: N = 8 leaves a tail of
+    ~1e-2; the automatic N is 56 = 8 ceil(0.75 sqrt(P)) at P = S P*/3 = 84), a fold locus (N = 8
+    reaches only the 180-deg pitchfork of 4 angles; N = 40 follows the locus to 150 deg, as
+    Fig. 8) and ``hmdyn branches --N``."""
+    fam = tmp_path / "fam.yaml"
+    fam.write_text("analysis: family\nbeam: {slenderness: 20.5}\nfield: {alpha_deg: [170, 150],"
+                   " pstar: 0.05}\nfamily: {branch: B2}\nnumerics: {N: 8}\n")
+    _refused(capsys, "run", str(fam), "-o", str(tmp_path / "o"), "-q",
+             match=r"numerics\.N: 8 does not resolve .*N = 56 resolves it")
+    loc = tmp_path / "loc.yaml"
+    loc.write_text("analysis: fold_locus\nbeam: {slenderness: 20.5}\nfield: {alpha_deg: {from: "
+                   "180, to: 150, num: 4}}\nnumerics: {N: 8}\n")
+    _refused(capsys, "run", str(loc), "-o", str(tmp_path / "o"), "-q",
+             match=r"numerics\.N: 8 reaches the fold at 1 of 4 angles, N = 40 at 4")
+    _refused(capsys, "branches", "--alpha", "170", "--slenderness", "20.5", "--N", "4",
+             match=r"--N 4 does not resolve .*N = 40 resolves it.*remove --N")
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.parametrize("labels, lost", [("[B7]", "B7"), ("[B3, B9]", "B9"), ("B6", "B6")])
 def test_branches_that_match_nothing_are_refused(tmp_path, capsys, labels, lost):
     """At 170 deg, P* <= 0.02 the diagram has B1..B5 (Fig. 6): B6..B9 match nothing."""
