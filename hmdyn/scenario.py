@@ -220,7 +220,9 @@ SCHEMA: dict[str, Key] = {
         "gif": _sec("Animated GIF OUTDIR/<name>.gif of the beam (hmdyn.animate).", {
             "enabled": Key("bool", "Write the GIF.", default=True),
             "frames": Key("int", "Number of frames.", default=150, lo=2, hi=5000),
-            "fps": Key("number", "Frames per second.", default=20.0, lo=0.0),
+            "fps": Key("number", "Frames per second (a GIF stores delays in hundredths of a "
+                       "second: at most 100, at least 0.01).", default=20.0, lo=0.01, hi=100.0,
+                       lo_inclusive=True),
             "dpi": Key("int", "Pixels per inch (the figure is 6 x 4.5 in).", default=80, lo=10,
                        hi=600),
             "warp": Key("bool", "Warp time so the snap plays in slow motion (said on the "
@@ -290,6 +292,10 @@ def _check_number(ctx, path, v, key: Key, integer=False):
     return v
 
 
+#: most values a range (a list or {from, to, num}) may give: each is a diagram or a curve
+RANGE_MAX = 10000
+
+
 def _check_range(ctx, path, v):
     """number | list of numbers | {from, to, num} | {min, max} -> normalised dict."""
     if _is_number(v):
@@ -297,6 +303,8 @@ def _check_range(ctx, path, v):
     if isinstance(v, list):
         if not v or not all(_is_number(x) for x in v):
             ctx.fail(path, f"{_fmt(v)} must be a non-empty list of numbers")
+        if len(v) > RANGE_MAX:
+            ctx.fail(path, f"a list of {len(v)} values (allowed: at most {RANGE_MAX})")
         return {"values": tuple(float(x) for x in v)}
     if isinstance(v, dict):
         keys = set(v)
@@ -312,8 +320,10 @@ def _check_range(ctx, path, v):
             for k in ("from", "to"):
                 if not _is_number(v[k]):
                     ctx.fail(f"{path}.{k}", f"{_fmt(v[k])} is not a finite number")
-            if not (isinstance(v["num"], int) and not isinstance(v["num"], bool)) or v["num"] < 1:
-                ctx.fail(f"{path}.num", f"{_fmt(v['num'])} must be a positive integer")
+            if not (isinstance(v["num"], int) and not isinstance(v["num"], bool)) or not (
+                    1 <= v["num"] <= RANGE_MAX):
+                ctx.fail(f"{path}.num", f"{_fmt(v['num'])} is not allowed (allowed: an integer "
+                         f"in [1, {RANGE_MAX}])")
             n = v["num"]
             a, b = float(v["from"]), float(v["to"])
             vals = tuple(a + (b - a) * i / (n - 1) for i in range(n)) if n > 1 else (a,)

@@ -206,6 +206,42 @@ def test_numeric_settings_are_valid_exactly_when_the_solver_accepts_them(key, va
         assert valid == solver_ok, (key, v)
 
 
+@pytest.mark.parametrize("fps", [1e-300, 0.001, 0.0015, 0.01, 1.0, 20.0, 100.0, 101.0, 1e300])
+def test_gif_rates_are_valid_only_where_a_gif_can_store_them(tmp_path, fps):
+    """Reference: Pillow writing a GIF with the delay hmdyn.animate uses (max(10, 1000/fps) ms;
+    GIF delays are hundredths of a second in 16 bits): every rate validation accepts is one
+    Pillow stores, and no faster rate than 100 fps (10 ms) is accepted, since it would play at
+    100 fps (fps 1e-3 passed validation and failed after the whole run)."""
+    from PIL import Image
+
+    frames = [Image.new("P", (8, 8), i) for i in range(2)]
+    try:
+        frames[0].save(tmp_path / "t.gif", save_all=True, append_images=frames[1:],
+                       duration=max(10, round(1000.0 / fps)), loop=0)
+        stored = fps <= 100.0
+    except (OverflowError, ValueError):
+        stored = False
+    try:
+        loads(DYN + f"output: {{gif: {{fps: {fps!r}}}}}\n", "x.yaml")
+        valid = True
+    except ScenarioError:
+        valid = False
+    assert stored or not valid  # nothing accepted that the GIF cannot store
+    assert valid == (0.01 <= fps <= 100.0)  # the documented range (output.gif.fps)
+
+
+@pytest.mark.parametrize("text", [
+    BRANCHES.replace("alpha_deg: 170", "alpha_deg: {from: 0, to: 180, num: 1000000000}"),
+    BRANCHES.replace("alpha_deg: 170", "alpha_deg: [" + ", ".join(["170"] * 10001) + "]"),
+    "analysis: family\nbeam: {slenderness: 20.5}\nfield: {alpha_deg: 90, pstar: 0.02}\n"
+    "family: {slenderness: {from: 5, to: 50, num: 123456789}}\n",
+], ids=["num 1e9", "10001 angles", "family num"])
+def test_ranges_are_bounded_before_they_are_built(tmp_path, capsys, text):
+    t0 = time.perf_counter()
+    _check(tmp_path, capsys, text, match=r"(num: .* in \[1, 10000\]|at most 10000)")
+    assert time.perf_counter() - t0 < 2.0
+
+
 @pytest.mark.parametrize("text, match", [
     (DYN.replace(", {tau: 10, alpha_deg: 170, pstar: 0.01}", ""), "at least two breakpoints"),
     (DYN.replace("{tau: 10,", "{tau: 0,"), "must be greater than the previous"),
