@@ -117,8 +117,30 @@ def _beam(args):
         raise UserError("give --slenderness L/h or --S")
     if args.slenderness is not None and args.S is not None:
         raise UserError("give only one of --slenderness, --S")
-    S = 12.0 * args.slenderness**2 if args.slenderness is not None else args.S
+    from .scenario import S_MAX
+
+    # a product, not ** 2: a huge slenderness gives inf (refused below), not OverflowError
+    S = 12.0 * args.slenderness * args.slenderness if args.slenderness is not None else args.S
+    if not S < S_MAX:
+        flag = "--slenderness" if args.slenderness is not None else "--S"
+        raise UserError(f"{flag} {getattr(args, flag[2:]):g} gives S = {S:g} (allowed: "
+                        f"S < {S_MAX:g})")
     return Beam(S=S, extensible=not args.inextensible)
+
+
+def _memory(N: int, flag: str):
+    """Refuse a static command whose Chebyshev degree needs more memory than a scenario's
+    default limit (hmdyn.preflight.static_memory), naming the flag that drives it."""
+    from .preflight import GIB, static_memory
+    from .scenario import key
+
+    limit = key("limits.memory_gib").default
+    need = static_memory(N)
+    if need > limit * GIB:
+        raise UserError(f"{flag}: the diagram needs about {need / GIB:.3g} GiB of memory "
+                        f"(Chebyshev degree N = {N:.6g}), above the limit of {limit:g} GiB: "
+                        f"lower {flag} (N grows like sqrt(P), P = S P*/3), or run a scenario "
+                        "file with a larger limits.memory_gib")
 
 
 def cmd_branches(args) -> int:
@@ -126,6 +148,7 @@ def cmd_branches(args) -> int:
 
     beam = _beam(args)
     auto = statics.auto_N(beam.P(args.pstar_max))
+    _memory(args.N or auto, "--N" if args.N else "--pstar-max")
     d = statics.branch_diagram(beam, args.alpha, args.pstar_max, N=args.N or auto)
     if args.N:  # an explicit N must resolve the diagram, as numerics.N must
         from .accuracy import unresolved
@@ -207,10 +230,23 @@ def cmd_verify(args) -> int:
     return 0
 
 
+#: largest GIF frame drawn (pixels): 6 x 4.5 in at the largest output.gif.dpi (600) is 9.7e6
+MAX_FRAME_PIXELS = 4e7
+
+
 def cmd_animate(args) -> int:
     from .animate import animate
+    from .preflight import GIB
+    from .scenario import key
 
     size = (args.size[0], args.size[1]) if args.size else (6.0, 4.5)
+    px = size[0] * args.dpi * size[1] * args.dpi
+    limit = key("limits.output_gib").default
+    if px > MAX_FRAME_PIXELS or args.frames * px > limit * GIB:
+        raise UserError(f"--size {size[0]:g} {size[1]:g} at --dpi {args.dpi} is {px / 1e6:.3g} "
+                        f"Mpixel a frame, {args.frames * px / GIB:.3g} GiB for {args.frames} "
+                        f"frames before compression (allowed: at most {MAX_FRAME_PIXELS / 1e6:g}"
+                        f" Mpixel a frame and {limit:g} GiB): lower --size, --dpi or --frames")
     tick, close = _bar(args.frames, "frames", enabled=not args.quiet)
     try:
         out = animate(args.result, args.output, frames=args.frames, fps=args.fps, size=size,

@@ -23,6 +23,7 @@ __all__ = [
     "atomic_path",
     "write_tree",
     "read_tree",
+    "read_last",
     "provenance",
     "diagram_tree",
     "locus_tree",
@@ -151,6 +152,36 @@ def read_tree(path: str | Path) -> dict:
             return _read(f)
     except OSError as exc:
         raise ResultFileError(f"{p}: not a readable HDF5 file ({exc})") from None
+
+
+def read_last(path: str | Path, names) -> dict:
+    """``{name: (shape, value)}`` of datasets of an HDF5 file without reading them whole: a
+    2-D dataset gives its last row, a 1-D one its values (its last when longer than 10^6; a
+    restart needs the last state of a run whose history may be gigabytes). A missing name maps
+    to None.
+
+    Raises
+    ------
+    ResultFileError
+        When the file does not exist or is not a readable HDF5 file.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise ResultFileError(f"{p}: no such file")
+    out: dict = {}
+    try:
+        with h5py.File(p, "r") as f:
+            for name in names:
+                ds = f.get(name)
+                if not isinstance(ds, h5py.Dataset):
+                    out[name] = None
+                elif ds.ndim >= 2 and ds.shape[0] > 0 or ds.ndim == 1 and ds.shape[0] > 10**6:
+                    out[name] = (ds.shape, np.asarray(ds[-1]))
+                else:
+                    out[name] = (ds.shape, np.asarray(ds[()]))
+    except OSError as exc:
+        raise ResultFileError(f"{p}: not a readable HDF5 file ({exc})") from None
+    return out
 
 
 # --- static layouts --------------------------------------------------------------------------

@@ -11,6 +11,7 @@ reads the restart file of ``initial.from``.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,7 +20,8 @@ import numpy as np
 from .physics import pstar_to_P
 from .scenario import Scenario, ScenarioError, excerpt, one_line
 
-__all__ = ["Estimate", "preflight", "estimate", "restart_state", "static_N", "window_max"]
+__all__ = ["Estimate", "preflight", "estimate", "restart_state", "static_N", "window_max",
+           "static_memory", "static_output", "GIB"]
 
 GIB = 2.0**30
 #: dense (N+1)^2 float64 matrices alive at once in the statics (Vandermonde and its inverse,
@@ -65,6 +67,18 @@ def static_N(sc: Scenario, pstar_max: float | None = None) -> int:
     return statics.auto_N(P)
 
 
+def static_memory(N: int, n_curves: int = 1) -> float:
+    """Bytes a static computation at Chebyshev degree N holds: the dense operators and the
+    stored shapes of up to nine branches per curve."""
+    n = float(N + 1)
+    return (BASE + STATIC_DENSE * n * n * 8.0 + static_output(N, n_curves))
+
+
+def static_output(N: int, n_curves: int = 1) -> float:
+    """Bytes of the stored shapes (theta, x, y per point) of a static result."""
+    return n_curves * STATIC_BRANCHES * STATIC_POINTS * float(N + 1) * 3 * 8.0
+
+
 def window_max(sc: Scenario) -> float | None:
     """Upper end of a static scenario's P* window, None when it gives none (a family that
     stops at a fraction of its limit, a fold locus)."""
@@ -90,10 +104,7 @@ def _static(sc: Scenario) -> Estimate:
     n_curves = max(1, len(sc.alphas_deg))
     if sc.get("family.slenderness"):
         n_curves = len(sc.get("family.slenderness")["values"])
-    n = float(N + 1)
-    memory = BASE + STATIC_DENSE * n * n * 8.0
-    output = n_curves * STATIC_BRANCHES * STATIC_POINTS * n * 3 * 8.0  # theta, x, y per point
-    memory += output
+    memory, output = static_memory(N, n_curves), static_output(N, n_curves)
     if sc.get("numerics.N"):
         key = "numerics.N"
     elif f.get("P"):
@@ -177,35 +188,39 @@ def restart_state(sc: Scenario):
         raise ScenarioError(f"{where}: no such file")
     if src.is_dir():
         raise ScenarioError(f"{where}: is a folder, not a result file")
+    if not os.access(src, os.R_OK):
+        raise ScenarioError(f"{where}: cannot read it (permission denied)")
+    names = ("state/theta", "state/theta_tau", "grid/zeta", "time/tau")
     try:
-        tree = io.read_tree(src)
+        got = io.read_last(src, names)
     except io.ResultFileError:
         raise ScenarioError(f"{where}: not an HDF5 file, or a truncated one (it cannot be "
                             "opened)") from None
     try:
-        st = tree["state"]
-        th, om, zeta, tau = (np.asarray(x, dtype=float) for x in
-                             (st["theta"], st["theta_tau"], tree["grid"]["zeta"],
-                              tree["time"]["tau"]))
-    except (KeyError, TypeError, ValueError):
+        if any(got[k] is None for k in names):
+            raise ValueError
+        (sth, th), (som, om), (_, zeta), (stau, tau) = (
+            (got[k][0], np.asarray(got[k][1], dtype=float)) for k in names)
+    except (TypeError, ValueError):
         raise ScenarioError(f"{where}: not a dynamic result file (it needs /state/theta, "
-                            "/state/theta_tau, /grid/zeta and /time/tau)") from None
+                            "/state/theta_tau, /grid/zeta and /time/tau, numbers)") from None
     n = zeta.size
     if zeta.ndim != 1 or n < 5:
         raise ScenarioError(f"{where}: /grid/zeta has {zeta.shape} values (allowed: one row "
                             "of N + 1 >= 5 nodes)")
-    for name, a in (("theta", th), ("theta_tau", om)):
-        if a.ndim != 2 or a.shape[1] != n or a.shape[0] < 1:
-            raise ScenarioError(f"{where}: /state/{name} has shape {a.shape}, not (times, "
+    for name, shape in (("theta", sth), ("theta_tau", som)):
+        if len(shape) != 2 or shape[1] != n or shape[0] < 1:
+            raise ScenarioError(f"{where}: /state/{name} has shape {shape}, not (times, "
                                 f"{n}) as /grid/zeta ({n} nodes)")
-    if th.shape[0] != om.shape[0] or tau.shape != (th.shape[0],):
+    if sth[0] != som[0] or tuple(stau) != (sth[0],):
         raise ScenarioError(f"{where}: /state/theta, /state/theta_tau and /time/tau hold "
-                            f"different numbers of times ({th.shape[0]}, {om.shape[0]}, "
-                            f"{tau.size})")
-    if not (np.isfinite(th[-1]).all() and np.isfinite(om[-1]).all() and np.isfinite(tau[-1])):
+                            f"different numbers of times ({sth[0]}, {som[0]}, "
+                            f"{stau[0] if stau else 0})")
+    tau = np.atleast_1d(tau)
+    if not (np.isfinite(th).all() and np.isfinite(om).all() and np.isfinite(tau[-1])):
         raise ScenarioError(f"{where}: the last state (tau = {tau[-1]:g}) is not finite "
                             "(NaN or inf in /state/theta or /state/theta_tau)")
-    return th[-1], om[-1], zeta, float(tau[-1])
+    return th, om, zeta, float(tau[-1])
 
 
 def preflight(sc: Scenario) -> Estimate:

@@ -519,26 +519,30 @@ class Scenario:
         return tuple(out)
 
 
+#: largest slenderness ratio S: S ** 1.5 enters the stretching term (Eq. 18a) and overflows
+#: beyond about 1e200
+S_MAX = 1e200
+
+
 def _beam(ctx: _Ctx, b: dict) -> tuple[Beam, Physical | None]:
     given = [k for k in ("slenderness", "S", "physical") if b.get(k) not in (None, {})]
     if len(given) != 1:
         ctx.fail("beam", "give exactly one of slenderness, S, physical"
                  + (f" (got {', '.join(given)})" if given else ""))
     phys = None
-    if given[0] == "slenderness":
-        S = slenderness_to_S(b["slenderness"])
-    elif given[0] == "S":
-        S = b["S"]
-    else:
+    if given[0] == "physical":
         p = b["physical"]
         if (p.get("E") is None) == (p.get("G") is None):
             ctx.fail("beam.physical", "give exactly one of E, G")
         E = p["E"] if p.get("E") is not None else 3.0 * p["G"]
         phys = Physical(L=p["L"], h=p["h"], E=E, Br=p["Br"], rho=p.get("rho"), Ba=p.get("Ba"))
-        S = phys.S
-    if not (math.isfinite(S) and 0 < S < 1e200):
-        # S ** 1.5 enters the stretching term (Eq. 18a): beyond 1e200 it overflows
-        ctx.fail(f"beam.{given[0]}", f"gives S = {S:g} (allowed: 0 < S < 1e200)")
+    try:
+        S = {"slenderness": lambda: slenderness_to_S(b["slenderness"]), "S": lambda: b["S"],
+             "physical": lambda: phys.S}[given[0]]()
+    except OverflowError:  # (L/h)^2 beyond the largest float
+        S = math.inf
+    if not (math.isfinite(S) and 0 < S < S_MAX):
+        ctx.fail(f"beam.{given[0]}", f"gives S = {S:g} (allowed: 0 < S < {S_MAX:g})")
     return Beam(S=S, extensible=b["extensible"]), phys
 
 
@@ -662,11 +666,21 @@ def decode(data: bytes, source: str) -> str:
                             f"{line}); save it as UTF-8") from None
 
 
+#: largest scenario file read (a scenario is a few hundred bytes; a long program a few MB)
+MAX_BYTES = 16 * 2**20
+
+
 def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     p = Path(path)
     src = one_line(str(p))
     try:
+        if p.exists() and not p.is_dir() and not p.is_file():
+            raise ScenarioError(f"{src}: not a regular file (a device or a pipe); give a "
+                                "scenario file")
+        if p.is_file() and p.stat().st_size > MAX_BYTES:
+            raise ScenarioError(f"{src}: {p.stat().st_size} bytes (allowed: at most "
+                                f"{MAX_BYTES} for a scenario file)")
         data = p.read_bytes()
     except FileNotFoundError:
         raise ScenarioError(f"{src}: no such file") from None
@@ -692,6 +706,10 @@ def _check_analysis(ctx: _Ctx, sc: Scenario):
             ctx.fail("field.alpha_deg", "missing required key")
         if has_field and not sc.pstar_window()[1] > 0:
             ctx.fail("field.pstar", f"the upper end must be > 0 (got {sc.pstar_window()[1]:g})")
+        if has_field and not math.isfinite(sc.pstar_window()[1]):
+            where = ("field.P" if f.get("P") else "field.pstar" if f.get("pstar") else
+                     "beam.physical")
+            ctx.fail(where, f"gives P* = {sc.pstar_window()[1]:g} (allowed: a finite number)")
     if a == "fold_locus":
         if not f.get("alpha_deg"):
             ctx.fail("field.alpha_deg", "missing required key")

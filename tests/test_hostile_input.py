@@ -153,6 +153,28 @@ def test_runs_too_large_for_memory_are_refused_by_check(tmp_path, capsys, text, 
     assert "limits.memory_gib" in line and time.perf_counter() - t0 < 2.0
 
 
+@pytest.mark.parametrize("text, match", [
+    (BRANCHES.replace("20.5", "1e200"), r"beam\.slenderness: gives S = inf"),
+    (BRANCHES.replace("slenderness: 20.5", "S: 1e250"), r"beam\.S: gives S = 1e\+250"),
+    (BRANCHES.replace("slenderness: 20.5", "slenderness: 1e-200"), r"gives S = 0 "),
+    ("analysis: branches\nbeam: {physical: {L: 1e300, h: 1e-300, E: 1e5, Br: 0.1, Ba: 0.01}}\n"
+     "field: {alpha_deg: 170}\n", r"beam\.physical: gives S = inf"),
+    ("analysis: branches\nbeam: {physical: {L: 1, h: 0.05, E: 1e-300, Br: 1e300, Ba: 1e300}}\n"
+     "field: {alpha_deg: 170}\n", r"beam\.physical: gives P\* = inf"),
+])
+def test_sizes_that_overflow_a_float_are_refused(tmp_path, capsys, text, match):
+    _check(tmp_path, capsys, text, match=match)
+
+
+def test_scenario_files_that_are_not_regular_files_are_one_line(tmp_path, capsys):
+    _refused(capsys, "check", "/dev/zero", match="/dev/zero: not a regular file")
+    _refused(capsys, "check", str(tmp_path), match="is a folder, not a scenario file")
+    big = tmp_path / "big.yaml"
+    with open(big, "wb") as fh:  # sparse: 17 MB of nothing, larger than any scenario
+        fh.truncate(17 * 2**20)
+    _refused(capsys, "check", str(big), match=r"bytes \(allowed: at most 16777216")
+
+
 def test_the_memory_limit_can_be_raised(tmp_path, capsys):
     """A 1e5-output run at N = 512 holds at least theta and theta_tau, 2 * 1e5 * 513 * 8 B =
     0.76 GiB, and several copies of them (the estimate is calibrated against measured peaks in
@@ -378,6 +400,12 @@ def test_angles_are_printed_with_the_digits_that_distinguish_them(tmp_path, caps
     (["animate", "r.h5", "--dpi", "5"], r"--dpi: 5 is out of range"),
     (["animate", "r.h5", "--fps", "0"], r"--fps: 0(\.0)? is out of range"),
     (["verify", "--alpha", "170", "--pstar", "0", "--slenderness", "20.5"], "--pstar"),
+    (["folds", "--alpha", "170", "--slenderness", "1e200"], r"--slenderness 1e\+200 gives S"),
+    (["branches", "--alpha", "170", "--S", "1e300"], r"--S 1e\+300 gives S"),
+    (["branches", "--alpha", "170", "--slenderness", "20.5", "--pstar-max", "1e6"],
+     r"--pstar-max: the diagram needs about 7\.2\de\+03 GiB"),
+    (["animate", "r.h5", "--size", "100", "100", "--dpi", "600"], r"Mpixel a frame"),
+    (["animate", "r.h5", "--frames", "5000", "--dpi", "600"], r"45\.3 GiB for 5000 frames"),
 ])
 def test_command_line_flags_are_checked_like_scenario_keys(capsys, argv, match):
     t0 = time.perf_counter()

@@ -49,9 +49,9 @@ PATHS = [r[0] for r in describe_keys()] + [
     "beam.slendernes", "numerics.n", "foo", "field.program", "initial.from", "limits",
     "output.gif", "field", "beam", "field.alpha_deg.from", "field.pstar.max", "verify.pstar",
 ]
-EDGE = [0, 1, -1, 2, 4, 512, 1e-300, 1e300, 1e9, -1e-9, 0.5, 170, 180, 1e6, 10**30, 2**63,
-        float("nan"), float("inf"), -float("inf"), "", "B3", "B7", "cvode", "ida", "none",
-        "theta_L", "tip", "pstar", "x.h5", "../x", True, False, None]
+EDGE = [0, 1, -1, 2, 4, 512, 1e-300, 1e300, 1e200, 1e155, 1e9, -1e-9, 0.5, 170, 180, 1e6,
+        10**30, 2**63, float("nan"), float("inf"), -float("inf"), "", "B3", "B7", "cvode", "ida",
+        "none", "theta_L", "tip", "pstar", "x.h5", "../x", True, False, None]
 SCALARS = st.one_of(st.sampled_from(EDGE), st.integers(), st.floats(), st.text(max_size=12),
                     st.booleans(), st.none())
 VALUES = st.one_of(
