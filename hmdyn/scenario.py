@@ -101,6 +101,7 @@ class Key:
     lo_inclusive: bool = False
     hi_inclusive: bool = True
     per_analysis: dict | None = None  # choices: the allowed values per analysis
+    window: bool = False  # range: a P* window (a number or {max}), not a list of values
 
 
 def _sec(doc, children, analyses=ANALYSES):
@@ -134,10 +135,10 @@ SCHEMA: dict[str, Key] = {
                          "of the curves; fold_locus: the sweep (from 180 down).",
                          analyses=("branches", "fold_locus", "family", "verify")),
         "pstar": Key("range", "Normalised flux density P* = |B0r||Ba|/(G mu0): a number "
-                     "(the upper end, from 0) or {min, max}.",
-                     analyses=("branches", "family", "verify")),
+                     "(the upper end: the window starts at 0) or {max}.",
+                     analyses=("branches", "family", "verify"), window=True),
         "P": Key("range", "Instead of pstar: P = A L^2 |B0r||Ba| / (E I mu0) (Eq. 15), "
-                 "P = S P*/3.", analyses=("branches", "family", "verify")),
+                 "P = S P*/3.", analyses=("branches", "family", "verify"), window=True),
         "program": Key("program", "Field history: a list of breakpoints {tau, alpha_deg, "
                        "pstar (or P)}, piecewise linear in between, constant after the last.",
                        analyses=("dynamics",)),
@@ -296,10 +297,16 @@ def _check_number(ctx, path, v, key: Key, integer=False):
 RANGE_MAX = 10000
 
 
-def _check_range(ctx, path, v):
-    """number | list of numbers | {from, to, num} | {min, max} -> normalised dict."""
+def _check_range(ctx, path, v, key: Key):
+    """number | list of numbers | {from, to, num} -> ``{"values": ...}``; a P* window
+    (``key.window``): number | {max} | {min: 0, max} -> ``{"values": (max,)}`` or
+    ``{"min": 0, "max": max}`` (a diagram is traced from P* = 0, so no other min is honoured)."""
     if _is_number(v):
         return {"values": (float(v),)}
+    forms = ("a number or {max}" if key.window else "a number, a list or {from, to, num}")
+    if key.window and not isinstance(v, dict):
+        ctx.fail(path, f"{_fmt(v)} is not allowed (allowed: {forms}; the upper end of the "
+                 "window, which starts at 0)")
     if isinstance(v, list):
         if not v or not all(_is_number(x) for x in v):
             ctx.fail(path, f"{_fmt(v)} must be a non-empty list of numbers")
@@ -308,15 +315,18 @@ def _check_range(ctx, path, v):
         return {"values": tuple(float(x) for x in v)}
     if isinstance(v, dict):
         keys = set(v)
-        if keys <= {"min", "max"} and "max" in keys:
+        if key.window and keys <= {"min", "max"} and "max" in keys:
             lo, hi = v.get("min", 0.0), v["max"]
             for k, x in (("min", lo), ("max", hi)):
                 if not _is_number(x):
                     ctx.fail(f"{path}.{k}", f"{_fmt(x)} is not a finite number")
+            if lo != 0:
+                ctx.fail(f"{path}.min", f"{_fmt(lo)} is not allowed (allowed: 0; branches are "
+                         "traced from P* = 0, give max only)")
             if not hi > lo:
                 ctx.fail(path, f"max ({hi}) must be greater than min ({lo})")
             return {"min": float(lo), "max": float(hi)}
-        if keys == {"from", "to", "num"}:
+        if not key.window and keys == {"from", "to", "num"}:
             for k in ("from", "to"):
                 if not _is_number(v[k]):
                     ctx.fail(f"{path}.{k}", f"{_fmt(v[k])} is not a finite number")
@@ -328,11 +338,11 @@ def _check_range(ctx, path, v):
             a, b = float(v["from"]), float(v["to"])
             vals = tuple(a + (b - a) * i / (n - 1) for i in range(n)) if n > 1 else (a,)
             return {"values": vals}
-        bad = sorted(keys - {"min", "max", "from", "to", "num"})
-        hint = _closest(bad[0], ["min", "max", "from", "to", "num"]) if bad else ""
-        ctx.fail(path, f"{_fmt(v)} is not a range (allowed: a number, a list, {{min, max}} "
-                 f"or {{from, to, num}}){hint}")
-    ctx.fail(path, f"{_fmt(v)} is not a number, a list or a range")
+        words = ["min", "max"] if key.window else ["from", "to", "num"]
+        bad = sorted(k for k in keys - set(words) if isinstance(k, str))
+        hint = _closest(bad[0], words) if bad else ""
+        ctx.fail(path, f"{_fmt(v)} is not allowed (allowed: {forms}){hint}")
+    ctx.fail(path, f"{_fmt(v)} is not allowed (allowed: {forms})")
 
 
 def _check_program(ctx, path, v):
@@ -439,7 +449,7 @@ def _value(ctx, p, v, key: Key):
                          f"{_fmt(x)} is {what} (allowed: {', '.join(map(str, choices))})")
         return tuple(vs)
     if kind == "range":
-        return _check_range(ctx, p, v)
+        return _check_range(ctx, p, v, key)
     if kind == "program":
         return _check_program(ctx, p, v)
     return v  # pragma: no cover
@@ -710,6 +720,12 @@ def _check_analysis(ctx: _Ctx, sc: Scenario):
             where = ("field.P" if f.get("P") else "field.pstar" if f.get("pstar") else
                      "beam.physical")
             ctx.fail(where, f"gives P* = {sc.pstar_window()[1]:g} (allowed: a finite number)")
+    if a == "verify" and sc.data["verify"].get("pstar"):
+        hi = sc.pstar_window()[1]
+        out = [x for x in sc.data["verify"]["pstar"]["values"] if not 0 < x <= hi]
+        if out:
+            ctx.fail("verify.pstar", f"{out[0]:g} is outside the diagram's window (allowed: "
+                     f"0 < P* <= {hi:g}, the upper end of field.pstar)")
     if a == "fold_locus":
         if not f.get("alpha_deg"):
             ctx.fail("field.alpha_deg", "missing required key")
@@ -770,7 +786,8 @@ def describe_keys(spec: dict | None = None, prefix: str = "") -> list[tuple[str,
             "str": "text",
             "choice": " | ".join(map(str, key.choices)),
             "choices": "list of: " + ", ".join(map(str, key.choices)),
-            "range": "number | list | {from, to, num} | {min, max}",
+            "range": ("number | {max}" if key.window else
+                      "number | list | {from, to, num}"),
             "program": "list of {tau, alpha_deg, pstar | P}",
         }.get(key.kind, key.kind)
         if key.kind == "int" and key.choices:

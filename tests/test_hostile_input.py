@@ -175,6 +175,25 @@ def test_scenario_files_that_are_not_regular_files_are_one_line(tmp_path, capsys
     _refused(capsys, "check", str(big), match=r"bytes \(allowed: at most 16777216")
 
 
+@pytest.mark.parametrize("text, match", [
+    ("analysis: fold_locus\nbeam: {slenderness: 20.5}\nfield: {alpha_deg: {max: 170}}\n",
+     r"field\.alpha_deg: \{'max': 170\} is not allowed"),
+    (BRANCHES.replace("pstar: 0.02", "pstar: {min: 0.01, max: 0.02}"),
+     r"field\.pstar\.min: 0\.01 is not allowed \(allowed: 0; branches are traced from"),
+    (BRANCHES.replace("pstar: 0.02", "pstar: [0.01, 0.02]"), r"field\.pstar: .* not allowed"),
+    (BRANCHES.replace("pstar: 0.02", "pstar: {from: 0, to: 1, num: 3}"), r"field\.pstar"),
+    ("analysis: verify\nbeam: {slenderness: 20.5}\nfield: {alpha_deg: 170, pstar: 0.02}\n"
+     "verify: {pstar: {max: 0.01}}\n", r"verify\.pstar: \{'max': 0\.01\} is not allowed"),
+    ("analysis: verify\nbeam: {slenderness: 20.5}\nfield: {alpha_deg: 170, pstar: 0.02}\n"
+     "verify: {pstar: [0.01, 0.5]}\n", r"verify\.pstar: 0\.5 is outside the diagram's window"),
+])
+def test_ranges_that_would_be_ignored_are_refused(tmp_path, capsys, text, match):
+    """Values a run would not honour (a P* window's min, all but the largest of a P* list, a
+    verify P* beyond the diagram: 'disagreements: 0 of 0') or could not read ({max} as angles:
+    a KeyError) are refused, not silently dropped."""
+    _check(tmp_path, capsys, text, match=match)
+
+
 def test_the_memory_limit_can_be_raised(tmp_path, capsys):
     """A 1e5-output run at N = 512 holds at least theta and theta_tau, 2 * 1e5 * 513 * 8 B =
     0.76 GiB, and several copies of them (the estimate is calibrated against measured peaks in
