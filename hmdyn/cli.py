@@ -431,8 +431,21 @@ def main(argv=None) -> int:
         print("hmdyn: interrupted; no partial output was written", file=sys.stderr)
         return 130
     except _solver_errors() as exc:
-        print(f"hmdyn: error: {one_line(str(exc))}", file=sys.stderr)
+        msg = str(exc)
+        if args.command in _STATIC_FLAGS and type(exc).__name__ == "ContinuationError":
+            from .run import static_failure
+
+            msg = static_failure(msg, flags=_STATIC_FLAGS[args.command])
+        print(f"hmdyn: error: {one_line(msg)}", file=sys.stderr)
         return 3
+
+
+#: what a user of each static command sets (for the hints of a failed continuation)
+_STATIC_FLAGS = {
+    "branches": {"N": "--N", "window": "--pstar-max", "alpha": "--alpha"},
+    "folds": {"N": "--N", "window": None, "alpha": "--alpha"},
+    "verify": {"N": "--N", "window": "--pstar", "alpha": "--alpha"},
+}
 
 
 def _solver_errors():

@@ -52,6 +52,32 @@ def _fmt_cp(c) -> str:
 def compute_static(sc: Scenario, progress: Callable[[str], None] | None = None):
     """The result tree and summary lines of a static scenario (branches, fold_locus, family)."""
     say = progress or (lambda msg: None)
+    try:
+        return _compute_static(sc, say)
+    except statics.ContinuationError as exc:
+        at = f" (alpha = {deg_text(sc.alphas_deg[0])} deg)" if len(sc.alphas_deg) == 1 else ""
+        raise statics.ContinuationError(static_failure(f"{exc}{at}", sc)) from None
+
+
+def static_failure(msg: str, sc: Scenario | None = None, flags: dict | None = None) -> str:
+    """A static continuation failure with what to try, in the settings of its context: the
+    scenario's keys, or the command's ``flags`` (``{"N": "--N", "window": "--pstar-max",
+    "alpha": "--alpha"}``)."""
+    if sc is not None:
+        names = {"N": "numerics.N", "alpha": "field.alpha_deg",
+                 "window": "field.P" if sc.get("field.P") else "field.pstar"}
+        if sc.analysis == "fold_locus":
+            names["window"] = None
+    else:
+        names = flags
+    tries = [f"a larger {names['N']}"]
+    if names.get("window"):
+        tries.append(f"a smaller {names['window']}")
+    tries.append(f"another {names['alpha']}")
+    return f"static continuation failed: {msg}. Try: {', '.join(tries[:-1])} or {tries[-1]}"
+
+
+def _compute_static(sc: Scenario, say):
     beam = sc.beam
     summary: list[str] = []
     if sc.analysis == "branches":

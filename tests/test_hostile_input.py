@@ -517,6 +517,35 @@ def test_solver_hints_name_only_keys_the_user_can_set(status, extra, analysis):
             assert dotted not in ("numerics.N", "numerics.rtol", "numerics.atol"), hint
 
 
+@pytest.mark.parametrize("text", [BRANCHES, "analysis: fold_locus\nbeam: {slenderness: 20.5}\n"
+                                  "field: {alpha_deg: [170, 160]}\n",
+                                  BRANCHES.replace("pstar: 0.02", "P: 34")])
+def test_static_failure_hints_name_scenario_keys(text):
+    """A failed continuation (e.g. 170 deg, P* = 0.3 at the automatic N = 136: 'continuation
+    step fell below 1e-07', 13 s) hints in keys the scenario uses."""
+    from hmdyn.run import static_failure
+
+    sc = loads(text, "x.yaml")
+    hint = static_failure("continuation step fell below 1e-07 at lam=362", sc)
+    names = _KEY.findall(hint.split("Try:")[1])
+    assert names
+    for dotted in names:
+        assert sc.analysis in scenario.key(dotted).analyses, dotted
+    assert ("field.P" in hint) == ("P: 34" in text)
+
+
+@pytest.mark.parametrize("command", ["branches", "folds", "verify"])
+def test_static_failure_hints_name_the_command_s_flags(command):
+    """The same failure under a command names that command's own options (the parser's)."""
+    from hmdyn.run import static_failure
+
+    sub = next(a for a in cli.build_parser()._actions if a.dest == "command").choices[command]
+    options = {o for a in sub._actions for o in a.option_strings}
+    hint = static_failure("continuation step fell below 1e-07", flags=cli._STATIC_FLAGS[command])
+    flags = re.findall(r"--[a-z-]+", hint)
+    assert flags and set(flags) <= options, (flags, options)
+
+
 def test_a_failed_integration_hints_in_scenario_keys(tmp_path, capsys):
     """Tolerances of 1e-300 are below what double precision delivers: CVODE stops at tau = 0
     (status -2); exit 3 and one line whose hint names the scenario's keys."""
