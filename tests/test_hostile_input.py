@@ -247,6 +247,32 @@ def test_numeric_settings_are_valid_exactly_when_the_solver_accepts_them(key, va
         assert valid == solver_ok, (key, v)
 
 
+@pytest.mark.parametrize("key, values", [
+    ("viscous", [-1e-9, 0.0, 0.3, 1e300, float("inf")]),
+    ("kelvin_voigt", [-1.0, 0.0, 0.01, 1e300, float("nan")]),
+])
+def test_damping_is_valid_exactly_when_the_model_accepts_it(key, values):
+    """Reference: hmdyn.model.BeamModel, which takes c_visc and eta finite and >= 0."""
+    from hmdyn.cheb import BeamGrid
+    from hmdyn.model import BeamModel
+    from hmdyn.physics import Beam
+
+    for v in values:
+        try:
+            BeamModel(Beam(5043.0), BeamGrid(8), **{"viscous": {"c_visc": v},
+                                                    "kelvin_voigt": {"eta": v}}[key])
+            model_ok = True
+        except ValueError:
+            model_ok = False
+        text = DYN + f"model: {{damping: {{{key}: {v!r}}}}}\n"
+        try:
+            loads(text.replace("nan", ".nan").replace("inf", ".inf"), "x.yaml")
+            valid = True
+        except ScenarioError:
+            valid = False
+        assert valid == model_ok, (key, v)
+
+
 @pytest.mark.parametrize("fps", [1e-300, 0.001, 0.0015, 0.01, 1.0, 20.0, 100.0, 101.0, 1e300])
 def test_gif_rates_are_valid_only_where_a_gif_can_store_them(tmp_path, fps):
     """Reference: Pillow writing a GIF with the delay hmdyn.animate uses (max(10, 1000/fps) ms;
