@@ -17,8 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .outputs import one_line
 from .physics import pstar_to_P
-from .scenario import Scenario, ScenarioError, excerpt, one_line
+from .scenario import Scenario, ScenarioError, excerpt
 
 __all__ = ["Estimate", "preflight", "estimate", "restart_state", "static_N", "window_max",
            "static_memory", "static_output", "GIB"]

@@ -17,11 +17,12 @@ from typing import Any
 
 import yaml
 
+from .outputs import one_line
 from .physics import Beam, P_to_pstar, slenderness_to_S
 from .scaling import Physical
 
 __all__ = ["ScenarioError", "Scenario", "load", "loads", "SCHEMA", "describe_keys", "ANALYSES",
-           "excerpt", "one_line", "check_value", "key", "Key"]
+           "excerpt", "check_value", "key", "Key"]
 
 SCHEMA_VERSION = 1
 ANALYSES = ("branches", "fold_locus", "family", "dynamics", "verify")
@@ -63,13 +64,6 @@ EXCERPT = 60
 _repr = reprlib.Repr()
 _repr.maxlevel, _repr.maxlist, _repr.maxtuple, _repr.maxdict = 3, 6, 6, 4
 _repr.maxstring = _repr.maxother = _repr.maxlong = EXCERPT
-_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
-
-
-def one_line(text: str) -> str:
-    """``text`` with every control character (newlines included) escaped: one printable line."""
-    return _CONTROL.sub(lambda m: m.group().encode("unicode_escape").decode("ascii"), text)
-
 
 def excerpt(v) -> str:
     """A short, clipped, one-line rendering of a value for an error message (repr for text)."""
@@ -656,6 +650,9 @@ def loads(text: str, source: str = "<string>", name: str | None = None) -> Scena
     nm = data.get("name") or name or Path(source).stem
     sc = Scenario(name=nm, analysis=ctx.analysis, beam=beam, physical=phys, data=data,
                   text=text, source=source, base_dir=str(Path(source).resolve().parent))
+    from .outputs import check_scenario_paths
+
+    check_scenario_paths(sc, ctx.fail)  # every path built from the text: before any work
     _check_analysis(ctx, sc)
     return sc
 
