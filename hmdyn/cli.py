@@ -45,16 +45,56 @@ def _positive(name):
     return _number(name, positive=True)
 
 
+def _key(spec):
+    """argparse type: a flag checked exactly as the scenario key ``spec`` (a dotted path of
+    hmdyn.scenario.SCHEMA, or a Key) checks its value; a one-line error naming the flag."""
+    from .scenario import Key, ScenarioError, check_value
+    from .scenario import key as schema_key
+
+    k = spec if isinstance(spec, Key) else schema_key(spec)
+
+    def conv(s):
+        try:
+            v = int(s) if k.kind == "int" else float(s)
+        except ValueError:
+            what = "an integer" if k.kind == "int" else "a number"
+            raise argparse.ArgumentTypeError(f"must be {what}, got {s!r}") from None
+        try:
+            return check_value(v, k)
+        except ScenarioError as exc:
+            where = f", as scenario key {spec}" if isinstance(spec, str) else ""
+            raise argparse.ArgumentTypeError(f"{str(exc).removesuffix(')')}{where})"
+                                             if str(exc).endswith(")") else str(exc)) from None
+
+    return conv
+
+
+def _suffix(*suffixes):
+    """argparse type: a file name ending in one of ``suffixes`` (the format it is written in)."""
+
+    def conv(s):
+        if not s or Path(s).suffix.lower() not in suffixes or Path(s).name.startswith("."):
+            raise argparse.ArgumentTypeError(
+                f"{s!r} must be a file name ending in {' or '.join(suffixes)} (the format it is "
+                "written in)")
+        return s
+
+    return conv
+
+
 def _say(msg: str):
     print(f"hmdyn: {msg}", file=sys.stderr, flush=True)
 
 
 def cmd_check(args) -> int:
+    from .preflight import preflight
     from .scenario import load
 
     for path in args.scenario:
         sc = load(path)
-        print(f"{path}: ok ({sc.analysis}, name {sc.name})")
+        est = preflight(sc)  # the same checks hmdyn run makes before it starts
+        print(f"{path}: ok ({sc.analysis}, name {sc.name}; about {est.memory / 2**20:.3g} MiB "
+              f"of memory, {est.output / 2**20:.3g} MiB of output)")
     return 0
 
 
@@ -80,16 +120,46 @@ def _beam(args):
         raise UserError("give --slenderness L/h or --S")
     if args.slenderness is not None and args.S is not None:
         raise UserError("give only one of --slenderness, --S")
-    S = 12.0 * args.slenderness**2 if args.slenderness is not None else args.S
+    from .scenario import S_MAX
+
+    # a product, not ** 2: a huge slenderness gives inf (refused below), not OverflowError
+    S = 12.0 * args.slenderness * args.slenderness if args.slenderness is not None else args.S
+    if not S < S_MAX:
+        flag = "--slenderness" if args.slenderness is not None else "--S"
+        raise UserError(f"{flag} {getattr(args, flag[2:]):g} gives S = {S:g} (allowed: "
+                        f"S < {S_MAX:g})")
     return Beam(S=S, extensible=not args.inextensible)
+
+
+def _memory(N: int, flag: str):
+    """Refuse a static command whose Chebyshev degree needs more memory than a scenario's
+    default limit (hmdyn.preflight.static_memory), naming the flag that drives it."""
+    from .preflight import GIB, static_memory
+    from .scenario import key
+
+    limit = key("limits.memory_gib").default
+    need = static_memory(N)
+    if need > limit * GIB:
+        raise UserError(f"{flag}: the diagram needs about {need / GIB:.3g} GiB of memory "
+                        f"(Chebyshev degree N = {N:.6g}), above the limit of {limit:g} GiB: "
+                        f"lower {flag} (N grows like sqrt(P), P = S P*/3), or run a scenario "
+                        "file with a larger limits.memory_gib")
 
 
 def cmd_branches(args) -> int:
     from . import io, plots, statics
 
     beam = _beam(args)
-    d = statics.branch_diagram(beam, args.alpha, args.pstar_max, N=args.N or statics.auto_N(
-        beam.P(args.pstar_max)))
+    auto = statics.auto_N(beam.P(args.pstar_max))
+    _memory(args.N or auto, "--N" if args.N else "--pstar-max")
+    d = statics.branch_diagram(beam, args.alpha, args.pstar_max, N=args.N or auto)
+    if args.N:  # an explicit N must resolve the diagram, as numerics.N must
+        from .accuracy import unresolved
+
+        why = unresolved(io.diagram_tree(d), args.N, auto, lambda n: io.diagram_tree(
+            statics.branch_diagram(beam, args.alpha, args.pstar_max, N=n)), "--N")
+        if why:
+            raise UserError(f"--N {why}")
     for c in d.critical:
         print(f"{c.kind:9s} P* = {c.pstar:.8f}  theta_L = {c.theta_L:+.5f}  "
               f"[{', '.join(c.branches)}]")
@@ -112,6 +182,7 @@ def cmd_branches(args) -> int:
 
 def cmd_folds(args) -> int:
     from . import statics
+    from .physics import deg_text
 
     beam = _beam(args)
     cps = statics.critical_points(beam, args.alpha, args.count, N=args.N or statics.DEFAULT_N)
@@ -119,7 +190,8 @@ def cmd_folds(args) -> int:
         print(json.dumps({"alpha_deg": args.alpha, "S": beam.S,
                           "folds": [c.as_dict() for c in cps]}))
     else:
-        print(f"alpha = {args.alpha:g} deg, S = {beam.S:.6g} (L/h = {beam.slenderness:.5g})")
+        print(f"alpha = {deg_text(args.alpha)} deg, S = {beam.S:.6g} "
+              f"(L/h = {beam.slenderness:.5g})")
         for c in cps:
             print(f"  {c.kind:9s} P* = {c.pstar:.10f}  P = {c.P:.8f}  theta_L = "
                   f"{c.theta_L:+.6f}  (dx, dy) = ({c.dx:.6f}, {c.dy:+.6f})")
@@ -128,20 +200,28 @@ def cmd_folds(args) -> int:
 
 def cmd_verify(args) -> int:
     from . import stability
+    from .physics import deg_text
 
     beam = _beam(args)
     if not args.pstar > 0:
         raise UserError(f"--pstar must be > 0, got {args.pstar}")
-    rows = stability.verify_field(beam, args.alpha, args.pstar, N=args.N or 16,
-                                  amplitude=args.amplitude)
+    from .dynamics import rehint
+    from .integrate import IntegrationError
+
+    try:
+        rows = stability.verify_field(beam, args.alpha, args.pstar, N=args.N or 16,
+                                      amplitude=args.amplitude)
+    except IntegrationError as exc:  # hints in this command's flags
+        raise rehint(exc, "change --N or --amplitude (the perturbation), or the field "
+                     "(--alpha, --pstar)") from None
     if args.json:
         keys = ("branch", "theta_L", "min_eig", "hessian_stable", "perturbation", "rate",
                 "predicted_rate", "ends_on")
         print(json.dumps({"alpha_deg": args.alpha, "pstar": args.pstar, "S": beam.S,
                           "equilibria": [{k: getattr(v, k) for k in keys} for v in rows]}))
         return 0
-    print(f"alpha = {args.alpha:g} deg, P* = {args.pstar:g}, S = {beam.S:.6g}; perturbation "
-          f"amplitude {args.amplitude:g} rad; marginal when |predicted rate| < "
+    print(f"alpha = {deg_text(args.alpha)} deg, P* = {args.pstar:g}, S = {beam.S:.6g}; "
+          f"perturbation amplitude {args.amplitude:g} rad; marginal when |predicted rate| < "
           f"{stability.MARGIN:g}")
     print(f"{'branch':6s} {'theta_L':>9s} {'min_eig':>10s} {'Hessian':>9s} {'predicted':>10s} "
           f"{'perturbation':>12s} {'rate':>10s} {'ends on':>7s}  agree")
@@ -153,10 +233,23 @@ def cmd_verify(args) -> int:
     return 0
 
 
+#: largest GIF frame drawn (pixels): 6 x 4.5 in at the largest output.gif.dpi (600) is 9.7e6
+MAX_FRAME_PIXELS = 4e7
+
+
 def cmd_animate(args) -> int:
     from .animate import animate
+    from .preflight import GIB
+    from .scenario import key
 
     size = (args.size[0], args.size[1]) if args.size else (6.0, 4.5)
+    px = size[0] * args.dpi * size[1] * args.dpi
+    limit = key("limits.output_gib").default
+    if px > MAX_FRAME_PIXELS or args.frames * px > limit * GIB:
+        raise UserError(f"--size {size[0]:g} {size[1]:g} at --dpi {args.dpi} is {px / 1e6:.3g} "
+                        f"Mpixel a frame, {args.frames * px / GIB:.3g} GiB for {args.frames} "
+                        f"frames before compression (allowed: at most {MAX_FRAME_PIXELS / 1e6:g}"
+                        f" Mpixel a frame and {limit:g} GiB): lower --size, --dpi or --frames")
     tick, close = _bar(args.frames, "frames", enabled=not args.quiet)
     try:
         out = animate(args.result, args.output, frames=args.frames, fps=args.fps, size=size,
@@ -237,7 +330,8 @@ def _add_beam_args(p):
     p.add_argument("--slenderness", type=_positive("--slenderness"), help="aspect ratio L/h")
     p.add_argument("--S", type=_positive("--S"), help="slenderness ratio A L^2/I instead")
     p.add_argument("--inextensible", action="store_true", help="drop the P^2/2S term")
-    p.add_argument("--N", type=int, help="Chebyshev degree (default: automatic)")
+    p.add_argument("--N", type=_key("numerics.N"),
+                   help="Chebyshev degree (default: automatic)")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -249,6 +343,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .scenario import Key
+
+    count = Key("int", "critical points", lo=1, hi=50)
     ap = _Parser(prog="hmdyn", description="Statics and dynamics of "
                  "hard-magnetic soft cantilevers.")
     ap.add_argument("--version", action="version", version=f"hmdyn {__version__}")
@@ -268,14 +365,17 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("branches", help="static branch diagram at one angle")
     p.add_argument("--alpha", type=_number("--alpha"), required=True, help="field angle, deg")
     p.add_argument("--pstar-max", type=_positive("--pstar-max"), default=0.02)
-    p.add_argument("-o", "--output", help="write the diagram to this HDF5 file")
-    p.add_argument("--plot", help="draw theta_L against P* to this PNG")
+    p.add_argument("-o", "--output", type=_suffix(".h5"),
+                   help="write the diagram to this HDF5 file")
+    p.add_argument("--plot", type=_suffix(".png"),
+                   help="draw theta_L against P* to this PNG")
     _add_beam_args(p)
     p.set_defaults(func=cmd_branches)
 
     p = sub.add_parser("folds", help="the first critical points at one angle")
     p.add_argument("--alpha", type=_number("--alpha"), required=True, help="field angle, deg")
-    p.add_argument("--count", type=int, default=2, help="how many (default 2)")
+    p.add_argument("--count", type=_key(count), default=2,
+                   help=f"how many (default 2, at most {count.hi:g})")
     p.add_argument("--json", action="store_true", help="print JSON")
     _add_beam_args(p)
     p.set_defaults(func=cmd_folds)
@@ -292,12 +392,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("animate", help="animated GIF of a dynamic result file")
     p.add_argument("result", help="a result file of an 'analysis: dynamics' run")
-    p.add_argument("-o", "--output", default="beam.gif", help="GIF to write (default beam.gif)")
-    p.add_argument("--frames", type=int, default=150)
-    p.add_argument("--fps", type=_positive("--fps"), default=20.0)
+    p.add_argument("-o", "--output", type=_suffix(".gif"), default="beam.gif",
+                   help="GIF to write (default beam.gif)")
+    p.add_argument("--frames", type=_key("output.gif.frames"), default=150)
+    p.add_argument("--fps", type=_key("output.gif.fps"), default=20.0)
     p.add_argument("--size", type=_positive("--size"), nargs=2, metavar=("W", "H"),
                    help="figure size in inches (default 6 4.5)")
-    p.add_argument("--dpi", type=int, default=80)
+    p.add_argument("--dpi", type=_key("output.gif.dpi"), default=80)
     p.add_argument("--no-inset", action="store_true", help="no theta_L inset")
     p.add_argument("--no-warp", action="store_true", help="uniform time (no slow-motion snap)")
     p.add_argument("-q", "--quiet", action="store_true")
@@ -374,8 +475,21 @@ def main(argv=None) -> int:
     except KeyboardInterrupt as exc:
         return _interrupted(args, exc)
     except _solver_errors() as exc:
-        print(f"hmdyn: error: {exc}", file=sys.stderr)
+        msg = str(exc)
+        if args.command in _STATIC_FLAGS and type(exc).__name__ == "ContinuationError":
+            from .run import static_failure
+
+            msg = static_failure(msg, flags=_STATIC_FLAGS[args.command])
+        print(f"hmdyn: error: {one_line(msg)}", file=sys.stderr)
         return EXIT_SOLVER
+
+
+#: what a user of each static command sets (for the hints of a failed continuation)
+_STATIC_FLAGS = {
+    "branches": {"N": "--N", "window": "--pstar-max", "alpha": "--alpha"},
+    "folds": {"N": "--N", "window": None, "alpha": "--alpha"},
+    "verify": {"N": "--N", "window": "--pstar", "alpha": "--alpha"},
+}
 
 
 def _solver_errors():
