@@ -301,16 +301,33 @@ def test_failed_run_removes_the_folders_it_made(tmp_path, capsys, monkeypatch):
 
 
 # --- a full disk ------------------------------------------------------------------------------
-@pytest.mark.parametrize("size, fails_at", [
-    # 64 KiB: the earlier set takes 5 pages, the new HDF5 file (~60 kB) does not fit. This is
-    # where HDF5 itself failed to write and h5py then crashed with a segmentation fault.
-    ("64k", "dyn.h5"),
-    # 192 KiB: the HDF5 file and both small PNGs (~80 kB) fit, the GIF (~120 kB) does not
-    ("192k", "dyn.gif"),
+PAGE = 4096
+
+
+def _pages(n: int) -> int:
+    return -(-n // PAGE) * PAGE
+
+
+@pytest.mark.parametrize("fails_at", [
+    # the new HDF5 file does not fit: where HDF5 itself failed to write and h5py then crashed
+    # with a segmentation fault
+    "dyn.h5",
+    # the HDF5 file and the PNGs fit, the GIF (written last) does not
+    "dyn.gif",
 ])
-def test_full_disk_leaves_the_earlier_set(tmp_path, size, fails_at):
+def test_full_disk_leaves_the_earlier_set(tmp_path, fails_at):
+    """A real tmpfs sized from the run's own files (measured by a first run elsewhere, so the
+    test follows the result layout): the earlier set, every new file written before
+    ``fails_at`` and half of ``fails_at`` fit, the rest does not."""
     sc = _scenario(tmp_path, frames=60, dpi=80)
-    with _tmpfs(tmp_path / "disk", size) as disk:
+    probe = tmp_path / "probe"
+    assert _hmdyn("run", sc, "-o", probe).returncode == 0
+    sizes = {p.name: p.stat().st_size for p in probe.iterdir()}
+    order = ["dyn.h5", *sorted(n for n in sizes if n.endswith(".png")), "dyn.gif"]
+    before_fail = order[: order.index(fails_at)]
+    size = (sum(_pages(len(v)) for v in EARLIER.values()) + sum(_pages(sizes[n]) for n in
+            before_fail) + _pages(sizes[fails_at] // 2) + 2 * PAGE)
+    with _tmpfs(tmp_path / "disk", f"{size // 1024}k") as disk:
         before = _earlier(disk)
         free = _free(disk)
         r = _hmdyn("run", sc, "-o", disk)
