@@ -25,12 +25,15 @@ def test_presets_are_the_committed_study_recommendation():
         rec = study["recommend"][integ]
         table = {r["target"]: (r["N"], r["rtol"]) for r in rec if r["integrator"]}
         assert accuracy.PRESETS[integ] == table
-        relax = {r["target"]: r["relax"] for r in rec[integ]
+        relax = {r["target"]: r["relax"] for r in rec
                  if r["integrator"] and r.get("relax", 1.0) != 1.0}
         assert accuracy.RELAX[integ] == relax
         assert set(table) <= set(TARGETS)
         for target, (N, rtol) in table.items():
-            same_N = [r for r in rows if r["integrator"] == integ and r["N"] == N]
+            # the rows of the preset's N and ring-down schedule (relax 1: none)
+            rx = relax.get(target, 1.0)
+            same_N = [r for r in rows if r["integrator"] == integ and r["N"] == N
+                      and r.get("relax", 1.0) == rx]
             (row,) = [r for r in same_N if r["rtol"] == rtol]
             tighter = [r for r in same_N if r["rtol"] < rtol]
             if tighter:
