@@ -137,13 +137,13 @@ def cmd_verify(args) -> int:
         print(json.dumps({"alpha_deg": args.alpha, "pstar": args.pstar, "S": beam.S,
                           "equilibria": [{k: getattr(v, k) for k in keys} for v in rows]}))
         return 0
-    print(f"alpha = {args.alpha:g} deg, P* = {args.pstar:g}, S = {beam.S:.6g}; perturbation "
+    print(f"alpha = {args.alpha:.15g} deg, P* = {args.pstar:g}, S = {beam.S:.6g}; perturbation "
           f"amplitude {args.amplitude:g} rad; marginal when |predicted rate| < "
           f"{stability.MARGIN:g}")
-    print(f"{'branch':6s} {'theta_L':>9s} {'min_eig':>10s} {'Hessian':>9s} {'predicted':>10s} "
+    print(f"{'branch':6s} {'theta_L':>11s} {'min_eig':>10s} {'Hessian':>9s} {'predicted':>10s} "
           f"{'perturbation':>12s} {'rate':>10s} {'ends on':>7s}  agree")
     for v in rows:
-        print(f"{v.branch:6s} {v.theta_L:+9.4f} {v.min_eig:10.4g} "
+        print(f"{v.branch:6s} {v.theta_L:+11.4e} {v.min_eig:10.4g} "
               f"{'stable' if v.hessian_stable else 'unstable':>9s} {v.predicted_rate:+10.4g} "
               f"{v.perturbation:>12s} {v.rate:+10.4g} {v.ends_on:>7s}  "
               f"{'marginal' if v.marginal else ('yes' if v.agree else 'NO')}")

@@ -178,6 +178,7 @@ def trace(
     max_turn_deg: float = 8.0,
     tol: float = 1e-12,
     closed_check=None,
+    generic: bool = False,
 ) -> Curve:
     """Follow a solution curve from ``(u0, lam0)`` until ``lam`` leaves ``[lam_min, lam_max]``.
 
@@ -191,6 +192,9 @@ def trace(
         Largest angle between successive tangents; keeps folds and plots resolved.
     closed_check : callable, optional
         ``closed_check(u, lam) -> bool``; stop when it returns True (e.g. back at a seed).
+    generic : bool
+        No bifurcations are expected (e.g. a field angle off 0/180 deg): a change of stability
+        without a fold is then a jump between branches, not an event.
 
     Returns
     -------
@@ -198,6 +202,23 @@ def trace(
         Points in order, the last one exactly on the boundary it left through, and the folds
         (sign change of ``dlam/ds``) and bifurcations (change of the number of negative
         eigenvalues of ``-G_u`` with no fold) found between points, located exactly.
+
+    Raises
+    ------
+    ContinuationError
+        When Newton fails even at the smallest step, when a step still jumps between branches
+        at the smallest step (:func:`_jump`), or when a fold or bifurcation found between two
+        points cannot be located there.
+
+    Notes
+    -----
+    Near a sharp imperfect pitchfork a step can land on another branch and still converge.
+    Each step is checked (:func:`_jump`) and retried at half the size when it moved farther
+    than the step, when ``dlam/ds`` changed sign with no change of the parity of the unstable
+    count (along one regular curve ``sign(t_lam) sign(det G_u)`` is constant, so a true fold
+    changes the count by one), when the count changed by more than one, or (``generic``) when
+    it changed with no fold. A critical point that cannot be located between the two points
+    is treated the same way: the bracket is not on one curve.
     """
     curve = Curve()
     u = np.array(u0, dtype=float)
@@ -225,21 +246,40 @@ def trace(
             h = max(h * 0.5, h_min)
             continue
         # leaving the window: land exactly on the boundary at fixed lam
+        edge = None
         if lam > lam_max or lam < lam_min:
             edge = lam_max if lam > lam_max else lam_min
             f = (edge - prev.lam) / (lam - prev.lam)
-            u_e = _fix_lam(system, prev.u + f * (u - prev.u), edge)
-            t_u, t_lam = _tangent(system, u_e, edge, prev.t_u, prev.t_lam)
-            me, nn = stability(system, u_e, edge)
-            pt = Point(u_e, edge, t_u, t_lam, me, nn)
-            _events(system, curve, prev, pt)
-            curve.points.append(pt)
-            curve.exit = "lam_max" if edge == lam_max else "lam_min"
-            return curve
+            try:
+                u = _fix_lam(system, prev.u + f * (u - prev.u), edge)
+            except ContinuationError:
+                if h <= h_min:
+                    raise
+                h = max(h * 0.5, h_min)
+                continue
+            lam = edge
+            t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam)
         me, nn = stability(system, u, lam)
         pt = Point(u, lam, t_u, t_lam, me, nn)
-        _events(system, curve, prev, pt)
+        why = _jump(system, prev, pt, h, generic)
+        if why is None:
+            try:
+                cp = _events(system, curve, prev, pt)
+            except ContinuationError as exc:
+                why = str(exc)
+        if why is not None:
+            if h <= h_min:
+                raise ContinuationError(
+                    f"a continuation step jumped between branches at lam={prev.lam:.10g} "
+                    f"({why}), even at the smallest step {h_min:g}")
+            h = max(h * 0.5, h_min)
+            continue
+        if cp is not None:
+            curve.critical.append(cp)
         curve.points.append(pt)
+        if edge is not None:
+            curve.exit = "lam_max" if edge == lam_max else "lam_min"
+            return curve
         if closed_check is not None and len(curve.points) > 3 and closed_check(u, lam):
             curve.exit = "closed"
             return curve
@@ -251,22 +291,55 @@ def trace(
     return curve
 
 
-def _events(system: System, curve: Curve, a: Point, b: Point):
+def _dist(system: System, a: Point, b: Point) -> float:
+    wu, wl = _metric(system)
+    du = b.u - a.u
+    return float(np.sqrt(wu * du @ du + wl * (b.lam - a.lam) ** 2))
+
+
+def _jump(system: System, a: Point, b: Point, h: float, generic: bool) -> str | None:
+    """Why the step ``a`` -> ``b`` (of size ``h``) left the curve, or ``None`` (see trace)."""
+    d = _dist(system, a, b)
+    if d > 1.5 * h:
+        return f"moved {d / h:.3g} times the step"
     fold = a.t_lam * b.t_lam < 0.0
-    if fold or a.n_neg != b.n_neg:
-        kind = "fold" if fold else "bifurcation"
-        trivial = max(np.max(np.abs(a.u)), np.max(np.abs(b.u))) < 1e-9
-        try:
-            if kind == "bifurcation" and trivial:
-                cp = locate_symmetric(system, 0.5 * (a.lam + b.lam))
-            else:
-                cp = locate_critical(system, a, b)
-        except ContinuationError:
-            cp = None
-        if cp is not None:
-            cp["kind"] = kind
-            cp["index"] = len(curve.points)  # lies between points index-1 and index
-            curve.critical.append(cp)
+    dn = b.n_neg - a.n_neg
+    if abs(dn) > 1:
+        return f"the unstable count changed by {dn}"
+    if fold and dn == 0:
+        return "dlam/ds changed sign with no change of stability"
+    if generic and not fold and dn != 0:
+        return "stability changed with no fold"
+    return None
+
+
+def _events(system: System, curve: Curve, a: Point, b: Point) -> dict | None:
+    """The critical point between ``a`` and ``b``, located, or ``None`` when there is none.
+
+    Raises :class:`ContinuationError` when it cannot be located between them (the caller
+    retries the step smaller): a location failure is never dropped.
+    """
+    fold = a.t_lam * b.t_lam < 0.0
+    if not (fold or a.n_neg != b.n_neg):
+        return None
+    kind = "fold" if fold else "bifurcation"
+    trivial = max(np.max(np.abs(a.u)), np.max(np.abs(b.u))) < 1e-9
+    if kind == "bifurcation" and trivial:
+        cp = locate_symmetric(system, 0.5 * (a.lam + b.lam))
+        lo, hi = sorted((a.lam, b.lam))
+        if not lo - 1e-9 * max(1.0, hi) <= cp["lam"] <= hi + 1e-9 * max(1.0, hi):
+            raise ContinuationError(f"the bifurcation located at lam={cp['lam']:.10g} is not "
+                                    f"between lam={a.lam:.10g} and {b.lam:.10g}")
+    else:
+        cp = locate_critical(system, a, b)
+        c = Point(cp["u"], cp["lam"], a.t_u, 0.0, 0.0, 0)
+        h = _dist(system, a, b)
+        if max(_dist(system, a, c), _dist(system, b, c)) > 1.5 * h + 1e-12:
+            raise ContinuationError(f"the {kind} located at lam={cp['lam']:.10g} is not between "
+                                    f"lam={a.lam:.10g} and {b.lam:.10g}")
+    cp["kind"] = kind
+    cp["index"] = len(curve.points)  # lies between points index-1 and index
+    return cp
 
 
 def _null_guess(system: System, u, lam):

@@ -20,7 +20,8 @@ from scipy.interpolate import CubicHermiteSpline
 
 from .physics import Beam, energy_density, strain, torque, torque_dtheta
 
-__all__ = ["Shot", "default_steps", "shoot", "solve", "all_equilibria", "tip_quad", "energy_quad"]
+__all__ = ["Shot", "default_steps", "shoot", "solve", "all_equilibria", "morse_index", "tip_quad",
+           "energy_quad"]
 
 
 def default_steps(P: float) -> int:
@@ -174,7 +175,8 @@ def scan(P: float, alpha: float, beam: Beam, *, n_scan: int = 1201, n_steps: int
     grid = np.linspace(-sb, sb, n_scan)
     n_steps = max(int(n_steps), int(40 * np.sqrt(abs(P))))
     r = end_residual(grid, P, alpha, beam, n_steps)
-    idx = np.nonzero(np.sign(r[:-1]) * np.sign(r[1:]) <= 0)[0]
+    # a root exactly on a node opens the bracket that starts there only (counted once)
+    idx = np.nonzero((r[:-1] == 0.0) | (np.sign(r[:-1]) * np.sign(r[1:]) < 0))[0]
     denom = r[idx + 1] - r[idx]
     safe = np.where(denom != 0.0, denom, 1.0)
     return np.where(denom != 0.0, grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / safe,
@@ -192,6 +194,38 @@ def all_equilibria(P: float, alpha: float, beam: Beam, *, n_steps: int | None = 
     s = np.sort(solve(P, alpha, beam, guess, n_steps=n_steps))
     keep = np.concatenate([[True], np.diff(s) > 1e-8 * max(1.0, s_bound(P, beam))])
     return s[keep]
+
+
+def morse_index(s, P: float, alpha: float, beam: Beam, n_steps: int | None = None) -> np.ndarray:
+    """Number of negative eigenvalues of the second variation at the equilibria ``s``, by shooting.
+
+    The Jacobi field ``y = d theta / d s`` (``y(0) = 0, y'(0) = 1``, :func:`shoot`) solves
+    ``H y = 0``, ``H phi = -phi'' + q phi``, without the free-end condition. On [0, z] with a
+    free end at z, ``H`` has a zero eigenvalue exactly where ``y'(z) = 0`` (a focal point), and
+    that eigenvalue moves with z at the rate ``q(z) y(z)^2 / int y^2`` (the Neumann-end
+    Hadamard formula). Starting from none on a short interval, the count of negative
+    eigenvalues on [0, 1] is therefore the sum over the focal points of ``-sign(q)`` there:
+    one more where ``q < 0``, one fewer where ``q > 0``. This is independent of the
+    collocation's Hessian.
+
+    Parameters
+    ----------
+    s : float or array_like
+        Initial curvatures of equilibria (roots of ``theta'(1; s)``).
+    n_steps : int, optional
+        RK4 steps; default ``max(400, 40 sqrt(|P|))`` (y' is smooth at the wavenumber
+        ``sqrt(P)``; only its sign changes are counted).
+
+    Returns
+    -------
+    ndarray of int
+        The index of each equilibrium (0: stable).
+    """
+    n = max(400, int(40 * np.sqrt(abs(P)))) if n_steps is None else int(n_steps)
+    sh = shoot(s, P, alpha, beam, n)
+    q = -torque_dtheta(sh.theta, P, alpha, beam)  # H = -d2/dzeta2 + q (physics.md)
+    cross = np.signbit(sh.dy[1:]) != np.signbit(sh.dy[:-1])
+    return -np.sum(np.where(cross, np.sign(q[1:] + q[:-1]), 0.0), axis=0).astype(int)
 
 
 def _hermite(sh: Shot, j: int = 0) -> CubicHermiteSpline:

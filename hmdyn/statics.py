@@ -11,9 +11,11 @@ Branch labels follow the paper's Figs. 5-7:
 - alpha = 180 deg: B1 is the straight beam; the first pitchfork (Eq. 26, n = 1) emits B2
   (theta_L > 0) and B3 (theta_L < 0); the second (n = 3) emits B4 (theta_L > 0) and B5.
 - alpha in (0, 180) deg: B2 is the branch connected to P = 0 (theta_L rises toward alpha). The
-  first fold gives birth to B1 (the half on the side of increasing theta_L) and B3 (the other
-  half, theta_L falling toward -2 pi + alpha); the second fold to B4 (increasing-theta_L side) and
-  B5. Further curves get B6, B7, ... in the order of their folds.
+  first fold gives birth to B1 and B3, told apart by what they are: B1 is the half with one
+  more unstable eigenvalue (near 180 deg the near-straight unstable equilibrium, on the side of
+  increasing theta_L), B3 the stable half (theta_L falling toward -2 pi + alpha). The second
+  fold gives birth to B4 (the half with fewer unstable eigenvalues, increasing-theta_L side)
+  and B5. Further curves get B6, B7, ... in the order of their folds (upper half first).
 - alpha in (180, 360) deg: the mirror image (theta -> -theta) of 360 deg - alpha.
 - alpha = 0: the straight beam is B2 (it is connected to P = 0 and never loses stability).
 """
@@ -266,12 +268,17 @@ def _curve_arrays(sys_: Collocation, pts) -> dict:
                 x=np.array([c[0] for c in xy]), y=np.array([c[1] for c in xy]))
 
 
-def _seed_from_shot(sys_: Collocation, s: float, P: float) -> np.ndarray | None:
-    """Collocation equilibrium from a shooting root ``s`` (interpolate, then Newton polish)."""
+def _shot_shape(sys_: Collocation, s: float, P: float) -> np.ndarray:
+    """theta at the grid's nodes of the shot ``s`` (RK4, cubic Hermite interpolation)."""
     sh = shooting.shoot(s, P, sys_.alpha, sys_.beam, max(200, int(40 * np.sqrt(abs(P)))))
     from scipy.interpolate import CubicHermiteSpline
 
-    th = CubicHermiteSpline(sh.zeta, sh.theta[:, 0], sh.dtheta[:, 0])(sys_.grid.zeta)
+    return CubicHermiteSpline(sh.zeta, sh.theta[:, 0], sh.dtheta[:, 0])(sys_.grid.zeta)
+
+
+def _seed_from_shot(sys_: Collocation, s: float, P: float, th=None) -> np.ndarray | None:
+    """Collocation equilibrium from a shooting root ``s`` (interpolate, then Newton polish)."""
+    th = _shot_shape(sys_, s, P) if th is None else th
     try:
         return newton(sys_, th[1:-1], P)
     except (ContinuationError, np.linalg.LinAlgError):
@@ -285,7 +292,12 @@ def _same(u1, u2, tol=1e-7) -> bool:
 def _trace_window(sys_: Collocation, u0, P0, sign, pmin, pmax, h_max):
     n = sys_.n
     return trace(sys_, u0, P0, (np.zeros(n), sign), lam_min=pmin, lam_max=pmax, h0=h_max / 4,
-                 h_max=h_max, max_points=4000)
+                 h_max=h_max, max_points=4000, generic=_generic(sys_))
+
+
+def _generic(sys_: Collocation) -> bool:
+    """Off 0/180 deg the problem has no symmetry: folds only, no bifurcations."""
+    return abs(np.sin(sys_.alpha)) >= 1e-14
 
 
 #: step refinements tried, in turn, where a step of the P = 0 branch jumps (:func:`_rest_branch`)
@@ -376,7 +388,7 @@ def _rest_branch(sys_: Collocation, a_deg: float, pmax: float, h_max: float, *,
 
     def run(u, lam, direction, h, budget):  # resumed runs keep the tangent: B2 may fold
         return trace(sys_, u, lam, direction, lam_min=0.0, lam_max=pmax, h0=h / 4, h_max=h,
-                     max_points=budget, closed_check=closed_check)
+                     max_points=budget, closed_check=closed_check, generic=not symmetric)
 
     def closed(c):
         # trace checks closed_check only from a run's 4th point: a resumed run may pass the
@@ -440,14 +452,25 @@ def branch_diagram(
         Controls the largest continuation step (resolution of the curves, not their accuracy:
         every point is converged to 1e-12).
 
+    Raises
+    ------
+    ContinuationError
+        One line naming the angle, the window, what is missing and what to try, when even the
+        finest steps give an incomplete diagram.
+
     Notes
     -----
     Algorithm: (1) continue from the straight beam at P = 0; (2) at alpha = 0/180 deg detect the
     pitchforks on the straight beam (sign changes of the second-variation eigenvalues), locate
     them on the Werner-Spence system and switch branches along the null vector; (3) find every
-    equilibrium at P*_max by the paper's shooting (:func:`hmdyn.shooting.all_equilibria`) and
+    equilibrium at P*_max by the paper's shooting (:func:`hmdyn.shooting.scan`) and
     continue each one not yet on a traced curve down through its folds until it leaves the
-    window; (4) split the curves at their folds and label the halves (module docstring).
+    window; (4) split the curves at their folds and label the halves (module docstring);
+    (5) check the result against the shooting scan at P*_max (:func:`_completeness`: every
+    equilibrium found there is the end of exactly one branch, with shooting's count of unstable
+    eigenvalues). An incomplete diagram is traced again with 4x and 16x finer steps
+    (:data:`DIAGRAM_REFINE`); the continuation itself retries steps that jump between branches
+    (:func:`hmdyn.continuation.trace`).
     """
     a_deg = normalize_alpha_deg(alpha_deg)
     if a_deg > 180.0:
@@ -459,6 +482,45 @@ def branch_diagram(
         return out
     if not pstar_max > 0:
         raise ValueError(f"pstar_max must be > 0, got {pstar_max!r}")
+    problem = ""
+    for refine in DIAGRAM_REFINE:
+        try:
+            diag, problem = _diagram_once(beam, a_deg, pstar_max, N, points_per_branch * refine)
+        except ContinuationError as exc:
+            problem = str(exc)
+            continue
+        if not problem:
+            return diag
+    raise ContinuationError(_incomplete_message(a_deg, pstar_max, N, problem))
+
+
+#: step refinements (times ``points_per_branch``) tried in turn until a diagram is complete
+DIAGRAM_REFINE = (1, 4, 16)
+
+
+def fmt_deg(a_deg: float) -> str:
+    """An angle with the digits that distinguish it (179.99999 deg is not "180 deg")."""
+    return f"{float(a_deg):.15g}"
+
+
+def _incomplete_message(a_deg: float, pstar_max: float, N: int, problem: str) -> str:
+    """The one-line refusal of a diagram that stays incomplete at the finest steps."""
+    problem = problem.rstrip(".").replace("\n", " ")
+    off = min(abs(a_deg - 180.0), a_deg)
+    if 0.0 < off < 0.1:
+        advice = (f"alpha is {off:.3g} deg from a symmetric angle, where the imperfect pitchfork "
+                  "is sharp: use exactly 0 or 180 deg, an angle farther away, or a larger N")
+    else:
+        advice = "try a larger N or a P* window that does not end at a fold"
+    return (f"the branch diagram at alpha = {fmt_deg(a_deg)} deg for P* <= {pstar_max:.6g} "
+            f"(N = {N}) is incomplete even with {DIAGRAM_REFINE[-1]}x finer steps: {problem}; "
+            f"{advice}")
+
+
+def _diagram_once(beam: Beam, a_deg: float, pstar_max: float, N: int,
+                  points_per_branch: int) -> tuple[BranchDiagram, str]:
+    """One attempt of :func:`branch_diagram` at ``a_deg`` in [0, 180]: ``(diagram, problem)``,
+    ``problem`` empty when the diagram passed :func:`_completeness`."""
     alpha = np.radians(a_deg)
     pmax = float(pstar_to_P(pstar_max, beam.S))
     sys_ = _system(beam, N, alpha, pmax)
@@ -477,20 +539,14 @@ def branch_diagram(
             v = cp["v"]
             for sgn in (1.0, -1.0):
                 u0 = cp["u"] + sgn * 1e-4 * v * np.sqrt(n)
-                try:
-                    u0 = _correct_on_plane(sys_, u0, cp["lam"], v)
-                except ContinuationError:
-                    continue
+                u0 = _correct_on_plane(sys_, u0, cp["lam"], v)
                 cur = trace(sys_, u0[0], u0[1], (sgn * v, 0.0), lam_min=0.0, lam_max=pmax,
                             h0=h_max / 10, h_max=h_max, max_points=4000)
                 # prepend the pitchfork itself so the branch starts where it is born
                 curves.append(("PF", _with_origin(sys_, cur, cp)))
-    # (3) seeds at P*_max from the paper's shooting method
-    seeds = []
-    for s in shooting.scan(pmax, alpha, beam):
-        u = _seed_from_shot(sys_, s, pmax)
-        if u is not None and not any(_same(u, q) for q in seeds):
-            seeds.append(u)
+    # (3) seeds at P*_max from the paper's shooting method: every root of the scan, polished
+    # on the collocation (a root that does not polish is kept as None: the check reports it)
+    seeds = _shooting_seeds(sys_, pmax)
 
     def on_traced(u):
         for _, c in curves:
@@ -499,15 +555,111 @@ def branch_diagram(
                     return True
         return False
 
-    for u in seeds:
-        if on_traced(u):
+    done: list[np.ndarray] = []
+    for _, u, _ in seeds:
+        if u is None or on_traced(u) or any(_same(u, q) for q in done):
             continue
+        done.append(u)
         cur = _trace_window(sys_, u, pmax, -1.0, 0.0, pmax, h_max)
         if cur.exit == "lam_min" and cur.points[-1].lam <= 1e-12:
-            continue  # the P = 0 curve again (should have been matched)
+            continue  # the P = 0 curve again: the check finds whether B2 really ends there
         curves.append(("F", cur))
 
-    return _label(BranchDiagram(a_deg, beam, N, pstar_max), sys_, curves, symmetric)
+    diag = _label(BranchDiagram(a_deg, beam, N, pstar_max), sys_, curves, symmetric)
+    return diag, _completeness(diag, sys_, pmax, seeds)
+
+
+def _shooting_seeds(sys_: Collocation, pmax: float) -> list[tuple[float, np.ndarray | None, bool]]:
+    """``[(s, u, resolved), ...]``: the roots ``s`` of the shooting scan at ``pmax``, the
+    collocation equilibrium each polishes to (``None`` where it does not), and whether the grid
+    resolves the shooting shape (Chebyshev tail below :data:`UNDER_RESOLVED`).
+
+    A guess that does not polish on the collocation is first polished by shooting itself
+    (:func:`hmdyn.shooting.solve`); a guess shooting cannot polish either is no equilibrium
+    found by shooting (at large P the coarse scan's residual is inaccurate and may change sign
+    where there is no root) and is left out.
+    """
+    beam, alpha = sys_.beam, sys_.alpha
+    out = []
+    for g in shooting.scan(pmax, alpha, beam):
+        th = _shot_shape(sys_, g, pmax)
+        u = _seed_from_shot(sys_, g, pmax, th)
+        if u is None:
+            try:
+                g = float(shooting.solve(pmax, alpha, beam, float(g)))
+            except RuntimeError:
+                continue
+            th = _shot_shape(sys_, g, pmax)
+            u = _seed_from_shot(sys_, g, pmax, th)
+        out.append((float(g), u, sys_.grid.tail(th) < UNDER_RESOLVED))
+    return out
+
+
+#: Chebyshev tail of a shooting equilibrium's shape above which the grid does not resolve it and
+#: it is not compared with the collocation (1.5e-7 at N = 24, P* = 0.02 puts the collocation's
+#: theta'(0) 1e-5 off shooting's, far inside the scan spacing)
+UNDER_RESOLVED = 1e-6
+
+
+def _completeness(diag: BranchDiagram, sys_: Collocation, pmax: float, seeds) -> str:
+    """What is wrong with ``diag`` at the top of its window, judged by shooting ('' if nothing).
+
+    Every root ``s`` of the shooting scan at ``P = pmax`` (:func:`hmdyn.shooting.scan`, an
+    independent count of the equilibria) must polish to its own equilibrium, which must be the
+    end of exactly one traced branch, with the number of unstable eigenvalues that shooting
+    gives it (:func:`hmdyn.shooting.morse_index`, the Jacobi field's focal points). No two
+    branches may end on one equilibrium. Branch ends that the scan missed (roots closer than
+    its spacing) are not an error, and equilibria whose shape the grid does not resolve
+    (Chebyshev tail of the shooting shape above :data:`UNDER_RESOLVED`) are not judged: at
+    P* = 0.1, N = 16 Newton from them lands on spurious grid solutions. Choose N by
+    :func:`auto_N` or the accuracy target.
+    """
+    grid = sys_.grid
+    ends = []  # (label, u, n_unstable) of every branch end at pmax
+    for lab, b in diag.branches.items():
+        for k in {0, len(b.P) - 1}:
+            if abs(b.P[k] - pmax) < 1e-9 * pmax:
+                ends.append((lab, b.theta[k][1:-1], int(b.n_unstable[k])))
+    for i, (la, ua, _) in enumerate(ends):
+        for lb, ub, _ in ends[i + 1:]:
+            if _same(ua, ub):
+                return (f"{la} and {lb} end on the same equilibrium at theta_L = "
+                        f"{grid.E[-1] @ ua:+.6g}")
+    if not seeds:
+        return ""
+    sb = shooting.s_bound(pmax, diag.beam)
+    spacing = 2.0 * sb / max(1200, int(40 * sb))  # of the scan's grid (shooting.scan)
+    seeds = [(g, u) for g, u, resolved in seeds if resolved]
+    polished = [u for _, u in seeds if u is not None]
+    s_col = np.array([(grid.D @ grid.full(u))[0] for u in polished])
+    # stability of shooting's own roots (the scan's guesses: the index is robust to their
+    # error, a focal point moves with s only near a fold)
+    s_root = np.array([g for g, u in seeds if u is not None])
+    index = shooting.morse_index(s_root, pmax, sys_.alpha, diag.beam) if polished else []
+    j = 0
+    for g, u in seeds:
+        if u is None:
+            return (f"the equilibrium found by shooting at theta'(0) = {g:.6g} does not "
+                    f"converge on the collocation at N = {grid.N}")
+        thL = float(grid.E[-1] @ u)
+        if any(_same(u, q) for q in polished[:j]):
+            # two brackets of the scan polish to one root: at large P the coarse scan's residual
+            # changes sign more than once near a root (roots closer than the scan spacing are
+            # beyond it anyway, shooting.scan); the equilibrium is checked once
+            j += 1
+            continue
+        on = [(lab, nu) for lab, ue, nu in ends if _same(ue, u)]
+        if len(on) != 1:
+            return (f"the equilibrium at theta_L = {thL:+.6g} (found by shooting) lies on "
+                    f"{len(on) or 'no'} traced branch{'es' if len(on) != 1 else ''}")
+        if on[0][1] != index[j]:
+            return (f"{on[0][0]} at theta_L = {thL:+.6g} has {on[0][1]} unstable eigenvalues, "
+                    f"shooting gives {index[j]}")
+        if abs(s_col[j] - g) > 2.0 * spacing:  # Newton left the scan's bracket
+            return (f"the shooting root at theta'(0) = {g:.6g} converged to another "
+                    f"equilibrium (theta'(0) = {s_col[j]:.6g})")
+        j += 1
+    return ""
 
 
 def _correct_on_plane(sys_: Collocation, u0, lam, v):
@@ -596,8 +748,12 @@ def _label(diag: BranchDiagram, sys_: Collocation, curves, symmetric: bool) -> B
     k_extra = 6 if not symmetric else next_label
     for j, c in enumerate(fold_curves):
         folds = [cp for cp in c.critical if cp["kind"] == "fold"]
-        if not folds:
-            continue
+        if not folds:  # a curve from P*_max that never folds back is not explained: refuse
+            p = c.points[-1]
+            raise ContinuationError(
+                f"the curve traced down from the equilibrium at theta_L = "
+                f"{tipE @ c.points[0].u:+.6g} has no fold in the window (it ended at "
+                f"P* = {P_to_pstar(p.lam, beam.S):.6g}, {c.exit})")
         cp_objs = [_cp_object(sys_, beam, a_deg, cp, "fold") for cp in folds]
         diag.critical.extend(cp_objs)
         main = min(range(len(folds)), key=lambda i: folds[i]["lam"])
@@ -613,7 +769,20 @@ def _label(diag: BranchDiagram, sys_: Collocation, curves, symmetric: bool) -> B
         upper, lower = (pts_a, pts_b) if s_after > 0 else (pts_b, pts_a)
         fold_pt = _fold_point(sys_, folds[main])
         if not symmetric and j < len(labels_nonsym):
-            lu, ll = labels_nonsym[j]
+            # by what the halves are: the two points bracketing the fold differ by one unstable
+            # eigenvalue (continuation checks it); B1 is the unstable half of the first fold
+            # (the near-straight one near 180 deg), B3 the stable one; at the second fold B4
+            # has the fewer unstable eigenvalues, B5 the more (physics.md, Figs. 5-7)
+            n_a, n_b = c.points[idx].n_neg, c.points[idx - 1].n_neg
+            if abs(n_a - n_b) != 1:
+                raise ContinuationError(
+                    f"the halves of the fold at P* = {P_to_pstar(folds[main]['lam'], beam.S):.8g}"
+                    f" have {n_b} and {n_a} unstable eigenvalues (they must differ by one)")
+            more, fewer = (pts_a, pts_b) if n_a > n_b else (pts_b, pts_a)
+            if j == 0:
+                (lu, upper), (ll, lower) = ("B1", more), ("B3", fewer)
+            else:
+                (lu, upper), (ll, lower) = ("B4", fewer), ("B5", more)
         else:
             lu, ll = f"B{k_extra}", f"B{k_extra + 1}"
             k_extra += 2
@@ -645,7 +814,7 @@ def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: i
     d = branch_diagram(beam, alpha_deg, top, N=N)
     if branch not in d.branches:
         raise ValueError(
-            f"branch {branch} does not exist at alpha={alpha_deg:g} deg for P* <= {top:g}; "
+            f"branch {branch} does not exist at alpha={fmt_deg(alpha_deg)} deg for P* <= {top:g}; "
             f"found {', '.join(d.labels()) or 'none'}"
         )
     b = d.branches[branch]
@@ -653,7 +822,7 @@ def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: i
     i = np.nonzero((ps[:-1] - pstar) * (ps[1:] - pstar) <= 0)[0]
     if i.size == 0:
         raise ValueError(
-            f"branch {branch} at alpha={alpha_deg:g} deg spans P* in "
+            f"branch {branch} at alpha={fmt_deg(alpha_deg)} deg spans P* in "
             f"[{ps.min():.6g}, {ps.max():.6g}]; {pstar:g} is outside"
         )
     k = int(i[0])
@@ -665,7 +834,16 @@ def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: i
 
 
 def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N):
-    """Every equilibrium at one field, labelled: ``[(label, theta_full), ...]`` by theta_L."""
+    """Every equilibrium at one field, labelled: ``[(label, theta_full), ...]`` by theta_L.
+
+    From :func:`branch_diagram` up to just above ``pstar`` (checked there against shooting).
+
+    Raises
+    ------
+    ContinuationError
+        When the diagram is incomplete, or when a branch's point at ``pstar`` polishes onto
+        another branch's equilibrium (one equilibrium under two labels).
+    """
     d = branch_diagram(beam, alpha_deg, pstar * 1.0000001 if pstar > 0 else 1e-9, N=N)
     sys_ = _system(beam, N, np.radians(normalize_alpha_deg(alpha_deg)), 1.0)
     out = []
@@ -678,7 +856,12 @@ def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N
             g = b.theta[k] + f * (b.theta[k + 1] - b.theta[k])
             u = newton(sys_, g[1:-1], pstar_to_P(pstar, beam.S))
             th = sys_.full(u)
-            if not any(np.max(np.abs(th - t)) < 1e-8 for _, t in out):
+            same = [lb for lb, t in out if np.max(np.abs(th - t)) < 1e-8]
+            if same and same[0] != lab:
+                raise ContinuationError(
+                    f"at alpha = {fmt_deg(d.alpha_deg)} deg, P* = {pstar:.8g} the equilibria of "
+                    f"{same[0]} and {lab} coincide (theta_L = {th[-1]:+.6g}); try a larger N")
+            if not same:
                 out.append((lab, th))
     return sorted(out, key=lambda x: x[1][-1])
 
@@ -886,10 +1069,10 @@ def trace_branch(beam: Beam, alpha_deg: float, label: str, *, pstar_max: float |
         alpha = 0 (theta_L stays 0 there), or when the branch does not exist or does not reach
         the stop condition.
     ContinuationError
-        At an angle so close to 180 deg that the branch cannot be traced: B2 (from P = 0)
-        closer than about 3e-6 deg at L/h = 20.5, N = 40, like :func:`branch_diagram`; B3
-        closer than about 1e-8 deg, where its fold locus is lost. The one-line message names
-        the angle, the limit and what to do.
+        At an angle so close to 180 deg that the branch cannot be traced: B3 closer than
+        about 1e-8 deg at L/h = 20.5, N = 40, where its fold locus is lost (B2, from P = 0,
+        is traced to 1e-9 deg; where a step would jump the sharp imperfect pitchfork it is
+        retried smaller). The one-line message names the angle, the limit and what to do.
     """
     if label not in ("B2", "B3"):
         raise ValueError(f"trace_branch follows B2 or B3, not {label}")
@@ -930,7 +1113,7 @@ def trace_branch(beam: Beam, alpha_deg: float, label: str, *, pstar_max: float |
             raise _near_symmetric_error(a_deg, N, why="the fold locus B3 is born at could not "
                                         "be followed that close", limit_deg=1e-7)
         if not cps:
-            raise ValueError(f"{label} does not exist at alpha={a_deg:g} deg")
+            raise ValueError(f"{label} does not exist at alpha={fmt_deg(a_deg)} deg")
         cp = cps[0]
         u_c = cp.theta[1:-1]
         cpd = {"u": u_c, "lam": cp.P, "v": _null_guess_static(sys_, u_c, cp.P)}
@@ -942,11 +1125,12 @@ def trace_branch(beam: Beam, alpha_deg: float, label: str, *, pstar_max: float |
             u0, P0 = _correct_on_plane(sys_, u_c + sgn * 1e-3 * cpd["v"] * np.sqrt(n), cp.P,
                                        cpd["v"])
         cur = trace(sys_, u0, P0, (sgn * cpd["v"], 0.0), lam_min=0.0, lam_max=cap,
-                    h0=h_max / 10, h_max=h_max, max_points=5000, closed_check=reached)
+                    h0=h_max / 10, h_max=h_max, max_points=5000, closed_check=reached,
+                    generic=not symmetric)
         pts = [_fold_point(sys_, cpd)] + cur.points
     if target is not None:
         if not reached(pts[-1].u, pts[-1].lam):
-            raise ValueError(f"{label} at alpha={a_deg:g} deg does not reach theta_L = "
+            raise ValueError(f"{label} at alpha={fmt_deg(a_deg)} deg does not reach theta_L = "
                              f"{target:.4f} rad for P <= {cap:g}")
         pts[-1] = _land_on_tip(sys_, pts[-2], pts[-1], target)
     arr = _curve_arrays(sys_, pts)

@@ -7,6 +7,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from shooting_check import assert_complete, assert_physical_labels  # noqa: E402
 
 from hmdyn import dynamics, statics  # noqa: E402
 from hmdyn.cheb import BeamGrid  # noqa: E402
@@ -98,20 +99,18 @@ def test_dynamics_at_pstar_0p1_resolves_the_clamp_boundary_layer():
 
 @pytest.mark.parametrize("alpha_deg", [np.degrees(1e-8), 180.0 - np.degrees(1e-8)])
 def test_within_1e8_rad_of_a_symmetric_angle(paper_beam, alpha_deg):
-    """Statics: traced correctly or refused in one line naming the limit (at 5.7e-7 deg from
-    180 both happen, depending on the P* window: 0.004 is traced, 0.00315 refused). The
-    dynamics does not care: the run settles on the static equilibrium."""
+    """Statics at the default N = 40, 1e-8 rad from 0 and from 180 deg, in the two windows whose
+    outcome used to flip with the BLAS kernel (B2 only, or refused): the diagram is complete
+    against the paper's shooting (every equilibrium on exactly one branch, with shooting's
+    stability) and labelled by what the branches are (B1 near-straight and unstable, B3 stable
+    on the other side). The dynamics does not care: the run settles on the static
+    equilibrium."""
     for pmax in (0.004, 0.00315):
-        try:
-            d = statics.branch_diagram(paper_beam, alpha_deg, pmax)
-        except statics.ContinuationError as exc:
-            msg = str(exc)
-            assert alpha_deg > 90  # near 0 deg nothing is sharp
-            assert "from a symmetric angle" in msg and "\n" not in msg and "deg away" in msg
-            continue
-        assert all(d.branches["B2"].stable)  # the stable branch through the straight beam
-        if alpha_deg > 90:
-            assert set(d.labels()) == {"B1", "B2", "B3"}
+        d = statics.branch_diagram(paper_beam, alpha_deg, pmax)
+        ends = assert_complete(d)
+        assert_physical_labels(d, ends)
+        if alpha_deg > 90:  # shooting finds three there; the B1 check above ran
+            assert len(ends) == 3
     s = _run([(0, alpha_deg, 0.004), (40, alpha_deg, 0.004)])
     assert np.all(np.isfinite(s.result.theta))
     assert s.final_static is not None and s.final_static["error"] < 1e-6

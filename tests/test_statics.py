@@ -4,6 +4,7 @@ import re
 
 import numpy as np
 import pytest
+from shooting_check import ACCURACY, assert_complete, assert_physical_labels, shooting_equilibria
 
 from hmdyn import statics
 from hmdyn.physics import Beam, P_to_pstar, pstar_to_P, slenderness_to_S
@@ -158,15 +159,22 @@ def test_trace_branch_stop_condition(paper_beam):
     assert pstar_to_P(b.pstar[-1], paper_beam.S) == pytest.approx(b.P[-1])
 
 
-def test_near_symmetric_angles_are_traced_or_refused(paper_beam):
-    """Within 1e-4 deg of 180 the imperfect pitchfork is sharp: the P = 0 branch must still be
-    B2 (stable) with five branches; closer still, a clear refusal rather than wrong labels."""
-    d = statics.branch_diagram(paper_beam, 179.999, 0.02)
-    assert d.labels() == ["B1", "B2", "B3", "B4", "B5"]
-    assert np.all(d.branches["B2"].n_unstable == 0)
-    assert d.critical[0].pstar == pytest.approx(statics.pitchfork_pstar(1, paper_beam), rel=1e-2)
-    with pytest.raises(statics.ContinuationError, match="from a symmetric angle"):
-        statics.branch_diagram(paper_beam, 180.0 - 1e-7, 0.02)
+@pytest.mark.parametrize("tilt", [1e-3, 1e-7])
+def test_near_symmetric_angles_are_complete(paper_beam, tilt):
+    """1e-3 and 1e-7 deg below 180 (P* <= 0.02, N = 40), where the imperfect pitchforks are
+    sharp: every equilibrium shooting finds at the top is on exactly one branch with shooting's
+    stability, B2 is the stable branch from P = 0, B5 the near-straight one with two unstable
+    eigenvalues (above the second pitchfork). The first fold sits above the pitchfork of Eq. 26
+    by c tilt^(2/3), the law of an imperfect pitchfork; c = 1.1100 measured at tilts 1e-3, 1e-5
+    and 1e-7 deg alike (to 3e-4), so a fold on the wrong curve would break it."""
+    d = statics.branch_diagram(paper_beam, 180.0 - tilt, 0.02)
+    ends = assert_complete(d)
+    assert_physical_labels(d, ends, first_fold_only=False)
+    assert ends["B5"][1] == 2 and abs(ends["B5"][0]) < 1e-2
+    pf = statics.pitchfork_pstar(1, paper_beam)
+    c = (d.critical[0].pstar / pf - 1.0) / np.radians(tilt) ** (2.0 / 3.0)
+    assert c == pytest.approx(1.1100, rel=1e-3)
+    assert d.critical[0].branches == ("B1", "B3")
 
 
 #: 1e-5 deg below 180 deg: inside the zone of the sharp imperfect pitchfork, still traceable at
@@ -225,31 +233,26 @@ def test_trace_branch_near_180_stop_condition(paper_beam):
     assert np.all(b.n_unstable == 0) and np.all(np.diff(b.pstar) > 0)
 
 
-def test_trace_branch_closer_to_180_is_traced_or_refused(paper_beam, diagram180):
-    """1e-7 deg from 180: each of B2, B3 is either the 180 deg branch to 50 tilts (past the
-    pitchfork) or a one-line refusal naming the angle, the limit and what to do; B2 (the branch
-    from P = 0) is refused exactly when branch_diagram refuses."""
+def test_trace_branch_closer_to_180_is_traced(paper_beam, diagram180):
+    """1e-7 deg from 180 (traced on both OpenBLAS kernels): B2 and B3 each end where shooting
+    puts a stable equilibrium at P* = 0.02, on its side of the straight beam, and follow the
+    180 deg branch of their label to 50 field tilts (rad) past the pitchfork (a linear response
+    to the tilt); B2 is the branch_diagram's B2."""
     a = 180.0 - 1e-7
-    try:
-        statics.branch_diagram(paper_beam, a, 0.02)
-        diagram_refuses = False
-    except statics.ContinuationError:
-        diagram_refuses = True
     tilt = np.radians(180.0 - a)
     pf = statics.pitchfork_pstar(1, paper_beam)
-    refused = set()
-    for label in ("B2", "B3"):
-        try:
-            b = statics.trace_branch(paper_beam, a, label, pstar_max=0.02)
-        except statics.ContinuationError as exc:
-            _assert_near_symmetric_refusal(exc, "179.9999999 deg")
-            refused.add(label)
-            continue
-        assert np.all(b.n_unstable[1:] == 0)
+    thl, index = shooting_equilibria(paper_beam, a, 0.02)
+    traced = {}
+    for label, side in (("B2", 1.0), ("B3", -1.0)):
+        b = traced[label] = statics.trace_branch(paper_beam, a, label, pstar_max=0.02)
+        k = int(np.argmin(np.abs(thl - b.theta_L[-1])))
+        assert abs(thl[k] - b.theta_L[-1]) < ACCURACY and index[k] == 0
+        assert np.sign(b.theta_L[-1]) == side and np.all(b.n_unstable[1:] == 0)
         for ps in np.linspace(1.02 * pf, 0.0199, 5):
             ref = _polished(diagram180.branches[label], ps)
             assert np.max(np.abs(_polished(b, ps) - ref)) < 50 * tilt
-    assert ("B2" in refused) == diagram_refuses
+    ref = statics.branch_diagram(paper_beam, a, 0.02).branches["B2"]
+    assert np.max(np.abs(ref.theta[-1] - traced["B2"].theta[-1])) < 1e-10
 
 
 def test_trace_branch_b3_too_close_to_180_is_refused_not_missing(paper_beam):
