@@ -842,7 +842,8 @@ def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N
     ------
     ContinuationError
         When the diagram is incomplete, or when a branch's point at ``pstar`` polishes onto
-        another branch's equilibrium (one equilibrium under two labels).
+        another branch's equilibrium (one equilibrium under two labels) other than at a
+        critical point, where two branches meet.
     """
     d = branch_diagram(beam, alpha_deg, pstar * 1.0000001 if pstar > 0 else 1e-9, N=N)
     sys_ = _system(beam, N, np.radians(normalize_alpha_deg(alpha_deg)), 1.0)
@@ -857,7 +858,9 @@ def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N
             u = newton(sys_, g[1:-1], pstar_to_P(pstar, beam.S))
             th = sys_.full(u)
             same = [lb for lb, t in out if np.max(np.abs(th - t)) < 1e-8]
-            if same and same[0] != lab:
+            # two labels meet only at a critical point (a fold or pitchfork exactly at pstar)
+            if same and same[0] != lab and abs(stability(sys_, u, pstar_to_P(
+                    pstar, beam.S))[0]) > 1e-6 * max(1.0, pstar_to_P(pstar, beam.S)):
                 raise ContinuationError(
                     f"at alpha = {fmt_deg(d.alpha_deg)} deg, P* = {pstar:.8g} the equilibria of "
                     f"{same[0]} and {lab} coincide (theta_L = {th[-1]:+.6g}); try a larger N")
