@@ -209,7 +209,9 @@ def verify_diagram(diagram, *, samples: int = 3, pstars=None, N: int = 16,
 
     ``samples`` points per branch, evenly in P* between 5 % and 95 % of its span (clear of the
     fold it is born in, where the rates vanish); or, with ``pstars``, every branch at each of
-    those P*.
+    those P*. At each sample the equilibria of that field (:func:`hmdyn.statics.equilibria`,
+    checked against shooting) must give the sample the same label, else
+    :class:`~hmdyn.statics.ContinuationError`.
     """
     from .model import BeamModel
 
@@ -233,7 +235,17 @@ def verify_diagram(diagram, *, samples: int = 3, pstars=None, N: int = 16,
                 continue
             if say:
                 say(f"verifying {lab} at P* = {p:.5g}")
-            known = known_at.setdefault(p, statics.equilibria(beam, diagram.alpha_deg, p))
+            known = known_at.setdefault(p, statics.equilibria(beam, diagram.alpha_deg, p,
+                                                              N=diagram.N))
+            # the sample must be the equilibrium of the same label in the (shooting-checked)
+            # diagram of this field: a branch that changed its name between the two is refused
+            lab_k, dist = min(((lk, float(np.max(np.abs(t - b.theta[k])))) for lk, t in known),
+                              key=lambda x: x[1], default=("", np.inf))
+            if lab_k != lab or dist > 1e-6:
+                raise statics.ContinuationError(
+                    f"{lab} at alpha = {statics.fmt_deg(diagram.alpha_deg)} deg, P* = {p:.6g} "
+                    f"is {lab_k or 'no equilibrium'} in the diagram of that field (distance "
+                    f"{dist:.2g} rad); try a larger N")
             th = interp(b.theta[k], z)
             out.append(verify_equilibrium(model, lab, th[1:-1], diagram.alpha_deg, p,
                                           amplitude=amplitude, known=known))
