@@ -38,6 +38,22 @@ def _number(name, positive=False):
     return conv
 
 
+def _count(name):
+    """argparse type: a positive integer, with a one-line error naming it."""
+
+    def conv(s):
+        try:
+            v = int(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a positive integer, got {s!r}") \
+                from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be a positive integer, got {s!r}")
+        return v
+
+    return conv
+
+
 def _positive(name):
     return _number(name, positive=True)
 
@@ -48,8 +64,13 @@ def _say(msg: str):
 
 def cmd_check(args) -> int:
     from .scenario import load
+    from .sweep import is_sweep, load_sweep
 
     for path in args.scenario:
+        if is_sweep(path):
+            sw = load_sweep(path)
+            print(f"{path}: ok (sweep of {len(sw.cells)} cells, name {sw.name})")
+            continue
         sc = load(path)
         print(f"{path}: ok ({sc.analysis}, name {sc.name})")
     return 0
@@ -58,13 +79,38 @@ def cmd_check(args) -> int:
 def cmd_run(args) -> int:
     from .run import run
     from .scenario import load
+    from .sweep import is_sweep
 
+    if is_sweep(args.scenario):
+        return _run_sweep(args)
+    if args.workers is not None or args.scheduler is not None or args.retry_failed:
+        raise UserError(f"{args.scenario}: --workers, --scheduler and --retry-failed are for "
+                        "sweep files (analysis: sweep)")
     sc = load(args.scenario)
     outdir = Path(args.outdir)
     out = run(sc, outdir, progress=None if args.quiet else _say, figures=not args.no_plots)
     for line in out.summary:
         print(line)
     print(f"wrote {out.h5}")
+    for f in out.figures:
+        print(f"wrote {f}")
+    return 0
+
+
+def _run_sweep(args) -> int:
+    from .sweep import load_sweep, run_sweep
+
+    if args.workers is not None and args.scheduler is not None:
+        raise UserError("give --workers (a local cluster) or --scheduler (an existing one), "
+                        "not both")
+    sw = load_sweep(args.scenario)
+    out = run_sweep(sw, Path(args.outdir), workers=args.workers, scheduler=args.scheduler,
+                    say=None if args.quiet else _say, bar=not args.quiet,
+                    retry_failed=args.retry_failed)
+    for line in out.summary:
+        print(line)
+    print(f"wrote {out.h5}")
+    print(f"wrote {out.csv}")
     for f in out.figures:
         print(f"wrote {f}")
     return 0
@@ -250,6 +296,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--outdir", default="out", help="output folder (default: out)")
     p.add_argument("--no-plots", action="store_true", help="write the HDF5 file only")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.add_argument("--workers", type=_count("--workers"), default=None,
+                   help="sweeps: worker processes of the local Dask cluster (default: one per "
+                        "core)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="sweeps: run on an existing Dask scheduler (tcp://host:8786)")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="sweeps: run again the cells an earlier run recorded as failed")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("check", help="validate scenario files without running them")
@@ -326,7 +379,12 @@ def main(argv=None) -> int:
     except (ScenarioError, UserError, ResultFileError) as exc:
         print(f"hmdyn: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        from .sweep import SweepInterrupted
+
+        if isinstance(exc, SweepInterrupted):  # a sweep keeps its finished cells
+            print(f"hmdyn: {exc}", file=sys.stderr)
+            return 143 if str(exc).startswith("terminated") else 130
         print("hmdyn: interrupted; no partial output was written", file=sys.stderr)
         return 130
     except _solver_errors() as exc:

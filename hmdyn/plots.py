@@ -12,6 +12,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .io import atomic_path, read_tree  # noqa: E402
@@ -456,3 +457,95 @@ def plot_workprecision(result: dict, path: str | Path, dpi: int = 130) -> Path:
                  "dotted: resolution floor of the reference)", fontsize=10)
     fig.tight_layout()
     return save(fig, path, dpi=dpi)
+
+
+# --- sweeps --------------------------------------------------------------------------------
+_SWEEP_LABELS = {
+    "snap_alpha_deg": r"$\alpha$ at the snap (deg)", "snap_pstar": r"$P^*$ at the snap",
+    "snap_tau": r"$\tau$ at the snap", "lag_deg": r"lag behind the static fold (deg of $\alpha$)",
+    "lag_tau": r"lag behind the static fold ($\tau$)",
+    "fold_alpha_deg": r"static fold $\alpha$ (deg)",
+    "error_estimate": "error estimate (rad)", "n_steps": "solver steps",
+    "wall_time": "wall time per cell (s)", "solve_time": "solve time per cell (s)",
+    "settle_tau": r"settled at $\tau$", "n_snaps": "snaps",
+    "accuracy_estimate": "accuracy estimate (rad)",
+}
+
+
+def _param_label(key: str) -> str:
+    if key.endswith("pstar"):
+        return f"$P^*$ ({key})"
+    if key.endswith("alpha_deg"):
+        return rf"$\alpha$, deg ({key})"
+    return key
+
+
+def plot_sweep(tree):
+    """One output of a sweep table over one or two swept keys: curves (one per value of the
+    second key) or a heat map; the static fold locus underneath when the file holds it."""
+    import json
+
+    mp = json.loads(tree["sweep"]["@attrs"]["map"])
+    cells = tree["cells"]
+    done = np.array([str(s) == "done" for s in np.atleast_1d(cells["status"])], dtype=bool)
+    xraw = np.atleast_1d(cells["params"][mp["x"]])[done]
+    ticks = None
+    if xraw.dtype.kind in "fiub":
+        x = xraw.astype(float)
+    else:  # a swept text key (a branch, an integrator): one position per value
+        ticks = sorted({str(t) for t in xraw})
+        x = np.array([ticks.index(str(t)) for t in xraw], dtype=float)
+    v = np.asarray(np.atleast_1d(cells[mp["value"]]), dtype=float)[done]
+    second = mp.get("second")
+    s = None
+    if second is not None:
+        s = np.atleast_1d(cells["params"][second])[done]
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    flip = mp["value"] == "snap_alpha_deg" and mp["x"].endswith("pstar")
+    if mp["kind"] == "heat" and s is not None:
+        sl = [str(t) for t in s]
+        ylab = sorted(set(sl))
+        numeric_y = s.dtype.kind in "fiub"
+        sy = s.astype(float) if numeric_y else np.array([ylab.index(t) for t in sl], float)
+        xs, ys = np.unique(x), np.unique(sy)
+        Z = np.full((ys.size, xs.size), np.nan)
+        for xi, si, vi in zip(x, sy, v, strict=True):
+            Z[np.searchsorted(ys, si), np.searchsorted(xs, xi)] = vi
+        m = ax.pcolormesh(xs, ys, Z, shading="nearest", cmap="viridis")
+        if not numeric_y:
+            ax.set_yticks(range(len(ylab)), ylab)
+        fig.colorbar(m, ax=ax, label=_SWEEP_LABELS.get(mp["value"], mp["value"]))
+        ax.set_ylabel(_param_label(second))
+    else:
+        groups = [(None, np.ones(x.size, dtype=bool))] if s is None else [
+            (g, np.array([si == g for si in s])) for g in sorted(set(s.tolist()))]
+        cmap = plt.get_cmap("viridis")
+        for j, (g, sel) in enumerate(groups):
+            o = np.argsort(x[sel])
+            lab = None if g is None else f"{second} = {g:g}" if isinstance(g, float) else (
+                f"{second} = {g}")
+            ax.plot(x[sel][o], v[sel][o], "o-", ms=3.5, lw=1.4, label=lab,
+                    color=cmap(0.15 + 0.7 * j / max(len(groups) - 1, 1)))
+        ax.set_ylabel(_SWEEP_LABELS.get(mp["value"], mp["value"]))
+    fl = tree.get("static", {}).get("fold_locus")
+    if fl is not None and flip and mp["kind"] != "heat":
+        ax.plot(np.atleast_1d(fl["pstar"]), np.atleast_1d(fl["alpha_deg"]), "k--", lw=1.2,
+                label="static first fold (statics)")
+    ax.set_xlabel(_param_label(mp["x"]))
+    if ticks is not None:
+        ax.set_xticks(range(len(ticks)), ticks)
+    else:
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(6))
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    n_failed = int((~done).sum())
+    title = f"{tree['@attrs'].get('name', '')}: {int(done.sum())} cells"
+    ax.set_title(title + (f" ({n_failed} failed, not drawn)" if n_failed else ""), fontsize=10)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def draw_sweep(h5_path, out_png, *, dpi=150) -> Path:
+    """Draw the map of a sweep table file to ``out_png``."""
+    return save(plot_sweep(read_tree(h5_path)), out_png, dpi=dpi)
