@@ -39,7 +39,7 @@ from . import __version__
 from .scenario import SCHEMA, Key, ScenarioError, _closest, _Loader, loads
 
 __all__ = ["Sweep", "Cell", "load_sweep", "loads_sweep", "is_sweep", "run_cell", "run_sweep",
-           "COLUMNS", "SweepInterrupted"]
+           "COLUMNS", "SweepInterrupted", "warm_up"]
 
 #: the per-cell columns of /cells (besides /cells/params/<key.path>), with their meaning
 COLUMNS = {
@@ -540,7 +540,7 @@ def _run_and_save(sc, cell: Cell):
     return sim
 
 
-def _warm() -> str:
+def warm_up() -> str:
     """Import and compile everything a cell needs, once per worker process."""
     from . import dynamics  # noqa: F401 - the import is the point
     from .kernels import residual_inertial, rhs_inertial  # noqa: F401
@@ -565,6 +565,9 @@ class SweepOutput:
     summary: list[str]
     figures: list[Path] = field(default_factory=list)
     rows: list[dict] = field(default_factory=list)
+    #: seconds: "startup" (cluster and the workers' imports and compile), "cells" (first
+    #: submission to last result, table writes included), "total"
+    timing: dict = field(default_factory=dict)
 
 
 def _table_tree(sw: Sweep, rows: list[dict], extra: dict, static: dict) -> dict:
@@ -748,7 +751,9 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
         static["fold_locus"] = _fold_locus(sw, rows)
     flush(force=True)
     out = SweepOutput(h5=h5, csv=csv, rows=sorted(rows, key=lambda r: r["index"]),
-                      summary=_summary(sw, rows, len(cells), wall))
+                      summary=_summary(sw, rows, len(cells), wall, extra),
+                      timing={"startup": extra.get("startup_time", 0.0),
+                              "cells": extra.get("cells_time", 0.0), "total": wall})
     from . import plots
 
     out.figures = [plots.draw_sweep(h5, outdir / f"{sw.name}_map.png")]
@@ -756,11 +761,11 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
 
 
 def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
+    import threading
+
     from distributed import as_completed
 
     from .io import ResultFileError
-
-    import threading
 
     # SIGTERM ends a sweep like Ctrl-C (finished cells kept); signals reach the main thread only
     main = threading.current_thread() is threading.main_thread()
@@ -769,6 +774,7 @@ def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
     def on_term(signum, frame):
         raise _Terminate()
 
+    t_start = time.perf_counter()
     client, cluster = _client(workers, scheduler, say)
     pbar = None
     futures = []
@@ -776,13 +782,15 @@ def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
     try:
         if main:
             signal.signal(signal.SIGTERM, on_term)
-        versions = client.run(_warm)
+        versions = client.run(warm_up)
         bad = {w: v for w, v in versions.items() if v != __version__}
         if bad:
             w, v = next(iter(bad.items()))
             raise ResultFileError(f"worker {w} runs hmdyn {v}, this is {__version__}: install "
                                   "the same version on every worker")
         extra["workers"] = len(versions)
+        t_cells = time.perf_counter()
+        extra["startup_time"] = t_cells - t_start
         if bar:
             from tqdm import tqdm
 
@@ -808,6 +816,7 @@ def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
                 if nf:
                     pbar.set_postfix_str(f"{nf} failed", refresh=False)
             flush()
+        extra["cells_time"] = time.perf_counter() - t_cells
     except (KeyboardInterrupt, _Terminate) as exc:
         for f in futures:
             f.cancel()
@@ -826,7 +835,7 @@ def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
             cluster.close()
 
 
-def _summary(sw: Sweep, rows, n_run: int, wall: float) -> list[str]:
+def _summary(sw: Sweep, rows, n_run: int, wall: float, extra: dict) -> list[str]:
     done = [r for r in rows if r["status"] == "done"]
     failed = [r for r in rows if r["status"] == "failed"]
     lines = [f"{sw.name}: {len(sw.cells)} cells over {', '.join(sw.keys)}; "
@@ -838,9 +847,10 @@ def _summary(sw: Sweep, rows, n_run: int, wall: float) -> list[str]:
         lags = [r["lag_deg"] for r in snapped if not math.isnan(r["lag_deg"])]
         if lags:
             lines.append(f"  lag behind the static fold: {min(lags):.3f} .. {max(lags):.3f} deg")
-    if n_run and done:
-        solve = sum(r["wall_time"] for r in done if not math.isnan(r["wall_time"]))
-        lines.append(f"  {solve:.1f} s of cell time in {wall:.1f} s of wall time")
+    if n_run and "cells_time" in extra:
+        lines.append(f"  {extra.get('workers', 0)} workers; start-up (imports, compile) "
+                     f"{extra['startup_time']:.1f} s, cells {extra['cells_time']:.1f} s "
+                     f"({n_run / max(extra['cells_time'], 1e-9):.2f} cells/s)")
     for r in sorted(failed, key=lambda r: r["index"])[:5]:
         lines.append(f"  cell {r['index']} failed: {r['message'][:200]}")
     if len(failed) > 5:
