@@ -5,8 +5,11 @@ from pathlib import Path
 import pytest
 
 from hmdyn.scenario import ScenarioError, describe_keys, load, loads
+from hmdyn.sweep import is_sweep
 
-SCENARIOS = sorted((Path(__file__).parent.parent / "scenarios").glob("*.yaml"))
+#: the shipped scenarios (sweeps of them are checked in test_sweep.py)
+SCENARIOS = [p for p in sorted((Path(__file__).parent.parent / "scenarios").glob("*.yaml"))
+             if not is_sweep(p)]
 BASE = "analysis: branches\nbeam: {slenderness: 20.5}\nfield: {alpha_deg: 170, pstar: 0.02}\n"
 
 

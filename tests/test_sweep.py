@@ -115,6 +115,28 @@ def test_check_validates_every_cell_and_run_refuses_the_same_in_one_line(tmp_pat
     assert not (tmp_path / "o").exists()  # refused before any work
 
 
+def test_the_flagship_sweep_is_the_dynamic_snap_locus_asked_for():
+    """scenarios/snap_locus.yaml: at least 12 values of P* over 0.0025-0.009 at L/h = 20.5,
+    for ramps of 250, 1000 and 4000 tau, every cell a valid scenario starting on B3."""
+    root = Path(__file__).parent.parent / "scenarios"
+    sw = load_sweep(root / "snap_locus.yaml")
+    ps = sorted({dict(c.overrides)["field.program[*].pstar"] for c in sw.cells})
+    assert len(ps) >= 12 and ps[0] == 0.0025 and ps[-1] == pytest.approx(0.009, rel=1e-12)
+    ramps = set()
+    for c in sw.cells:
+        sc = loads(c.text)
+        prog = sc.program()
+        assert sc.beam.slenderness == pytest.approx(20.5)
+        assert sc.data["initial"]["branch"] == "B3"
+        assert {bp["pstar"] for bp in prog} == {dict(c.overrides)["field.program[*].pstar"]}
+        start = next(bp["tau"] for bp in prog if bp["alpha_deg"] == 180 and bp["tau"] > 0)
+        end = next(bp["tau"] for bp in prog if bp["alpha_deg"] < 180)
+        ramps.add(end - start)
+    assert ramps == {250, 1000, 4000}
+    assert sw.map["overlay"] == "fold_locus"
+    assert len(sw.cells) == len(ps) * 3
+
+
 # --- running ---------------------------------------------------------------------------------
 def _single(cell) -> dynamics.Simulation:
     return dynamics.simulate(loads(cell.text, source=cell.source, name=cell.name))
