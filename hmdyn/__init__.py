@@ -7,4 +7,7 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.1.0+unknown"
 
-__all__ = ["__version__"]
+__all__ = ["__version__", "load", "run", "open", "Result"]
+
+
+from .api import Result, load, open, run  # noqa: E402, A004 - hmdyn.open reads a result

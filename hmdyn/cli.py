@@ -64,9 +64,13 @@ def _say(msg: str):
 
 def cmd_check(args) -> int:
     from .scenario import load
+    from .shipped import resolve
     from .sweep import is_sweep, load_sweep
 
-    for path in args.scenario:
+    for arg in args.scenario:
+        path, shipped = resolve(arg)
+        if shipped:
+            _say(f"{arg}: no such file here; checking the shipped scenario {path.name}")
         if is_sweep(path):
             sw = load_sweep(path)
             print(f"{path}: ok (sweep of {len(sw.cells)} cells, name {sw.name})")
@@ -77,11 +81,17 @@ def cmd_check(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .run import run
+    from .orchestrator import run
     from .scenario import load
+    from .shipped import resolve
     from .sweep import is_sweep
 
-    if is_sweep(args.scenario):
+    path, shipped = resolve(args.scenario)
+    if shipped:
+        _say(f"{args.scenario}: no such file here; running the shipped scenario {path.name} "
+             f"(`hmdyn init {path.stem}` copies it out for editing)")
+    args.scenario = str(path)
+    if is_sweep(path):
         return _run_sweep(args)
     if args.workers is not None or args.scheduler is not None or args.retry_failed:
         raise UserError(f"{args.scenario}: --workers, --scheduler and --retry-failed are for "
@@ -113,6 +123,24 @@ def _run_sweep(args) -> int:
     print(f"wrote {out.csv}")
     for f in out.figures:
         print(f"wrote {f}")
+    return 0
+
+
+def cmd_scenarios(args) -> int:
+    from .shipped import describe, find, names
+
+    shipped = names()
+    width = max((len(n) for n in shipped), default=0)
+    for n in shipped:
+        print(f"{n:{width}s}  {describe(find(n))}")
+    return 0
+
+
+def cmd_init(args) -> int:
+    from .shipped import copy_out
+
+    target = copy_out(args.name, args.dir)
+    print(f"wrote {target} (hmdyn run {target})")
     return 0
 
 
@@ -304,6 +332,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--retry-failed", action="store_true",
                    help="sweeps: run again the cells an earlier run recorded as failed")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("scenarios", help="list the scenarios shipped with hmdyn")
+    p.set_defaults(func=cmd_scenarios)
+
+    p = sub.add_parser("init", help="copy a shipped scenario out for editing (never overwrites)")
+    p.add_argument("name", help="a shipped scenario (hmdyn scenarios lists them)")
+    p.add_argument("dir", nargs="?", default=".", help="folder or FILE.yaml (default: .)")
+    p.set_defaults(func=cmd_init)
 
     p = sub.add_parser("check", help="validate scenario files without running them")
     p.add_argument("scenario", nargs="+")

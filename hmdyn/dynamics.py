@@ -531,7 +531,7 @@ def _tree(sim: Simulation, sc: Scenario) -> dict:
 def run(sc: Scenario, outdir, *, progress: Callable[[str], None] | None = None,
         figures: bool = True, bar: bool | None = None):
     """Simulate, write ``outdir/<name>.h5`` atomically, draw the figures; a RunOutput."""
-    from .run import RunOutput
+    from .orchestrator import RunOutput
 
     t0 = time.perf_counter()
     tick, close = _progress_bar(sc, enabled=progress is not None if bar is None else bar)

@@ -23,6 +23,7 @@ __all__ = [
     "atomic_path",
     "write_tree",
     "read_tree",
+    "roundtrip",
     "provenance",
     "diagram_tree",
     "locus_tree",
@@ -139,6 +140,17 @@ def _py(v):
     if isinstance(v, np.generic):
         return v.item()
     return v
+
+
+def roundtrip(tree: dict) -> dict:
+    """``tree`` as :func:`read_tree` would give it back from a file, written to memory only
+    (what an in-memory result holds is exactly what its file would hold)."""
+    import uuid
+
+    with h5py.File(f"mem-{uuid.uuid4().hex}.h5", "w", driver="core", backing_store=False) as f:
+        _write(f, tree)
+        f.flush()
+        return _read(f)
 
 
 def read_tree(path: str | Path) -> dict:

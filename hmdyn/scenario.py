@@ -7,6 +7,7 @@ value, the closest valid one. ``hmdyn keys`` prints the table; the README reprod
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import re
@@ -416,6 +417,24 @@ class Scenario:
         if "values" in r:
             return 0.0, float(conv(max(r["values"])))
         return float(conv(r["min"])), float(conv(r["max"]))
+
+    def replace(self, overrides: dict) -> Scenario:
+        """A new scenario with ``{key.path: value}`` overrides, validated like a file.
+
+        Key paths are those of the error messages: ``"field.program[2].tau"``,
+        ``"field.program[*].pstar"`` (every breakpoint), ``"model.damping.viscous"``. The new
+        scenario's text (its provenance) is the overridden key tree as YAML.
+        """
+        from . import keypath
+
+        raw = keypath.parse_yaml(self.text, self.source)
+        raw = {} if raw is None else raw
+        for key, value in dict(overrides).items():
+            keypath.assign(raw, keypath.parse(self.source, "replace", key), value, key,
+                           f"{self.source}: replace")
+        text = yaml.safe_dump(raw, sort_keys=False)
+        sc = loads(text, source=self.source, name=raw.get("name") or self.name)
+        return dataclasses.replace(sc, base_dir=self.base_dir)
 
     def program(self) -> tuple[dict, ...]:
         """Field breakpoints with P converted to P*."""

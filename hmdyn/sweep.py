@@ -24,7 +24,6 @@ import hashlib
 import json
 import math
 import os
-import re
 import signal
 import socket
 import time
@@ -35,8 +34,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import __version__
-from .scenario import SCHEMA, Key, ScenarioError, _closest, _Loader, loads
+from . import __version__, keypath
+from .keypath import fail, parse_yaml, short
+from .scenario import ScenarioError, _closest, loads
 
 __all__ = ["Sweep", "Cell", "load_sweep", "loads_sweep", "is_sweep", "run_cell", "run_sweep",
            "COLUMNS", "SweepInterrupted", "warm_up"]
@@ -68,11 +68,9 @@ COLUMNS = {
 _TEXT = ("hash", "status", "message", "branch_from", "branch_to", "final_branch", "worker")
 _INT = ("index", "n_snaps", "n_steps")
 
-_SEG = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+|\*)\])?$")
 _TOP = ("schema", "analysis", "name", "description", "base", "sweep")
 _SWEEP_KEYS = ("grid", "zip", "save_cells", "figures", "map")
 _MAP_KEYS = ("x", "lines", "y", "value", "kind", "overlay")
-_BREAKPOINT_KEY = Key("number", "a key of one field.program breakpoint")
 #: the longest a sweep may be; far above what a cluster runs in a day, it catches a typo in num
 MAX_CELLS = 1_000_000
 #: how long (s) a sweep tries to reach an existing scheduler
@@ -102,7 +100,7 @@ class Cell:
     figures: bool = False
 
     def describe(self) -> str:
-        return ", ".join(f"{k} = {_short(v)}" for k, v in self.overrides)
+        return ", ".join(f"{k} = {short(v)}" for k, v in self.overrides)
 
 
 @dataclass(frozen=True)
@@ -124,26 +122,6 @@ class Sweep:
 
 
 # ---------------------------------------------------------------------------------------------
-def _short(v, n=40) -> str:
-    s = repr(v) if isinstance(v, str) else str(v)
-    return s if len(s) <= n else s[: n - 3] + "..."
-
-
-def _fail(source, path, msg):
-    raise ScenarioError(f"{source}: {path}: {msg}")
-
-
-def _parse(text: str, source: str):
-    try:
-        raw = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ScenarioError(f"{source}: YAML syntax error{where}: {problem}") from None
-    return raw
-
-
 def _read(path: Path, what: str) -> str:
     try:
         return path.read_text(encoding="utf-8")
@@ -158,115 +136,45 @@ def _read(path: Path, what: str) -> str:
 def is_sweep(path: str | Path) -> bool:
     """True when the file at ``path`` is a mapping with ``analysis: sweep``."""
     try:
-        raw = _parse(Path(path).read_text(encoding="utf-8"), str(path))
+        raw = parse_yaml(Path(path).read_text(encoding="utf-8"), str(path))
     except (OSError, UnicodeDecodeError, ScenarioError):
         return False
     return isinstance(raw, dict) and raw.get("analysis") == "sweep"
-
-
-def _segments(source: str, where: str, key: str) -> list[tuple[str, int | str | None]]:
-    """``field.program[2].tau`` -> [("field", None), ("program", 2), ("tau", None)], checked
-    against the scenario schema (did-you-mean on a misspelt part)."""
-    if not isinstance(key, str) or not key:
-        _fail(source, where, f"{_short(key)} is not a key path (like field.program[2].tau)")
-    out = []
-    spec = SCHEMA
-    parts = key.split(".")
-    k = None
-    for i, part in enumerate(parts):
-        m = _SEG.match(part)
-        if not m:
-            _fail(source, where, f"{_short(key)}: {_short(part)} is not a key or key[index]")
-        name, idx = m.group(1), m.group(2)
-        if not spec or name not in spec:
-            options = list(spec) if spec else []
-            _fail(source, where, f"{_short(key)}: unknown key {name!r}{_closest(name, options)}"
-                  + (f" (allowed: {', '.join(options)})" if options else ""))
-        k = spec[name]
-        if name in ("schema", "analysis", "name", "description"):
-            _fail(source, where, f"{key}: cannot be swept (allowed: any key of the "
-                  "base scenario's beam, field, initial, model, numerics, output)")
-        if k.kind == "program":
-            if idx is None or i == len(parts) - 1:
-                _fail(source, where, f"{key}: sweep one key of a breakpoint, e.g. "
-                      f"{'.'.join(parts[:i] + [name])}[1].tau, or [*] for every breakpoint")
-            out.append((name, "*" if idx == "*" else int(idx)))
-            spec = {c: _BREAKPOINT_KEY for c in ("tau", "alpha_deg", "pstar", "P")}
-            k = None
-            continue
-        if idx is not None:
-            _fail(source, where, f"{key}: {name} is not a list")
-        out.append((name, None))
-        spec = k.children if k.kind == "section" else {}
-    if k is not None and k.kind == "section":
-        _fail(source, where, f"{key}: a section; sweep one of its keys")
-    return out
 
 
 def _values(source: str, where: str, v) -> list:
     """A list of values, or {from, to, num[, log]} -> the list."""
     if isinstance(v, list):
         if not v:
-            _fail(source, where, "an empty list (give at least one value)")
+            fail(source, where, "an empty list (give at least one value)")
         if len(v) > MAX_CELLS:
-            _fail(source, where, f"{len(v)} values (allowed: at most {MAX_CELLS})")
+            fail(source, where, f"{len(v)} values (allowed: at most {MAX_CELLS})")
         return list(v)
     if isinstance(v, dict):
         bad = sorted(set(v) - {"from", "to", "num", "log"})
         if bad or not {"from", "to", "num"} <= set(v):
             hint = _closest(bad[0], ["from", "to", "num", "log"]) if bad else ""
-            _fail(source, where, f"{_short(v)} is not a list or {{from, to, num, log}}{hint}")
+            fail(source, where, f"{short(v)} is not a list or {{from, to, num, log}}{hint}")
         for k in ("from", "to"):
             x = v[k]
             if not (isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)):
-                _fail(source, f"{where}.{k}", f"{_short(x)} is not a finite number")
+                fail(source, f"{where}.{k}", f"{short(x)} is not a finite number")
         n = v["num"]
         if not (isinstance(n, int) and not isinstance(n, bool)) or not 1 <= n <= MAX_CELLS:
-            _fail(source, f"{where}.num", f"{_short(n)} is not allowed (allowed: an integer "
-                  f"in [1, {MAX_CELLS}])")
+            fail(source, f"{where}.num", f"{short(n)} is not allowed (allowed: an integer "
+                 f"in [1, {MAX_CELLS}])")
         log = v.get("log", False)
         if not isinstance(log, bool):
-            _fail(source, f"{where}.log", f"{_short(log)} is not allowed (allowed: true, false)")
+            fail(source, f"{where}.log", f"{short(log)} is not allowed (allowed: true, false)")
         a, b = float(v["from"]), float(v["to"])
         if log:
             if not (a > 0 and b > 0):
-                _fail(source, where, f"log spacing needs from and to > 0 (got {a:g}, {b:g})")
+                fail(source, where, f"log spacing needs from and to > 0 (got {a:g}, {b:g})")
             vals = np.geomspace(a, b, n) if n > 1 else np.array([a])
         else:
             vals = np.linspace(a, b, n) if n > 1 else np.array([a])
         return [float(x) for x in vals]
-    _fail(source, where, f"{_short(v)} is not a list or {{from, to, num, log}}")
-
-
-def _set(raw: dict, segs, value, key: str, source: str):
-    """Set ``key`` (parsed into ``segs``) in a raw scenario tree, creating absent sections."""
-    cur = raw
-    for j, (name, idx) in enumerate(segs):
-        last = j == len(segs) - 1
-        if idx is None:
-            if last:
-                cur[name] = value
-                return
-            nxt = cur.get(name)
-            if nxt is None:
-                nxt = cur[name] = {}
-            if not isinstance(nxt, dict):
-                _fail(source, key, f"the base gives {name} as {_short(nxt)}, not a mapping")
-            cur = nxt
-            continue
-        prog = cur.get(name)
-        if not isinstance(prog, list):
-            _fail(source, key, f"the base scenario has no {name} list to index")
-        idxs = range(len(prog)) if idx == "*" else [idx]
-        if idx != "*" and idx >= len(prog):
-            _fail(source, key, f"index {idx} is out of range (the base {name} has "
-                  f"{len(prog)} entries: 0..{len(prog) - 1})")
-        rest = segs[j + 1 :]
-        for i in idxs:
-            if not isinstance(prog[i], dict):
-                _fail(source, key, f"the base {name}[{i}] is not a mapping")
-            _set(prog[i], rest, value, key, source)
-        return
+    fail(source, where, f"{short(v)} is not a list or {{from, to, num, log}}")
 
 
 def _canonical(raw: dict) -> str:
@@ -277,26 +185,26 @@ def _canonical(raw: dict) -> str:
 
 def loads_sweep(text: str, source: str = "<string>", name: str | None = None) -> Sweep:
     """Validate a sweep document and every one of its cells (nothing runs)."""
-    raw = _parse(text, source)
+    raw = parse_yaml(text, source)
     if not isinstance(raw, dict):
-        _fail(source, "(top level)", "a sweep must be a mapping of keys")
+        fail(source, "(top level)", "a sweep must be a mapping of keys")
     for k in raw:
         if k not in _TOP:
-            _fail(source, str(k), f"unknown key{_closest(k, _TOP)} (allowed: {', '.join(_TOP)})")
+            fail(source, str(k), f"unknown key{_closest(k, _TOP)} (allowed: {', '.join(_TOP)})")
     if raw.get("analysis") != "sweep":
-        _fail(source, "analysis", f"{_short(raw.get('analysis'))} is not 'sweep'")
+        fail(source, "analysis", f"{short(raw.get('analysis'))} is not 'sweep'")
     if raw.get("schema", 1) != 1:
-        _fail(source, "schema", f"{_short(raw.get('schema'))} is not allowed (allowed: 1)")
+        fail(source, "schema", f"{short(raw.get('schema'))} is not allowed (allowed: 1)")
     nm = raw.get("name") or name or Path(source).stem
     if not isinstance(nm, str):
-        _fail(source, "name", f"{_short(nm)} must be a non-empty string")
+        fail(source, "name", f"{short(nm)} must be a non-empty string")
     base = raw.get("base")
     base_dir = Path(source).resolve().parent
     if isinstance(base, str):
         bpath = (base_dir / base) if not Path(base).is_absolute() else Path(base)
         base_text = _read(bpath, f" (the base of {source})")
         base_source = str(bpath)
-        base_raw = _parse(base_text, base_source)
+        base_raw = parse_yaml(base_text, base_source)
         base_dir = bpath.resolve().parent
     elif isinstance(base, dict):
         base_raw = copy.deepcopy(base)
@@ -304,65 +212,65 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
         base_text = yaml.safe_dump(base_raw, sort_keys=False)
         base_source = f"{source}: base"
     else:
-        _fail(source, "base", f"{_short(base)} must be a scenario file name or an inline "
-              "scenario mapping")
+        fail(source, "base", f"{short(base)} must be a scenario file name or an inline "
+             "scenario mapping")
     if not isinstance(base_raw, dict):
-        _fail(base_source, "(top level)", "a scenario must be a mapping of keys")
+        fail(base_source, "(top level)", "a scenario must be a mapping of keys")
     if base_raw.get("analysis") != "dynamics":
-        _fail(base_source, "analysis", f"{_short(base_raw.get('analysis'))}: a sweep runs "
-              "dynamic scenarios (allowed: dynamics)")
+        fail(base_source, "analysis", f"{short(base_raw.get('analysis'))}: a sweep runs "
+             "dynamic scenarios (allowed: dynamics)")
     # the base alone must be a valid scenario: its mistakes are named once, not per cell
     base_sc = loads(base_text, source=base_source, name=f"{nm}-base")
 
     spec = raw.get("sweep")
     if not isinstance(spec, dict):
-        _fail(source, "sweep", f"{_short(spec)} must be a mapping with grid and/or zip")
+        fail(source, "sweep", f"{short(spec)} must be a mapping with grid and/or zip")
     for k in spec:
         if k not in _SWEEP_KEYS:
-            _fail(source, f"sweep.{k}", f"unknown key{_closest(k, _SWEEP_KEYS)} "
-                  f"(allowed: {', '.join(_SWEEP_KEYS)})")
+            fail(source, f"sweep.{k}", f"unknown key{_closest(k, _SWEEP_KEYS)} "
+                 f"(allowed: {', '.join(_SWEEP_KEYS)})")
     axes: list[list[tuple[str, list]]] = []
     grid = spec.get("grid") or {}
     if not isinstance(grid, dict):
-        _fail(source, "sweep.grid", f"{_short(grid)} must be a mapping KEY.PATH: VALUES")
+        fail(source, "sweep.grid", f"{short(grid)} must be a mapping KEY.PATH: VALUES")
     for key, vals in grid.items():
         axes.append([(key, _values(source, f"sweep.grid.{key}", vals))])
     zips = spec.get("zip") or []
     zips = [zips] if isinstance(zips, dict) else zips
     if not isinstance(zips, list):
-        _fail(source, "sweep.zip", f"{_short(zips)} must be a mapping (or a list of mappings) "
-              "KEY.PATH: VALUES of equal lengths")
+        fail(source, "sweep.zip", f"{short(zips)} must be a mapping (or a list of mappings) "
+             "KEY.PATH: VALUES of equal lengths")
     for g, group in enumerate(zips):
         where = f"sweep.zip[{g}]" if len(zips) > 1 else "sweep.zip"
         if not isinstance(group, dict) or not group:
-            _fail(source, where, f"{_short(group)} must be a mapping KEY.PATH: VALUES")
+            fail(source, where, f"{short(group)} must be a mapping KEY.PATH: VALUES")
         ax = [(key, _values(source, f"{where}.{key}", vals)) for key, vals in group.items()]
         lens = {len(v) for _, v in ax}
         if len(lens) > 1:
-            _fail(source, where, "the lists of a zip group must have equal lengths (got "
-                  + ", ".join(f"{k}: {len(v)}" for k, v in ax) + ")")
+            fail(source, where, "the lists of a zip group must have equal lengths (got "
+                 + ", ".join(f"{k}: {len(v)}" for k, v in ax) + ")")
         axes.append(ax)
     if not axes:
-        _fail(source, "sweep", "give grid and/or zip (the keys to vary)")
+        fail(source, "sweep", "give grid and/or zip (the keys to vary)")
     keys = [k for ax in axes for k, _ in ax]
     seen = set()
     for k in keys:
         if k in seen:
-            _fail(source, "sweep", f"{k} is swept twice")
+            fail(source, "sweep", f"{k} is swept twice")
         seen.add(k)
-    segs = {k: _segments(source, f"sweep: {k}", k) for k in keys}
+    segs = {k: keypath.parse(source, f"sweep: {k}", k) for k in keys}
     n_cells = math.prod(len(ax[0][1]) for ax in axes)
     if n_cells > MAX_CELLS:
-        _fail(source, "sweep", f"{n_cells} cells (allowed: at most {MAX_CELLS})")
+        fail(source, "sweep", f"{n_cells} cells (allowed: at most {MAX_CELLS})")
 
     save_cells = spec.get("save_cells", False)
     figures = spec.get("figures", False)
     for k, v in (("save_cells", save_cells), ("figures", figures)):
         if not isinstance(v, bool):
-            _fail(source, f"sweep.{k}", f"{_short(v)} is not allowed (allowed: true, false)")
+            fail(source, f"sweep.{k}", f"{short(v)} is not allowed (allowed: true, false)")
     if figures and not save_cells:
-        _fail(source, "sweep.figures", "true needs sweep.save_cells: true (figures are drawn "
-              "from each cell's result file)")
+        fail(source, "sweep.figures", "true needs sweep.save_cells: true (figures are drawn "
+             "from each cell's result file)")
     numeric = [k for ax in axes for k, vals in ax
                if all(isinstance(v, int | float) and not isinstance(v, bool) for v in vals)]
     mp = _map_spec(source, spec.get("map"), keys, numeric)
@@ -375,10 +283,10 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
             over.extend((k, vals[j]) for k, vals in ax)
         craw = copy.deepcopy(base_raw)
         craw.pop("name", None)
-        desc = ", ".join(f"{k} = {_short(v)}" for k, v in over)
+        desc = ", ".join(f"{k} = {short(v)}" for k, v in over)
         csrc = f"{source}: cell {index} ({desc})"
         for k, v in over:
-            _set(craw, segs[k], v, k, csrc)
+            keypath.assign(craw, segs[k], v, k, csrc)
         ctext = yaml.safe_dump(craw, sort_keys=False)
         cname = f"{nm}-{index:0{len(str(n_cells - 1))}d}"
         sc = loads(ctext, source=csrc, name=cname)  # every cell valid before anything runs
@@ -389,7 +297,7 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
                           figures=figures))
     dup = len({c.hash for c in cells}) < len(cells)
     if dup:
-        _fail(source, "sweep", "two cells have the same scenario (a value is repeated)")
+        fail(source, "sweep", "two cells have the same scenario (a value is repeated)")
     return Sweep(name=nm, text=text, source=source, base_text=base_text, keys=tuple(keys),
                  axes=tuple(tuple(k for k, _ in ax) for ax in axes), cells=tuple(cells),
                  save_cells=save_cells, figures=figures, map=mp, beam_S=base_sc.beam.S,
@@ -413,16 +321,16 @@ def _map_spec(source, mp, keys, numeric) -> dict:
     """sweep.map: which output to draw over which swept keys (defaults from the keys)."""
     mp = {} if mp is None else mp
     if not isinstance(mp, dict):
-        _fail(source, "sweep.map", f"{_short(mp)} must be a mapping ({', '.join(_MAP_KEYS)})")
+        fail(source, "sweep.map", f"{short(mp)} must be a mapping ({', '.join(_MAP_KEYS)})")
     for k in mp:
         if k not in _MAP_KEYS:
-            _fail(source, f"sweep.map.{k}", f"unknown key{_closest(k, _MAP_KEYS)} "
-                  f"(allowed: {', '.join(_MAP_KEYS)})")
+            fail(source, f"sweep.map.{k}", f"unknown key{_closest(k, _MAP_KEYS)} "
+                 f"(allowed: {', '.join(_MAP_KEYS)})")
     out = {"x": mp.get("x", (numeric or keys)[0]), "value": mp.get("value", "snap_alpha_deg"),
            "kind": mp.get("kind", "lines"), "overlay": mp.get("overlay", "none")}
     second = mp.get("lines", mp.get("y"))
     if "lines" in mp and "y" in mp:
-        _fail(source, "sweep.map", "give lines (one curve per value) or y (a heat map), not both")
+        fail(source, "sweep.map", "give lines (one curve per value) or y (a heat map), not both")
     if second is None and len(keys) > 1:
         second = next(k for k in keys if k != out["x"])
     out["second"] = second
@@ -430,18 +338,18 @@ def _map_spec(source, mp, keys, numeric) -> dict:
         out["kind"] = "heat"
     for k in ("x", "second"):
         if out[k] is not None and out[k] not in keys:
-            _fail(source, f"sweep.map.{'x' if k == 'x' else ('y' if 'y' in mp else 'lines')}",
-                  f"{_short(out[k])} is not a swept key (allowed: {', '.join(keys)})")
+            fail(source, f"sweep.map.{'x' if k == 'x' else ('y' if 'y' in mp else 'lines')}",
+                 f"{short(out[k])} is not a swept key (allowed: {', '.join(keys)})")
     numeric = [c for c in COLUMNS if c not in _TEXT + ("index",)]
     if out["value"] not in numeric:
-        _fail(source, "sweep.map.value", f"{_short(out['value'])} is not allowed"
-              f"{_closest(out['value'], numeric)} (allowed: {', '.join(numeric)})")
+        fail(source, "sweep.map.value", f"{short(out['value'])} is not allowed"
+             f"{_closest(out['value'], numeric)} (allowed: {', '.join(numeric)})")
     if out["kind"] not in ("lines", "heat"):
-        _fail(source, "sweep.map.kind", f"{_short(out['kind'])} is not allowed (allowed: lines, "
-              "heat)")
+        fail(source, "sweep.map.kind", f"{short(out['kind'])} is not allowed (allowed: lines, "
+             "heat)")
     if out["overlay"] not in ("none", "fold_locus"):
-        _fail(source, "sweep.map.overlay", f"{_short(out['overlay'])} is not allowed (allowed: "
-              "none, fold_locus)")
+        fail(source, "sweep.map.overlay", f"{short(out['overlay'])} is not allowed (allowed: "
+             "none, fold_locus)")
     return out
 
 

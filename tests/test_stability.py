@@ -64,7 +64,7 @@ def test_verify_json_cli():
 def test_verify_scenario_writes_table_and_figure(tmp_path):
     import h5py
 
-    from hmdyn.run import run
+    from hmdyn.orchestrator import run
     from hmdyn.scenario import loads
 
     sc = loads("analysis: verify\nbeam: {slenderness: 20.5}\n"

@@ -79,7 +79,7 @@ def test_log_spacing_is_geometric(tmp_path):
     ("    field.program[7].tau: [10]\n", ["field.program[7].tau", "out of range", "0..2"]),
     ("    field.program.tau: [10]\n", ["field.program.tau", "[*] for every breakpoint"]),
     ("    model.damping: [1]\n", ["model.damping", "a section"]),
-    ("    analysis: [branches]\n", ["analysis", "cannot be swept"]),
+    ("    analysis: [branches]\n", ["analysis", "cannot be varied"]),
     ("    model.damping.viscous: []\n", ["sweep.grid.model.damping.viscous", "empty"]),
     ("    model.damping.viscous: {from: 1, to: 2}\n", ["model.damping.viscous", "num"]),
     ("    model.damping.viscous: {from: 0, to: 2, num: 3, log: true}\n", ["log spacing"]),

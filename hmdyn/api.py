@@ -1,0 +1,184 @@
+"""The Python API: load a scenario, run it, open a result — for notebooks and scripts.
+
+>>> import hmdyn
+>>> sc = hmdyn.load("ramp_alpha")                      # a file, or a shipped scenario's name
+>>> sc = sc.replace({"output.gif.enabled": False, "field.program[*].pstar": 0.005})
+>>> r = hmdyn.run(sc)                                  # nothing written; or run(sc, "out")
+>>> r.snaps[0]["alpha_deg"], r.solver["n_steps"]
+>>> r.tau, r.theta_L                                   # the arrays of the HDF5 layout
+>>> r.save("ramp.h5"); hmdyn.open("ramp.h5").theta_L   # the same arrays back
+
+A :class:`Result` holds the key tree of its HDF5 file (the layout in the README), reads nothing
+lazily and pickles, so sweeps can ship it between processes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .scenario import Scenario, ScenarioError
+
+__all__ = ["load", "run", "open", "Result"]
+
+
+def load(path_or_name: str | Path):
+    """A validated :class:`~hmdyn.scenario.Scenario` (or :class:`~hmdyn.sweep.Sweep`) from a
+    file, or from the shipped scenario of that name (``"ramp_alpha"``)."""
+    from . import scenario, shipped
+    from .sweep import is_sweep, load_sweep
+
+    p, _ = shipped.resolve(path_or_name)
+    return load_sweep(p) if is_sweep(p) else scenario.load(p)
+
+
+def run(sc, outdir: str | Path | None = None, *, progress=None, figures: bool = True):
+    """Run a scenario; its :class:`Result`.
+
+    Parameters
+    ----------
+    sc : Scenario or Sweep
+    outdir : path, optional
+        Write ``outdir/<name>.h5`` and the figures there (as ``hmdyn run``). With None nothing
+        is written: the result is computed and kept in memory (no figures).
+    progress : callable, optional
+        Receives status lines.
+    figures : bool
+        With ``outdir``: draw the figures the scenario asks for.
+    """
+    from .sweep import Sweep
+
+    if isinstance(sc, Sweep):
+        if outdir is None:
+            raise ScenarioError(f"{sc.source}: a sweep writes its table as cells finish; give "
+                                "outdir")
+        from .sweep import run_sweep
+
+        out = run_sweep(sc, outdir, say=progress, bar=progress is not None)
+        return open(out.h5, summary=out.summary)
+    if not isinstance(sc, Scenario):
+        raise TypeError(f"run() takes a Scenario from hmdyn.load, not {type(sc).__name__}")
+    if outdir is not None:
+        from .orchestrator import run as run_files
+
+        out = run_files(sc, Path(outdir), progress=progress, figures=figures)
+        return open(out.h5, summary=out.summary)
+    from . import io
+
+    if sc.analysis == "dynamics":
+        from . import dynamics
+
+        sim = dynamics.simulate(sc, say=progress)
+        tree, summary = dynamics._tree(sim, sc), dynamics.summary(sim, sc)
+    else:
+        from .orchestrator import compute_static
+
+        tree, summary = compute_static(sc, progress)
+    return Result(io.roundtrip(tree), summary=summary)
+
+
+def open(path: str | Path, *, summary=None) -> Result:  # noqa: A001 - hmdyn.open, like io.open
+    """A :class:`Result` read back from a result file written by hmdyn."""
+    from . import io
+
+    return Result(io.read_tree(path), path=Path(path), summary=summary)
+
+
+def _leaves(tree: dict, prefix: str = ""):
+    for k, v in tree.items():
+        if k == "@attrs":
+            continue
+        p = f"{prefix}/{k}" if prefix else k
+        if isinstance(v, dict):
+            yield from _leaves(v, p)
+        else:
+            yield p, v
+
+
+class Result:
+    """A result: the arrays of its HDF5 layout as attributes, its events and solver statistics.
+
+    ``result.tau``, ``result.theta_L``, ``result.theta`` ... are the datasets of the layout,
+    named by their last path component, the shallowest where several share it (``theta_L`` is
+    ``tip/theta_L``; ``result["static/B3/theta_L"]`` reaches any path, ``result.keys()`` lists
+    them). ``result.snaps`` is a list of dicts with the keys
+    of ``/events/snap``, ``result.solver`` the ``/solver`` attributes, ``result.attrs`` the
+    root attributes (provenance: scenario text, versions).
+    """
+
+    def __init__(self, tree: dict, path: Path | None = None, summary=None):
+        self.tree = tree
+        self.path = path
+        self.summary = list(summary or [])
+        # a name means its shallowest dataset (tip/theta_L, not static/B3/theta_L), where that
+        # is unique
+        names: dict[str, list[str]] = {}
+        for p, _ in _leaves(tree):
+            names.setdefault(p.rsplit("/", 1)[-1], []).append(p)
+        self._by_name = {}
+        for n, ps in names.items():
+            depth = min(p.count("/") for p in ps)
+            top = [p for p in ps if p.count("/") == depth]
+            if len(top) == 1:
+                self._by_name[n] = top[0]
+
+    # access ------------------------------------------------------------------------------
+    def __getitem__(self, path: str):
+        cur = self.tree
+        for part in path.strip("/").split("/"):
+            if not isinstance(cur, dict) or part not in cur:
+                raise KeyError(f"{path}: not in this result (keys(): the dataset paths)")
+            cur = cur[part]
+        return cur
+
+    def __getattr__(self, name: str):
+        if name.startswith("_") or name in ("tree", "path", "summary"):
+            raise AttributeError(name)
+        by_name = self.__dict__.get("_by_name", {})
+        if name in by_name:
+            return self[by_name[name]]
+        raise AttributeError(f"{type(self).__name__} has no {name!r} (datasets by unique "
+                             "name: see dir(); any path: result['group/name'])")
+
+    def __dir__(self):
+        return sorted(set(super().__dir__()) | set(self._by_name))
+
+    def keys(self) -> list[str]:
+        """Paths of every dataset, ``"tip/theta_L"`` style."""
+        return [p for p, _ in _leaves(self.tree)]
+
+    @property
+    def attrs(self) -> dict:
+        return dict(self.tree.get("@attrs", {}))
+
+    @property
+    def analysis(self) -> str:
+        return str(self.attrs.get("analysis", ""))
+
+    @property
+    def solver(self) -> dict:
+        """The ``/solver`` attributes of a dynamic result (empty for static ones)."""
+        return dict(self.tree.get("solver", {}).get("@attrs", {}))
+
+    @property
+    def snaps(self) -> list[dict]:
+        """One dict per snap, with the keys of ``/events/snap``."""
+        g = self.tree.get("events", {}).get("snap")
+        if not g:
+            return []
+        cols = {k: np.atleast_1d(v) for k, v in g.items() if k != "@attrs"}
+        n = min((len(v) for v in cols.values()), default=0)
+        return [{k: (v[i].item() if isinstance(v[i], np.generic) else v[i])
+                 for k, v in cols.items()} for i in range(n)]
+
+    def save(self, path: str | Path) -> Path:
+        """Write the result to ``path`` (atomically), in the layout ``hmdyn run`` writes."""
+        from . import io
+
+        return io.write_tree(path, self.tree)
+
+    def __repr__(self):
+        where = f" from {self.path}" if self.path else ""
+        return (f"<hmdyn Result {self.attrs.get('name', '')!r} ({self.analysis}){where}: "
+                f"{len(self.keys())} datasets>")

@@ -1,0 +1,115 @@
+"""The Python API (hmdyn.load / Scenario.replace / hmdyn.run / hmdyn.open / Result) and the
+scenarios shipped with the package (found by name, listed, copied out)."""
+
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hmdyn
+from hmdyn.scenario import ScenarioError
+
+ROOT = Path(__file__).parent.parent
+HMDYN = [sys.executable, "-m", "hmdyn"]
+
+#: a cheap dynamic scene that snaps: a 6-deg ramp through the B3 fold at P* = 0.004
+SHORT = {"field.program": [{"tau": 0, "alpha_deg": 128, "pstar": 0.004},
+                           {"tau": 40, "alpha_deg": 122, "pstar": 0.004},
+                           {"tau": 60, "alpha_deg": 122, "pstar": 0.004}],
+         "initial.alpha_deg": 128, "numerics.accuracy": 1e-3, "output.every": 0.5,
+         "output.gif.enabled": False}
+
+
+def test_load_by_name_is_the_shipped_file():
+    sc = hmdyn.load("ramp_alpha")
+    assert sc.text == (ROOT / "scenarios" / "ramp_alpha.yaml").read_text()
+    assert hmdyn.load("ramp_alpha.yaml").text == sc.text
+    with pytest.raises(ScenarioError, match="did you mean ramp_alpha"):
+        hmdyn.load("ramp_alpa")
+
+
+def test_replace_overrides_by_key_path_and_validates_like_a_file():
+    sc = hmdyn.load("ramp_alpha")
+    r = sc.replace({"field.program[*].pstar": 0.005, "model.damping.viscous": 1.0,
+                    "field.program[2].tau": 600})
+    assert [bp["pstar"] for bp in r.program()] == [0.005] * 4
+    assert r.program()[2]["tau"] == 600.0 and r.data["model"]["damping"]["viscous"] == 1.0
+    assert sc.program()[2]["tau"] == 550.0  # the original is unchanged (frozen)
+    with pytest.raises(ScenarioError) as exc:
+        sc.replace({"model.damping.viscous": -1.0})
+    assert str(exc.value).endswith("model.damping.viscous: -1.0 is out of range (allowed: >= 0)")
+    with pytest.raises(ScenarioError, match="did you mean viscous"):
+        sc.replace({"model.damping.viscus": 1.0})
+    with pytest.raises(ScenarioError, match=r"index 9 is out of range"):
+        sc.replace({"field.program[9].tau": 1.0})
+    assert pickle.loads(pickle.dumps(r)).program() == r.program()
+
+
+def test_run_in_memory_equals_the_written_file_and_pickles(tmp_path):
+    sc = hmdyn.load("ramp_alpha").replace(SHORT)
+    mem = hmdyn.run(sc)  # nothing written
+    assert not list(tmp_path.iterdir())
+    disk = hmdyn.run(sc, tmp_path, figures=False)
+    assert (tmp_path / "ramp_alpha.h5").exists()
+    back = hmdyn.open(tmp_path / "ramp_alpha.h5")
+    assert sorted(mem.keys()) == sorted(back.keys()) == sorted(disk.keys())
+    for k in back.keys():
+        assert np.array_equal(np.asarray(mem[k]), np.asarray(back[k])), k
+    # attributes by name, the shallowest dataset of that name
+    assert mem.theta_L is mem["tip/theta_L"] and mem.tau is mem["time/tau"]
+    assert mem.theta.shape == (mem.tau.size, mem.solver["N"] + 1)
+    # snaps: one dict per snap with the keys of /events/snap; solver: the /solver attributes
+    snap = mem.snaps[0]
+    assert set(snap) == set(back["events/snap"]) - {"@attrs"}
+    assert (snap["branch_from"], snap["branch_to"]) == ("B3", "B2")
+    assert snap["alpha_deg"] == back["events/snap/alpha_deg"][0]
+    # the same run twice gives the same statistics, but for the time it took
+    clock = ("wall_time",)
+    assert {k: v for k, v in mem.solver.items() if k not in clock} == {
+        k: v for k, v in back.solver.items() if k not in clock}
+    assert mem.solver["n_steps"] > 0
+    assert pickle.loads(pickle.dumps(mem)).theta_L.tolist() == mem.theta_L.tolist()
+    # save() writes the same layout
+    mem.save(tmp_path / "again.h5")
+    again = hmdyn.open(tmp_path / "again.h5")
+    assert all(np.array_equal(np.asarray(again[k]), np.asarray(back[k])) for k in back.keys())
+    with pytest.raises(AttributeError, match="no 'thetaL'"):
+        _ = mem.thetaL
+
+
+def test_static_result_through_the_same_api():
+    r = hmdyn.run(hmdyn.load("fig6_alpha170_branches").replace({"field.pstar": 0.01}))
+    assert r.analysis == "branches" and r.snaps == [] and r.solver == {}
+    # the branch through P = 0 is B2 (stable), starting straight at P* = 0
+    assert r["branches/B2/pstar"][0] == 0.0 and abs(r["branches/B2/theta_L"][0]) < 1e-12
+
+
+def test_cli_lists_copies_and_runs_shipped_scenarios(tmp_path):
+    r = subprocess.run([*HMDYN, "scenarios"], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0
+    listed = [line.split()[0] for line in r.stdout.splitlines()]
+    assert listed == sorted(p.stem for p in (ROOT / "scenarios").glob("*.yaml"))
+    r = subprocess.run([*HMDYN, "init", "ramp_alpha"], capture_output=True, text=True,
+                       cwd=tmp_path)
+    assert r.returncode == 0
+    assert (tmp_path / "ramp_alpha.yaml").read_text() == (
+        ROOT / "scenarios" / "ramp_alpha.yaml").read_text()
+    # never overwrites: an edited copy survives a second init
+    (tmp_path / "ramp_alpha.yaml").write_text("# mine\n")
+    r = subprocess.run([*HMDYN, "init", "ramp_alpha"], capture_output=True, text=True,
+                       cwd=tmp_path)
+    assert r.returncode == 2 and "never overwrites" in r.stderr
+    assert (tmp_path / "ramp_alpha.yaml").read_text() == "# mine\n"
+    # a name that is not a file here but a shipped scenario: checked, and said so
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    r = subprocess.run([*HMDYN, "check", "fig8_fold_locus.yaml"], capture_output=True,
+                       text=True, cwd=empty)
+    assert r.returncode == 0 and "shipped scenario fig8_fold_locus.yaml" in r.stderr
+    r = subprocess.run([*HMDYN, "check", "nonesuch.yaml"], capture_output=True, text=True,
+                       cwd=empty)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert "no such file, and no shipped scenario of that name" in r.stderr
