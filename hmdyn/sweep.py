@@ -82,7 +82,11 @@ WRITE_EVERY = 1.0
 
 
 class SweepInterrupted(KeyboardInterrupt):
-    """Ctrl-C or SIGTERM during a sweep; ``str()`` says what was kept."""
+    """Ctrl-C or SIGTERM during a sweep; ``str()`` says what was kept, ``signum`` which."""
+
+    def __init__(self, message: str, signum: int = signal.SIGINT):
+        super().__init__(message)
+        self.signum = int(signum)
 
 
 @dataclass(frozen=True)
@@ -198,6 +202,11 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
     nm = raw.get("name") or name or Path(source).stem
     if not isinstance(nm, str):
         fail(source, "name", f"{short(nm)} must be a non-empty string")
+    from .outputs import name_problem
+
+    bad = name_problem(nm)
+    if bad:  # the table's file names are built from it: one plain file name only
+        fail(source, "name", bad)
     base = raw.get("base")
     base_dir = Path(source).resolve().parent
     if isinstance(base, str):
@@ -598,10 +607,6 @@ def _client(workers: int | None, scheduler: str | None, say):
     return Client(cluster), cluster
 
 
-class _Terminate(Exception):
-    pass
-
-
 def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, say: Callable[[str], None] | None = None,
               bar: bool = True, retry_failed: bool = False) -> SweepOutput:
@@ -624,9 +629,13 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
         Run again the cells an earlier run recorded as failed.
     """
     from . import io
+    from .outputs import ResultSet
 
     say = say or (lambda m: None)
     outdir = Path(outdir)
+    # the folder can take the table (not a file, writable, room for a file): checked first
+    with ResultSet(outdir, sw.name, members=[]):
+        pass
     h5 = outdir / f"{sw.name}.h5"
     csv = outdir / f"{sw.name}.csv"
     rows = _existing(h5, sw)
@@ -669,18 +678,9 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
 
 
 def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
-    import threading
-
     from distributed import as_completed
 
     from .io import ResultFileError
-
-    # SIGTERM ends a sweep like Ctrl-C (finished cells kept); signals reach the main thread only
-    main = threading.current_thread() is threading.main_thread()
-    old_term = signal.getsignal(signal.SIGTERM) if main else None
-
-    def on_term(signum, frame):
-        raise _Terminate()
 
     t_start = time.perf_counter()
     client, cluster = _client(workers, scheduler, say)
@@ -688,8 +688,6 @@ def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
     futures = []
     done_here = 0
     try:
-        if main:
-            signal.signal(signal.SIGTERM, on_term)
         versions = client.run(warm_up)
         bad = {w: v for w, v in versions.items() if v != __version__}
         if bad:
@@ -725,17 +723,16 @@ def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
                     pbar.set_postfix_str(f"{nf} failed", refresh=False)
             flush()
         extra["cells_time"] = time.perf_counter() - t_cells
-    except (KeyboardInterrupt, _Terminate) as exc:
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM under the command line's handlers
         for f in futures:
             f.cancel()
         flush(force=True)
-        what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "terminated"
-        raise SweepInterrupted(f"{what}: {done_here} cells finished in this run are kept "
-                               f"({len(rows)} of {len(sw.cells)} in the table); run the "
-                               "same command again to continue") from None
+        signum = getattr(exc, "signum", signal.SIGINT)
+        raise SweepInterrupted(
+            f"interrupted by {signal.Signals(signum).name}: {done_here} cells finished in this "
+            f"run are kept ({len(rows)} of {len(sw.cells)} in the table); run the same command "
+            "again to continue", signum) from None
     finally:
-        if main:
-            signal.signal(signal.SIGTERM, old_term)
         if pbar is not None:
             pbar.close()
         client.close()
