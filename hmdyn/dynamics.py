@@ -3,7 +3,9 @@
 :func:`simulate` is a pure function of a validated scenario (picklable, no global state); it
 returns the integrator's :class:`~hmdyn.integrate.DynamicResult` together with the events found
 in it (snaps between static branches, settling) and the static branches followed along the field
-program, which are what the events are checked against. :func:`run` writes it all.
+program, which are what the events are checked against. The events are located on the solver's
+own steps and their interpolant (:func:`locate_snaps`), never on the output grid, and each snap
+window is kept densely (:func:`dense_windows`). :func:`run` writes it all.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ from .cheb import BeamGrid, interp
 from .physics import pstar_to_P
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["DEFAULTS", "Simulation", "simulate", "run", "detect_snaps", "build", "running_max"]
+__all__ = ["DEFAULTS", "Simulation", "simulate", "run", "detect_snaps", "locate_snaps",
+           "dense_windows", "build", "running_max"]
 
 #: default numerics of a dynamic run (chosen from benchmarks/bench_dynamics.py: tip-angle error
 #: below 1e-3 rad on the flagship ramp at the lowest cost). max_order None: the BDF order cap
@@ -47,6 +50,7 @@ class Simulation:
     # or the Chebyshev tail if larger, rad
     estimates: dict = field(default_factory=dict)  # the parts of the estimate (see _estimate)
     accuracy: float | None = None  # numerics.accuracy, when the scenario gave one
+    windows: list[dict] = field(default_factory=list)  # dense samples through each snap
 
 
 def numerics(sc: Scenario) -> tuple[int, float, float]:
@@ -83,8 +87,13 @@ def build(sc: Scenario, N: int | None = None):
     model = BeamModel(sc.beam, BeamGrid(N), inertia=sc.data["model"]["inertia"],
                       c_visc=float(dmp["viscous"]), eta=float(dmp["kelvin_voigt"]))
     prog = field_program(sc)
+    relax = 1.0
+    if num.get("accuracy") is not None:  # the study's ring-down schedule, where it chose one
+        from . import accuracy
+
+        relax = accuracy.relax_for(float(num["accuracy"]), num["integrator"])
     opts = SolverOptions(integrator=num["integrator"], rtol=rtol, atol=atol,
-                         max_order=num["max_order"] or DEFAULTS["max_order"])
+                         max_order=num["max_order"] or DEFAULTS["max_order"], relax=relax)
     return model, prog, opts, N
 
 
@@ -174,6 +183,81 @@ def detect_snaps(tau, kinetic, *, fraction: float = SNAP_FRACTION, window: float
     return out
 
 
+
+def step_motion(model, prog, res) -> tuple[np.ndarray, np.ndarray]:
+    """``(tau, motion)`` at the solver's own steps (:func:`motion` there; a breakpoint, which
+    ends one piece and starts the next, appears once)."""
+    from .integrate import sample
+
+    ts = np.unique(res.steps.tau)
+    return ts, motion(_Sampled(sample(model, prog, res, ts), res.inertia))
+
+
+class _Sampled:
+    """A sampled history with the attributes :func:`motion` reads."""
+
+    def __init__(self, d: dict, inertia: str):
+        self.__dict__.update(d)
+        self.inertia = inertia
+
+
+def _motion_at(model, prog, res, t: float) -> float:
+    from .integrate import sample
+
+    return float(motion(_Sampled(sample(model, prog, res, [t]), res.inertia))[0])
+
+
+def locate_snaps(model, prog, res, *, fraction: float = SNAP_FRACTION) -> list[dict]:
+    """The transitions of a run (:func:`detect_snaps`) and their onset and peak, all from the
+    solver's own steps.
+
+    The motion (kinetic energy, or the mean square rate without inertia) is evaluated at every
+    step and grouped by :func:`detect_snaps` there; the peak of a group is its largest motion,
+    refined on the solver's degree-5 interpolant between the neighbouring steps; the onset is
+    where the motion last rises through ``fraction`` of the run's largest peak before that
+    peak, a root of the interpolant (Brent). None of it depends on ``output.every``. Returns
+    dicts ``tau, tau_peak, alpha_deg, pstar, motion_peak`` and ``k``, the output indices at or
+    after the onset, the peak and the group's end.
+    """
+    from scipy.optimize import brentq, minimize_scalar
+
+    if res.steps is None:
+        return []
+    ts, m = step_motion(model, prog, res)
+    groups = detect_snaps(ts, m, fraction=fraction)
+    if not groups:
+        return []
+    peaks = []
+    for _, j, _ in groups:
+        a, b = ts[max(j - 1, 0)], ts[min(j + 1, len(ts) - 1)]
+        opt = minimize_scalar(lambda t: -_motion_at(model, prog, res, t), bounds=(a, b),
+                              method="bounded", options={"xatol": 1e-10 * max(1.0, b)})
+        tp, mp = (float(opt.x), -float(opt.fun)) if -opt.fun > m[j] else (float(ts[j]), m[j])
+        peaks.append((tp, mp))
+    level = fraction * max(p[1] for p in peaks)
+
+    def rise(t):
+        return _motion_at(model, prog, res, t) - level
+
+    out = []
+    last = len(res.tau) - 1
+    for (_, j, i1), (tp, mp) in zip(groups, peaks, strict=True):
+        below = np.nonzero(m[: j + 1] < level)[0]
+        if below.size == 0:  # the run starts in motion: the onset is its start
+            t_on = float(ts[0])
+        else:
+            i = int(below[-1])
+            if rise(ts[i]) < 0 <= rise(ts[i + 1]):
+                t_on = float(brentq(rise, ts[i], ts[i + 1], xtol=1e-12 * max(1.0, ts[i + 1]),
+                                    rtol=1e-14))
+            else:  # the two pieces meeting at a breakpoint disagree by round-off there
+                t_on = float(ts[i + 1])
+        k = tuple(min(int(np.searchsorted(res.tau, t)), last) for t in (t_on, tp, ts[i1]))
+        out.append({"tau": t_on, "alpha_deg": float(prog.alpha_deg(t_on)),
+                    "pstar": float(prog.pstar(t_on)), "tau_peak": tp, "motion_peak": mp,
+                    "k": k})
+    return out
+
 def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | None = None,
              say: Callable[[str], None] | None = None,
              integrated: Callable[[], None] | None = None) -> Simulation:
@@ -215,12 +299,15 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
                      model_desc=f"inertia {model.inertia}, c = {model.c_visc:g}, "
                                 f"eta = {model.eta:g}, extensible {sc.beam.extensible}")
     say("identifying events against the static branches")
-    _events(sim, sc, prog, N)
+    _events(sim, sc, prog, N, model)
+    sim.windows = dense_windows(model, prog, res, sim.snaps, sim.final_static)
     if sc.get("numerics.error_estimate", True):
         say("estimating the error (rerun at rtol / 10)")
         tight = replace(opts, rtol=max(opts.rtol / 10.0, 1e-14), atol=opts.atol / 10.0,
                         atol_omega=None if opts.atol_omega is None else opts.atol_omega / 10.0)
-        sim.estimates = _estimate(res, run(tight), model.grid, sim.snaps)
+        res2 = run(tight)
+        sim.estimates = _estimate(res, res2, model.grid, sim.snaps,
+                                  locate_snaps(model, prog, res2))
         sim.error_estimate = sim.estimates["error_estimate"]
     return sim
 
@@ -263,6 +350,42 @@ def snap_windows(res, snaps) -> list[tuple[float, float]]:
     return out
 
 
+
+#: dense output through a snap: at least this many samples per period of the first mode of
+#: the state it settles on, on top of the solver's own steps
+DENSE_PER_PERIOD = 64
+
+
+def dense_windows(model, prog, res, snaps, final=None) -> list[dict]:
+    """Dense samples of each snap window (:func:`snap_windows`): the solver's own steps inside
+    it, plus uniform samples at 1/DENSE_PER_PERIOD of the first-mode period of the final
+    state (of the initial one when the run ends away from equilibrium), all from the solver's
+    interpolant; one dict per window with the keys of :func:`hmdyn.integrate.sample` and
+    ``spacing`` (the largest gap between samples)."""
+    from .integrate import sample
+
+    if not snaps or res.steps is None:
+        return []
+    th = final["theta"] if final is not None else res.theta[0]
+    P, a = res.pstar[-1] * res.S / 3.0, np.radians(res.alpha_deg[-1])
+    try:
+        w = model.frequencies(th[1:-1], P, a)
+        w1 = float(np.min(w[np.isfinite(w) & (w > 0)]))
+    except Exception:  # noqa: BLE001 - no oscillatory mode (overdamped flow): steps only
+        w1 = float("nan")
+    ts_all = np.unique(res.steps.tau)
+    out = []
+    for t0, t1 in snap_windows(res, snaps):
+        t0, t1 = max(t0, float(res.tau[0])), min(t1, float(res.tau[-1]))
+        ts = ts_all[(ts_all >= t0) & (ts_all <= t1)]
+        if np.isfinite(w1):
+            h = 2.0 * np.pi / w1 / DENSE_PER_PERIOD
+            ts = np.union1d(ts, np.linspace(t0, t1, int(np.ceil((t1 - t0) / h)) + 1))
+        d = sample(model, prog, res, ts)
+        d["spacing"] = float(np.max(np.diff(ts))) if ts.size > 1 else 0.0
+        out.append(d)
+    return out
+
 def crossing(tau, x, v, level: float, t0: float, t1: float) -> float:
     """First time in ``[t0, t1]`` where x(tau) crosses ``level`` (cubic Hermite interpolant of
     x and its rate v between outputs); nan when it does not."""
@@ -283,9 +406,10 @@ def crossing(tau, x, v, level: float, t0: float, t1: float) -> float:
     return float(tau[i] - (x[i] - level) * (tau[i + 1] - tau[i]) / (x[i + 1] - x[i]))
 
 
-def _estimate(res, res2, grid, snaps) -> dict:
+def _estimate(res, res2, grid, snaps, snaps2=None) -> dict:
     """A-posteriori error of run ``res`` from ``res2`` (the same run at tolerances ten times
-    tighter) and the Chebyshev tail of its states; ``snaps`` are the transitions of ``res``.
+    tighter) and the Chebyshev tail of its states; ``snaps`` are the transitions of ``res``,
+    ``snaps2`` those of ``res2`` (:func:`locate_snaps`).
 
     Returns a dict (rad):
 
@@ -296,8 +420,13 @@ def _estimate(res, res2, grid, snaps) -> dict:
         crosses halfway between its levels before and after; under a constant alpha (a P*
         ramp, a jump, a hold) no angle measures the snap, and the pointwise difference inside
         its window stands in (the conservative choice); the largest over the snaps;
+        under a turning field it also covers the onset angle, ``onset_alpha_deg``;
     ``snap_measure``
         ``"alpha"``, ``"pointwise"`` or ``"none"`` (no snap);
+    ``onset_tau``, ``onset_alpha_deg``, ``onset_pstar``
+        the largest difference of the snap onsets (:func:`locate_snaps`) between the two
+        runs, in tau, degrees of alpha and P*: the uncertainty of the reported snap instant
+        (inf when the runs do not snap alike, nan without ``snaps2``);
     ``final``, ``space`` (:func:`space_error` outside the windows), ``time_max`` (the
     difference over the whole run), ``windows`` (how many);
     ``error_estimate``
@@ -329,11 +458,22 @@ def _estimate(res, res2, grid, snaps) -> dict:
             e_snap = max(e_snap, abs(float(np.radians(da))))
         else:  # the tighter run did not snap within the window: nothing converged here
             e_snap = float("inf")
+    d_tau = d_alpha = d_pstar = float("nan")
+    if snaps2 is not None:
+        if len(snaps2) != len(snaps):
+            d_tau = d_alpha = d_pstar = float("inf")
+        else:
+            pairs = list(zip(snaps, snaps2, strict=True))
+            d_tau, d_alpha, d_pstar = (max((abs(a[k] - b[k]) for a, b in pairs), default=0.0)
+                                       for k in ("tau", "alpha_deg", "pstar"))
+        if "alpha" in measures:
+            e_snap = max(e_snap, float(np.radians(d_alpha)))
     # the tail inside a snap window is the snap's transient shape, not the accuracy measure
     space = space_error(res.theta[off] if off.any() else res.theta[-1:], grid)
     out = {"smooth": float(d[off].max()) if off.any() else 0.0, "snap": e_snap,
            "snap_measure": "+".join(sorted(measures)) or "none", "final": float(d[-1]),
-           "space": space, "time_max": float(d.max()), "windows": len(wins)}
+           "space": space, "time_max": float(d.max()), "windows": len(wins),
+           "onset_tau": d_tau, "onset_alpha_deg": d_alpha, "onset_pstar": d_pstar}
     out["error_estimate"] = max(out["time_max"], space)
     out["accuracy"] = max(out["smooth"], e_snap, out["final"], space)
     return out
@@ -360,7 +500,7 @@ def _branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
     return best
 
 
-def _events(sim: Simulation, sc: Scenario, prog, N: int):
+def _events(sim: Simulation, sc: Scenario, prog, N: int, model):
     res = sim.result
     beam = sc.beam
     pts = prog.points
@@ -377,8 +517,8 @@ def _events(sim: Simulation, sc: Scenario, prog, N: int):
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
     known = sc.data["initial"].get("branch")
-    for k0, kp, k1 in detect_snaps(res.tau, motion(res)):
-        a0, p0 = float(res.alpha_deg[k0]), float(res.pstar[k0])
+    for ev in locate_snaps(model, prog, res):
+        k0, kp, k1 = ev["k"]
         lab_from, d_from = _branch_before(beam, res, k0, known)
         ke = min(k1 + 1, len(res.tau) - 1)
         lab_to, d_to = statics.closest_branch(beam, float(res.alpha_deg[ke]),
@@ -387,8 +527,8 @@ def _events(sim: Simulation, sc: Scenario, prog, N: int):
             lab_from = "none"
         if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap
             continue
-        sim.snaps.append({"tau": float(res.tau[k0]), "alpha_deg": a0, "pstar": p0,
-                          "tau_peak": float(res.tau[kp]), "branch_from": lab_from,
+        sim.snaps.append({"tau": ev["tau"], "alpha_deg": ev["alpha_deg"], "pstar": ev["pstar"],
+                          "tau_peak": ev["tau_peak"], "branch_from": lab_from,
                           "branch_to": lab_to, "match_from": d_from, "match_to": d_to})
         known = lab_to
     # static branches followed along the program: the one left and the one settled on
@@ -410,52 +550,82 @@ def _events(sim: Simulation, sc: Scenario, prog, N: int):
     # along the program, so a beam that rings down while the field still moves counts as
     # settled once it rides the moving equilibrium)
     if sim.final_static is not None:
-        ref = np.full(res.tau.shape, sim.final_static["theta_L"])
-        tr = sim.tracks.get(sim.final_static["branch"])
-        if tr is not None:
-            inside = (res.tau >= tr.tau.min()) & (res.tau <= tr.tau.max())
-            ref[inside] = np.interp(res.tau[inside], tr.tau, tr.theta_L)
-        off = np.abs(res.theta_L - ref) >= SETTLE_TOL
-        last_off = np.nonzero(off)[0]
-        if last_off.size == 0:
-            sim.settle = {"tau": float(res.tau[0])}
-        elif last_off[-1] < len(res.tau) - 1:
-            sim.settle = {"tau": float(res.tau[last_off[-1] + 1])}
+        sim.settle = _settle(model, prog, res, sim.final_static,
+                             sim.tracks.get(sim.final_static["branch"]))
+
+
+def _settle(model, prog, res, final: dict, track) -> dict | None:
+    """From when on theta_L stays within SETTLE_TOL of the branch it ends on: the last step
+    where it is farther, then the root of the solver's interpolant after it (Brent)."""
+    from scipy.optimize import brentq
+
+    from .integrate import sample
+
+    ts = np.unique(res.steps.tau)
+
+    def ref(t):
+        r = np.full(np.shape(t), final["theta_L"])
+        if track is not None:
+            inside = (t >= track.tau.min()) & (t <= track.tau.max())
+            r[inside] = np.interp(t[inside], track.tau, track.theta_L)
+        return r
+
+    def gap(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        return np.abs(sample(model, prog, res, t)["theta_L"] - ref(t)) - SETTLE_TOL
+
+    off = np.nonzero(gap(ts) >= 0)[0]
+    if off.size == 0:
+        return {"tau": float(ts[0])}
+    i = int(off[-1])
+    if i == ts.size - 1:
+        return None
+    t = brentq(lambda x: float(gap(x)[0]), ts[i], ts[i + 1], xtol=1e-12 * max(1.0, ts[i + 1]))
+    return {"tau": float(t)}
 
 
 def summary(sim: Simulation, sc: Scenario) -> list[str]:
-    """Human-readable lines: solver work, each snap next to the static fold, settling."""
+    """Human-readable lines: the accuracy and its verdict first, then the solver work, each snap
+    (with its timing uncertainty) next to the static fold, settling."""
     r = sim.result
-    lines = [f"{sc.name}: {r.integrator.upper()}, N = {r.N}, rtol = {r.rtol:g}, atol = {r.atol:g},"
-             f" max order {r.max_order}; {sim.model_desc}",
-             f"  start: {sim.initial}",
-             f"  integrated tau 0..{r.tau[-1]:g} in {r.wall_time:.3f} s ({r.n_steps} steps, "
-             f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"]
     e = sim.estimates
+    lines = [f"{sc.name}: {r.integrator.upper()}, N = {r.N}, rtol = {r.rtol:g}, atol = {r.atol:g},"
+             f" max order {r.max_order}; {sim.model_desc}"]
     if e:
-        lines.append(f"  a-posteriori error of theta_L (rerun at rtol / 10, Chebyshev tail): "
-                     f"{sim.error_estimate:.1e} rad max over the run")
+        verdict = ""
+        if sim.accuracy is not None:
+            verdict = (f"; accuracy target {sim.accuracy:g} rad: met"
+                       if e["accuracy"] <= sim.accuracy
+                       else f"; accuracy target {sim.accuracy:g} rad: NOT met; set numerics N "
+                            "and rtol yourself (raise N if the spatial part dominates, else "
+                            "lower rtol)")
+        lines.append(f"  accuracy {e['accuracy']:.1e} rad (a-posteriori: rerun at rtol / 10 and "
+                     f"the Chebyshev tail){verdict}")
         snap = {"alpha": f", snap angle {e['snap']:.1e} rad of alpha",
                 "pointwise": f", snap window (constant alpha) {e['snap']:.1e}",
                 "none": ""}.get(e["snap_measure"], f", snaps {e['snap']:.1e}")
-        lines.append(f"    away from the snaps {e['smooth']:.1e}{snap}, final state "
-                     f"{e['final']:.1e}, spatial {e['space']:.1e} rad"
-                     + (" (the larger error inside a snap window is its timing error times "
-                        "the tip speed)" if e["snap_measure"] == "alpha" else ""))
-    if sim.accuracy is not None:
-        if not e:
-            lines.append(f"  accuracy target {sim.accuracy:g} rad: not checked "
-                         "(numerics.error_estimate is off)")
-        elif e["accuracy"] <= sim.accuracy:
-            lines.append(f"  accuracy target {sim.accuracy:g} rad: met (estimate "
-                         f"{e['accuracy']:.1e})")
-        else:
-            lines.append(f"  accuracy target {sim.accuracy:g} rad: NOT met (estimate "
-                         f"{e['accuracy']:.1e}); set numerics N and rtol yourself (raise N "
-                         f"if the spatial part dominates, else lower rtol)")
+        lines.append(f"    its parts: away from the snaps {e['smooth']:.1e}{snap}, final state "
+                     f"{e['final']:.1e}, spatial {e['space']:.1e} rad")
+        if e["snap_measure"] == "alpha":
+            lines.append(f"    inside a snap window theta_L differs by up to "
+                         f"{e['time_max']:.1e} rad: the snap's timing uncertainty times the "
+                         "tip speed, not an accuracy")
+    elif sim.accuracy is not None:
+        lines.append(f"  accuracy target {sim.accuracy:g} rad: not checked "
+                     "(numerics.error_estimate is off)")
+    lines += [f"  start: {sim.initial}",
+              f"  integrated tau 0..{r.tau[-1]:g} in {r.wall_time:.3f} s ({r.n_steps} steps, "
+              f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"
+              + (f"; tolerances relaxed up to {r.relax:g}x through {r.relaxed_tau:.1f} tau of "
+                 "ring-down" if r.relax > 1.0 else "")]
+    def pm(key):  # the onset's uncertainty in one quantity, shown where it moves
+        d = e.get(key, float("nan"))
+        return f" +- {d:.1e}" if np.isfinite(d) and (d > 0 or key == "onset_tau") else ""
+
     for s in sim.snaps:
-        line = (f"  snap {s['branch_from']} -> {s['branch_to']} at tau = {s['tau']:.2f}: "
-                f"alpha = {s['alpha_deg']:.3f} deg, P* = {s['pstar']:.6g}")
+        line = (f"  snap {s['branch_from']} -> {s['branch_to']} at tau = {s['tau']:.4f}"
+                f"{pm('onset_tau')}: alpha = {s['alpha_deg']:.5f}{pm('onset_alpha_deg')} deg, "
+                f"P* = {s['pstar']:.6g}{pm('onset_pstar')}")
         tr = sim.tracks.get(s["branch_from"])
         if tr is not None and tr.fold is not None:
             f = tr.fold
@@ -504,7 +674,8 @@ def _tree(sim: Simulation, sc: Scenario) -> dict:
                               "atol": r.atol, "max_order": r.max_order, "n_steps": r.n_steps,
                               "n_rhs": r.n_rhs, "n_jac": r.n_jac, "wall_time": r.wall_time,
                               "success": bool(r.success), "message": r.message,
-                              "max_step": r.max_step,
+                              "max_step": r.max_step, "relax": r.relax,
+                              "relaxed_tau": r.relaxed_tau,
                               "error_estimate": sim.error_estimate,
                               "error_estimate_method": "max over the run of |theta_L - "
                               "theta_L(rtol/10, atol/10)|, or the Chebyshev tail if larger, rad",
@@ -513,6 +684,14 @@ def _tree(sim: Simulation, sc: Scenario) -> dict:
                               "accuracy_target": (np.nan if sim.accuracy is None
                                                   else sim.accuracy)}},
     }
+    if sim.windows:
+        tree["windows"] = {
+            f"w{k:02d}": {**{q: w[q] for q in ("tau", "alpha_deg", "pstar", "theta", "theta_tau",
+                                               "theta_L", "dx", "dy", "kinetic", "potential")},
+                          "@attrs": {"snap": k, "tau_start": float(w["tau"][0]),
+                                     "tau_end": float(w["tau"][-1]),
+                                     "spacing": w["spacing"]}}
+            for k, w in enumerate(sim.windows)}
     if sim.final_static is not None:
         fs = sim.final_static
         tree["events"]["final"] = {"@attrs": {"branch": fs["branch"], "error": fs["error"]},
@@ -564,13 +743,15 @@ def _progress_bar(sc: Scenario, enabled: bool):
     from tqdm import tqdm
 
     tau_end = sc.program()[-1]["tau"]
-    bar = tqdm(total=tau_end, unit="tau", delay=2.0, leave=False, dynamic_ncols=True,
+    # leave=True: closing the bar ends its line, so the next message starts on a line of its
+    # own (a cleared bar left the cursor inside a line that a wrapped bar had overrun)
+    bar = tqdm(total=tau_end, unit="tau", delay=2.0, leave=True, dynamic_ncols=True,
                bar_format="{l_bar}{bar}| tau {n:.1f}/{total:.0f} [{elapsed}<{remaining}] "
                           "{postfix}")
 
     def tick(tau, alpha_deg, pstar):
         bar.n = min(float(tau), tau_end)
         bar.set_postfix_str(f"alpha={alpha_deg:.2f} deg P*={pstar:.5g}", refresh=False)
-        bar.refresh() if bar.n >= tau_end else bar.update(0)
+        bar.update(0)  # draws only once the delay has passed (close() draws the final state)
 
     return tick, bar.close
