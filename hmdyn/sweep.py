@@ -50,6 +50,8 @@ COLUMNS = {
     "snap_alpha_deg": "field angle at the first snap, deg (NaN: no snap)",
     "snap_pstar": "P* at the first snap",
     "snap_tau": "tau of the first snap",
+    "snap_alpha_err_deg": "uncertainty of the snap angle: its change when the cell is rerun at "
+                          "rtol / 10, deg (NaN: no estimate)",
     "fold_alpha_deg": "field angle of the static fold of the branch left, along the program",
     "lag_deg": "how far the snap lags behind that static fold, deg of alpha (NaN: no fold)",
     "lag_tau": "the same lag in tau",
@@ -378,6 +380,7 @@ def _record(sim, sc) -> dict:
                 "n_steps": int(r.n_steps), "solve_time": float(r.wall_time),
                 "error_estimate": float(sim.error_estimate),
                 "accuracy_estimate": float(sim.estimates.get("accuracy", np.nan)),
+                "snap_alpha_err_deg": float(sim.estimates.get("onset_alpha_deg", np.nan)),
                 "settle_tau": float(sim.settle["tau"]) if sim.settle else np.nan})
     if sim.snaps:
         s = sim.snaps[0]
