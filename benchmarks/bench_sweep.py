@@ -1,9 +1,9 @@
 """Speed of sweeps at scale, measured in one run: per-cell overhead and the 2-worker speed-up.
 
-    python benchmarks/bench_sweep.py [--ramp 270] [--cells 14]
+    python benchmarks/bench_sweep.py [--ramp 250] [--cells 14]
 
 Takes the cells of the flagship sweep (scenarios/snap_locus.yaml) with one ramp duration
-(default the 250-tau ramp, whose end is at tau = 270: 14 cells over P*), then
+(default the 250-tau ramp: 14 cells over P*), then
 
 1. runs each cell in this process, one after the other (after a warm-up): the cost of a cell
    with no Dask at all;
@@ -37,12 +37,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ramp", type=float, default=270.0,
-                    help="field.program[2].tau of the cells to take (270, 1020 or 4020)")
+    ap.add_argument("--ramp", type=float, default=250.0,
+                    help="ramp duration of the cells to take, field.program[1].tau (250, 1000 "
+                         "or 4000)")
     ap.add_argument("--cells", type=int, default=14, help="at most this many cells")
     args = ap.parse_args()
     sw = load_sweep(ROOT / "scenarios" / "snap_locus.yaml")
-    cells = [c for c in sw.cells if dict(c.overrides)["field.program[2].tau"] == args.ramp]
+    cells = [c for c in sw.cells if dict(c.overrides)["field.program[1].tau"] == args.ramp]
     cells = cells[: args.cells]
     sub = replace(sw, cells=tuple(cells), name="bench_sweep")
     n = len(cells)

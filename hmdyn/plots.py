@@ -513,11 +513,13 @@ def _param_label(key: str) -> str:
 
 
 def plot_sweep(tree):
-    """One output of a sweep table over one or two swept keys: curves (one per value of the
-    second key) or a heat map; the static fold locus underneath when the file holds it."""
+    """Outputs of a sweep table over one or two swept keys, one panel per output: curves (one
+    per value of the second key) or a heat map; the static fold locus under the snap angles
+    when the file holds it."""
     import json
 
     mp = json.loads(tree["sweep"]["@attrs"]["map"])
+    values = mp["value"] if isinstance(mp["value"], list) else [mp["value"]]
     cells = tree["cells"]
     done = np.array([str(s) == "done" for s in np.atleast_1d(cells["status"])], dtype=bool)
     xraw = np.atleast_1d(cells["params"][mp["x"]])[done]
@@ -527,55 +529,68 @@ def plot_sweep(tree):
     else:  # a swept text key (a branch, an integrator): one position per value
         ticks = sorted({str(t) for t in xraw})
         x = np.array([ticks.index(str(t)) for t in xraw], dtype=float)
-    v = np.asarray(np.atleast_1d(cells[mp["value"]]), dtype=float)[done]
     second = mp.get("second")
-    s = None
-    if second is not None:
-        s = np.atleast_1d(cells["params"][second])[done]
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
-    flip = mp["value"] == "snap_alpha_deg" and mp["x"].endswith("pstar")
-    if mp["kind"] == "heat" and s is not None:
-        sl = [str(t) for t in s]
-        ylab = sorted(set(sl))
-        numeric_y = s.dtype.kind in "fiub"
-        sy = s.astype(float) if numeric_y else np.array([ylab.index(t) for t in sl], float)
-        xs, ys = np.unique(x), np.unique(sy)
-        Z = np.full((ys.size, xs.size), np.nan)
-        for xi, si, vi in zip(x, sy, v, strict=True):
-            Z[np.searchsorted(ys, si), np.searchsorted(xs, xi)] = vi
-        m = ax.pcolormesh(xs, ys, Z, shading="nearest", cmap="viridis")
-        if not numeric_y:
-            ax.set_yticks(range(len(ylab)), ylab)
-        fig.colorbar(m, ax=ax, label=_SWEEP_LABELS.get(mp["value"], mp["value"]))
-        ax.set_ylabel(_param_label(second))
-    else:
-        groups = [(None, np.ones(x.size, dtype=bool))] if s is None else [
-            (g, np.array([si == g for si in s])) for g in sorted(set(s.tolist()))]
-        cmap = plt.get_cmap("viridis")
-        for j, (g, sel) in enumerate(groups):
-            o = np.argsort(x[sel])
-            lab = None if g is None else f"{second} = {g:g}" if isinstance(g, float) else (
-                f"{second} = {g}")
-            ax.plot(x[sel][o], v[sel][o], "o-", ms=3.5, lw=1.4, label=lab,
-                    color=cmap(0.15 + 0.7 * j / max(len(groups) - 1, 1)))
-        ax.set_ylabel(_SWEEP_LABELS.get(mp["value"], mp["value"]))
-    fl = tree.get("static", {}).get("fold_locus")
-    if fl is not None and flip and mp["kind"] != "heat":
-        ax.plot(np.atleast_1d(fl["pstar"]), np.atleast_1d(fl["alpha_deg"]), "k--", lw=1.2,
-                label="static first fold (statics)")
-    ax.set_xlabel(_param_label(mp["x"]))
-    if ticks is not None:
-        ax.set_xticks(range(len(ticks)), ticks)
-    else:
-        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(6))
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8)
+    s = np.atleast_1d(cells["params"][second])[done] if second is not None else None
+    fig, axes = plt.subplots(1, len(values), figsize=(6.0 * len(values), 4.6), squeeze=False)
+    for ax, value in zip(axes[0], values, strict=True):
+        v = np.asarray(np.atleast_1d(cells[value]), dtype=float)[done]
+        if mp["kind"] == "heat" and s is not None:
+            _sweep_heat(fig, ax, x, s, v, value, second)
+        else:
+            _sweep_lines(ax, x, s, v, value, second, mp.get("legend", "{key} = {value:g}"))
+        fl = tree.get("static", {}).get("fold_locus")
+        if (fl is not None and value == "snap_alpha_deg" and mp["x"].endswith("pstar")
+                and mp["kind"] != "heat"):
+            ax.plot(np.atleast_1d(fl["pstar"]), np.atleast_1d(fl["alpha_deg"]), "k--", lw=1.2,
+                    label="static first fold (statics)")
+        if value == "lag_deg":
+            ax.set_ylim(bottom=0.0)
+        ax.set_xlabel(_param_label(mp["x"]))
+        if ticks is not None:
+            ax.set_xticks(range(len(ticks)), ticks)
+        else:
+            ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(6))
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
     n_failed = int((~done).sum())
     title = f"{tree['@attrs'].get('name', '')}: {int(done.sum())} cells"
-    ax.set_title(title + (f" ({n_failed} failed, not drawn)" if n_failed else ""), fontsize=10)
-    ax.grid(alpha=0.3)
+    fig.suptitle(title + (f" ({n_failed} failed, not drawn)" if n_failed else ""), fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def _sweep_lines(ax, x, s, v, value, second, legend):
+    groups = [(None, np.ones(x.size, dtype=bool))] if s is None else [
+        (g, np.array([si == g for si in s])) for g in sorted(set(s.tolist()))]
+    cmap = plt.get_cmap("viridis")
+    for j, (g, sel) in enumerate(groups):
+        o = np.argsort(x[sel])
+        if g is None:
+            lab = None
+        elif isinstance(g, int | float):
+            lab = legend.format(key=second, value=g)
+        else:
+            lab = f"{second} = {g}"
+        ax.plot(x[sel][o], v[sel][o], "o-", ms=3.5, lw=1.4, label=lab,
+                color=cmap(0.15 + 0.7 * j / max(len(groups) - 1, 1)))
+    ax.set_ylabel(_SWEEP_LABELS.get(value, value))
+
+
+def _sweep_heat(fig, ax, x, s, v, value, second):
+    sl = [str(t) for t in s]
+    ylab = sorted(set(sl))
+    numeric_y = s.dtype.kind in "fiub"
+    sy = s.astype(float) if numeric_y else np.array([ylab.index(t) for t in sl], float)
+    xs, ys = np.unique(x), np.unique(sy)
+    Z = np.full((ys.size, xs.size), np.nan)
+    for xi, si, vi in zip(x, sy, v, strict=True):
+        Z[np.searchsorted(ys, si), np.searchsorted(xs, xi)] = vi
+    m = ax.pcolormesh(xs, ys, Z, shading="nearest", cmap="viridis")
+    fig.colorbar(m, ax=ax, label=_SWEEP_LABELS.get(value, value))
+    ax.set_ylabel(_param_label(second))
+    if not numeric_y:
+        ax.set_yticks(range(len(ylab)), ylab)
 
 
 def draw_sweep(h5_path, out_png, *, dpi=150) -> Path:

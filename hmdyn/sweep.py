@@ -72,7 +72,7 @@ _INT = ("index", "n_snaps", "n_steps")
 
 _TOP = ("schema", "analysis", "name", "description", "base", "sweep")
 _SWEEP_KEYS = ("grid", "zip", "save_cells", "figures", "map")
-_MAP_KEYS = ("x", "lines", "y", "value", "kind", "overlay")
+_MAP_KEYS = ("x", "lines", "y", "value", "kind", "overlay", "legend")
 #: the longest a sweep may be; far above what a cluster runs in a day, it catches a typo in num
 MAX_CELLS = 1_000_000
 #: how long (s) a sweep tries to reach an existing scheduler
@@ -352,9 +352,24 @@ def _map_spec(source, mp, keys, numeric) -> dict:
             fail(source, f"sweep.map.{'x' if k == 'x' else ('y' if 'y' in mp else 'lines')}",
                  f"{short(out[k])} is not a swept key (allowed: {', '.join(keys)})")
     numeric = [c for c in COLUMNS if c not in _TEXT + ("index",)]
-    if out["value"] not in numeric:
-        fail(source, "sweep.map.value", f"{short(out['value'])} is not allowed"
-             f"{_closest(out['value'], numeric)} (allowed: {', '.join(numeric)})")
+    values = out["value"] if isinstance(out["value"], list) else [out["value"]]
+    if not values or len(values) > 4:
+        fail(source, "sweep.map.value", f"{short(out['value'])}: give one column or a list of "
+             "up to 4 (one panel each)")
+    for v in values:
+        if v not in numeric:
+            fail(source, "sweep.map.value", f"{short(v)} is not allowed{_closest(v, numeric)} "
+                 f"(allowed: {', '.join(numeric)})")
+    out["value"] = values
+    legend = mp.get("legend", "{key} = {value:g}")
+    if not isinstance(legend, str):
+        fail(source, "sweep.map.legend", f"{short(legend)} must be a text with {{value}}")
+    try:
+        legend.format(key="k", value=1.0)
+    except (KeyError, IndexError, ValueError) as exc:
+        fail(source, "sweep.map.legend", f"{short(legend)} is not a format with {{key}} and "
+             f"{{value}} ({exc})")
+    out["legend"] = legend
     if out["kind"] not in ("lines", "heat"):
         fail(source, "sweep.map.kind", f"{short(out['kind'])} is not allowed (allowed: lines, "
              "heat)")
@@ -604,8 +619,11 @@ def _client(workers: int | None, scheduler: str | None, say):
                                 f"{scheduler}`") from None
         return client, None
     n = workers or os.cpu_count() or 1
+    # distributed logs its own shutdown races (a heartbeat to a scheduler that has just
+    # stopped) as tracebacks; what matters to a sweep reaches it through the futures
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=None, silence_logs=logging.CRITICAL)
     say(f"local Dask cluster: {n} worker process{'es' if n > 1 else ''}")
     return Client(cluster), cluster
 

@@ -129,12 +129,37 @@ def test_the_flagship_sweep_is_the_dynamic_snap_locus_asked_for():
         assert sc.beam.slenderness == pytest.approx(20.5)
         assert sc.data["initial"]["branch"] == "B3"
         assert {bp["pstar"] for bp in prog} == {dict(c.overrides)["field.program[*].pstar"]}
-        start = next(bp["tau"] for bp in prog if bp["alpha_deg"] == 180 and bp["tau"] > 0)
-        end = next(bp["tau"] for bp in prog if bp["alpha_deg"] < 180)
+        start = max(bp["tau"] for bp in prog if bp["alpha_deg"] == 180)
+        end = min(bp["tau"] for bp in prog if bp["alpha_deg"] < 180)
         ramps.add(end - start)
     assert ramps == {250, 1000, 4000}
     assert sw.map["overlay"] == "fold_locus"
     assert len(sw.cells) == len(ps) * 3
+
+
+def test_lag_behind_the_fold_follows_the_slow_passage_law():
+    """The snap's lag behind the static fold in the sweep table against a closed form: a slow
+    passage through a saddle-node (fold) at parameter rate eps lags by c eps^(2/3) to leading
+    order (Haberman, SIAM J. Appl. Math. 37, 1979), so each 4x slower ramp divides the lag by
+    4^(2/3) = 2.520. Measured on the ramp 127 -> 123 deg through the B3 fold at P* = 0.004:
+    2.447, 2.511, 2.539 for 40 -> 160 -> 640 -> 2560 tau (the faster pair still carries the
+    next-order term); the slow pairs are held to 2 % (an exponent of 0.6 or 0.7 would miss
+    by 9 % or 5 %)."""
+    from hmdyn.sweep import run_cell
+
+    text = (f"schema: 1\nanalysis: sweep\nbase:{BASE}"
+            "sweep:\n  zip:\n    field.program[1].tau: [160, 640, 2560]\n"
+            "    field.program[2].tau: [200, 680, 2600]\n")
+    text = text.replace("alpha_deg: 128", "alpha_deg: 127").replace("alpha_deg: 122",
+                                                                      "alpha_deg: 123")
+    text = text.replace("accuracy: 1.0e-3, error_estimate: false", "accuracy: 1.0e-6")
+    rows = [run_cell(c) for c in loads_sweep(text).cells]
+    assert [r["status"] for r in rows] == ["done"] * 3
+    lag = np.array([r["lag_deg"] for r in rows])
+    assert np.all(lag > 0)
+    assert lag[:-1] / lag[1:] == pytest.approx([4 ** (2 / 3)] * 2, rel=0.02)
+    # each lag is resolved: its uncertainty is far below the differences measured
+    assert max(r["snap_alpha_err_deg"] for r in rows) < 1e-4
 
 
 # --- running ---------------------------------------------------------------------------------
