@@ -36,6 +36,7 @@ import yaml
 
 from . import __version__, keypath
 from .keypath import fail, parse_yaml, short
+from .preflight import preflight
 from .scenario import ScenarioError, _closest, loads
 
 __all__ = ["Sweep", "Cell", "load_sweep", "loads_sweep", "is_sweep", "run_cell", "run_sweep",
@@ -300,8 +301,10 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
             keypath.assign(craw, segs[k], v, k, csrc)
         ctext = yaml.safe_dump(craw, sort_keys=False)
         cname = f"{nm}-{index:0{len(str(n_cells - 1))}d}"
-        sc = loads(ctext, source=csrc, name=cname)  # every cell valid before anything runs
-        del sc
+        # every cell valid, and within the limits, before anything runs: the checks hmdyn check
+        # and hmdyn run make of a file
+        sc = dataclasses.replace(loads(ctext, source=csrc, name=cname), base_dir=str(base_dir))
+        preflight(sc)
         digest = hashlib.sha256(_canonical(craw).encode()).hexdigest()[:16]
         cells.append(Cell(index=index, overrides=tuple(over), text=ctext, source=csrc,
                           name=cname, base_dir=str(base_dir), hash=digest, save_dir=save_dir,
