@@ -10,11 +10,9 @@ from __future__ import annotations
 
 import re
 
-import yaml
+from .scenario import SCHEMA, Key, ScenarioError, _closest, parse_yaml
 
-from .scenario import SCHEMA, Key, ScenarioError, _closest, _Loader
-
-__all__ = ["parse", "assign", "parse_yaml", "short"]
+__all__ = ["parse", "assign", "parse_yaml", "short"]  # parse_yaml: the bounded reader
 
 _SEG = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+|\*)\])?$")
 _BREAKPOINT_KEY = Key("number", "a key of one field.program breakpoint")
@@ -29,18 +27,6 @@ def short(v, n=40) -> str:
 def fail(source, path, msg):
     """Raise the one-line :class:`ScenarioError` ``source: path: msg``."""
     raise ScenarioError(f"{source}: {path}: {msg}")
-
-
-def parse_yaml(text: str, source: str):
-    """YAML text -> its raw key tree, with the scenario loader (YAML 1.2 floats)."""
-    try:
-        raw = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ScenarioError(f"{source}: YAML syntax error{where}: {problem}") from None
-    return raw
 
 
 def parse(source: str, where: str, key: str) -> list[tuple[str, int | str | None]]:

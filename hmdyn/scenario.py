@@ -698,6 +698,18 @@ MAX_BYTES = 16 * 2**20
 
 def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
+    return loads(read_text(path), source=str(path))
+
+
+def parse_yaml(text: str, source: str):
+    """Scenario YAML text as Python data, bounded like :func:`loads` reads it (duplicate keys,
+    alias expansion and nesting refused in one line); for documents that are not scenarios
+    themselves (sweeps)."""
+    return _parse(text, source)
+
+
+def read_text(path: str | Path) -> str:
+    """The text of a scenario file: a regular UTF-8 file of at most MAX_BYTES, else one line."""
     p = Path(path)
     src = one_line(str(p))
     try:
@@ -714,7 +726,7 @@ def load(path: str | Path) -> Scenario:
         raise ScenarioError(f"{src}: is a folder, not a scenario file") from None
     except OSError as exc:
         raise ScenarioError(f"{src}: cannot read ({exc.strerror})") from None
-    return loads(decode(data, src), source=str(p))
+    return decode(data, src)
 
 
 def _check_analysis(ctx: _Ctx, sc: Scenario):

@@ -65,12 +65,12 @@ def resolve(arg: str | Path) -> tuple[Path, bool]:
 
 def describe(path: Path) -> str:
     """The first line of a scenario's ``description`` (or of its leading comment)."""
-    import yaml
+    from .scenario import parse_yaml, read_text
 
-    text = path.read_text(encoding="utf-8")
+    text = read_text(path)
     try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError:
+        raw = parse_yaml(text, str(path))
+    except ScenarioError:
         raw = None
     if isinstance(raw, dict) and isinstance(raw.get("description"), str):
         return raw["description"].strip().splitlines()[0]

@@ -37,7 +37,7 @@ import yaml
 from . import __version__, keypath
 from .keypath import fail, parse_yaml, short
 from .preflight import preflight
-from .scenario import ScenarioError, _closest, loads
+from .scenario import ScenarioError, _closest, loads, read_text
 
 __all__ = ["Sweep", "Cell", "load_sweep", "loads_sweep", "is_sweep", "run_cell", "run_sweep",
            "COLUMNS", "SweepInterrupted", "warm_up"]
@@ -131,20 +131,18 @@ class Sweep:
 # ---------------------------------------------------------------------------------------------
 def _read(path: Path, what: str) -> str:
     try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such file{what}") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{path}: not UTF-8 text{what}") from None
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read ({exc.strerror}){what}") from None
+        return read_text(path)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{exc}{what}") from None
 
 
 def is_sweep(path: str | Path) -> bool:
-    """True when the file at ``path`` is a mapping with ``analysis: sweep``."""
+    """True when the file at ``path`` is a scenario document with ``analysis: sweep`` (read
+    with the same bounds as a scenario; anything unreadable is left to the scenario reader,
+    which says why)."""
     try:
-        raw = parse_yaml(Path(path).read_text(encoding="utf-8"), str(path))
-    except (OSError, UnicodeDecodeError, ScenarioError):
+        raw = parse_yaml(read_text(path), str(path))
+    except ScenarioError:
         return False
     return isinstance(raw, dict) and raw.get("analysis") == "sweep"
 
