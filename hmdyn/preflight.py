@@ -2,10 +2,10 @@
 
 :func:`preflight` is the one path that ``hmdyn check`` and ``hmdyn run`` (and
 :func:`hmdyn.orchestrator.run`) share, so ``check`` says yes exactly when ``run`` would start.
-It estimates the memory and the output size a run needs, from the sizes that dominate them (dense Chebyshev operators and stored
-shapes for the statics, the stored state history for a dynamic run, the GIF frames), and refuses
-above ``limits.memory_gib`` / ``limits.output_gib``, naming the key that drives the size; and it
-reads the restart file of ``initial.from``.
+It estimates the memory and the output size a run needs, from the sizes that dominate them
+(dense Chebyshev operators and stored shapes for the statics, the stored state history for a
+dynamic run, the GIF frames), and refuses above ``limits.memory_gib`` / ``limits.output_gib``,
+naming the key that drives the size; and it reads the restart file of ``initial.from``.
 """
 
 from __future__ import annotations
