@@ -41,6 +41,22 @@ def _number(name, positive=False):
     return conv
 
 
+def _count(name):
+    """argparse type: a positive integer, with a one-line error naming it."""
+
+    def conv(s):
+        try:
+            v = int(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a positive integer, got {s!r}") \
+                from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be a positive integer, got {s!r}")
+        return v
+
+    return conv
+
+
 def _positive(name):
     return _number(name, positive=True)
 
@@ -89,8 +105,17 @@ def _say(msg: str):
 def cmd_check(args) -> int:
     from .preflight import preflight
     from .scenario import load
+    from .shipped import resolve
+    from .sweep import is_sweep, load_sweep
 
-    for path in args.scenario:
+    for arg in args.scenario:
+        path, shipped = resolve(arg)
+        if shipped:
+            _say(f"{arg}: no such file here; checking the shipped scenario {path.name}")
+        if is_sweep(path):
+            sw = load_sweep(path)
+            print(f"{path}: ok (sweep of {len(sw.cells)} cells, name {sw.name})")
+            continue
         sc = load(path)
         est = preflight(sc)  # the same checks hmdyn run makes before it starts
         print(f"{path}: ok ({sc.analysis}, name {sc.name}; about {est.memory / 2**20:.3g} MiB "
@@ -99,9 +124,21 @@ def cmd_check(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .run import run
+    from .orchestrator import run
     from .scenario import load
+    from .shipped import resolve
+    from .sweep import is_sweep
 
+    path, shipped = resolve(args.scenario)
+    if shipped:
+        _say(f"{args.scenario}: no such file here; running the shipped scenario {path.name} "
+             f"(`hmdyn init {path.stem}` copies it out for editing)")
+    args.scenario = str(path)
+    if is_sweep(path):
+        return _run_sweep(args)
+    if args.workers is not None or args.scheduler is not None or args.retry_failed:
+        raise UserError(f"{args.scenario}: --workers, --scheduler and --retry-failed are for "
+                        "sweep files (analysis: sweep)")
     sc = load(args.scenario)
     outdir = Path(args.outdir)
     out = run(sc, outdir, progress=None if args.quiet else _say, figures=not args.no_plots)
@@ -110,6 +147,43 @@ def cmd_run(args) -> int:
     print(f"wrote {out.h5}")
     for f in out.figures:
         print(f"wrote {f}")
+    return 0
+
+
+def _run_sweep(args) -> int:
+    from .sweep import load_sweep, run_sweep
+
+    if args.workers is not None and args.scheduler is not None:
+        raise UserError("give --workers (a local cluster) or --scheduler (an existing one), "
+                        "not both")
+    sw = load_sweep(args.scenario)
+    out = run_sweep(sw, Path(args.outdir), workers=args.workers, scheduler=args.scheduler,
+                    say=None if args.quiet else _say, bar=not args.quiet,
+                    retry_failed=args.retry_failed)
+    for line in out.summary:
+        print(line)
+    print(f"wrote {out.h5}")
+    print(f"wrote {out.csv}")
+    for f in out.figures:
+        print(f"wrote {f}")
+    return 0
+
+
+def cmd_scenarios(args) -> int:
+    from .shipped import describe, find, names
+
+    shipped = names()
+    width = max((len(n) for n in shipped), default=0)
+    for n in shipped:
+        print(f"{n:{width}s}  {describe(find(n))}")
+    return 0
+
+
+def cmd_init(args) -> int:
+    from .shipped import copy_out
+
+    target = copy_out(args.name, args.dir)
+    print(f"wrote {target} (hmdyn run {target})")
     return 0
 
 
@@ -356,7 +430,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--outdir", default="out", help="output folder (default: out)")
     p.add_argument("--no-plots", action="store_true", help="write the HDF5 file only")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.add_argument("--workers", type=_count("--workers"), default=None,
+                   help="sweeps: worker processes of the local Dask cluster (default: one per "
+                        "core)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="sweeps: run on an existing Dask scheduler (tcp://host:8786)")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="sweeps: run again the cells an earlier run recorded as failed")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("scenarios", help="list the scenarios shipped with hmdyn")
+    p.set_defaults(func=cmd_scenarios)
+
+    p = sub.add_parser("init", help="copy a shipped scenario out for editing (never overwrites)")
+    p.add_argument("name", help="a shipped scenario (hmdyn scenarios lists them)")
+    p.add_argument("dir", nargs="?", default=".", help="folder or FILE.yaml (default: .)")
+    p.set_defaults(func=cmd_init)
 
     p = sub.add_parser("check", help="validate scenario files without running them")
     p.add_argument("scenario", nargs="+")
@@ -428,6 +517,11 @@ EXIT_USER, EXIT_SOLVER, EXIT_WRITE = 2, 3, 4
 def _interrupted(args, exc: KeyboardInterrupt) -> int:
     """Say what an interrupt left behind (only what is true) and return 128 + the signal."""
     signum = getattr(exc, "signum", signal.SIGINT)
+    from .sweep import SweepInterrupted
+
+    if isinstance(exc, SweepInterrupted):  # a sweep keeps the cells it finished
+        print(f"hmdyn: {exc}", file=sys.stderr, flush=True)
+        return 128 + int(signum)
     what = f"interrupted by {signal.Signals(signum).name}"
     done = getattr(exc, "committed", None)
     if done:
@@ -477,7 +571,7 @@ def main(argv=None) -> int:
     except _solver_errors() as exc:
         msg = str(exc)
         if args.command in _STATIC_FLAGS and type(exc).__name__ == "ContinuationError":
-            from .run import static_failure
+            from .orchestrator import static_failure
 
             msg = static_failure(msg, flags=_STATIC_FLAGS[args.command])
         print(f"hmdyn: error: {one_line(msg)}", file=sys.stderr)

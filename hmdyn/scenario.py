@@ -7,6 +7,7 @@ value, the closest valid one. ``hmdyn keys`` prints the table; the README reprod
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import re
@@ -514,6 +515,24 @@ class Scenario:
             return 0.0, float(conv(max(r["values"])))
         return float(conv(r["min"])), float(conv(r["max"]))
 
+    def replace(self, overrides: dict) -> Scenario:
+        """A new scenario with ``{key.path: value}`` overrides, validated like a file.
+
+        Key paths are those of the error messages: ``"field.program[2].tau"``,
+        ``"field.program[*].pstar"`` (every breakpoint), ``"model.damping.viscous"``. The new
+        scenario's text (its provenance) is the overridden key tree as YAML.
+        """
+        from . import keypath
+
+        raw = keypath.parse_yaml(self.text, self.source)
+        raw = {} if raw is None else raw
+        for key, value in dict(overrides).items():
+            keypath.assign(raw, keypath.parse(self.source, "replace", key), value, key,
+                           f"{self.source}: replace")
+        text = yaml.safe_dump(raw, sort_keys=False)
+        sc = loads(text, source=self.source, name=raw.get("name") or self.name)
+        return dataclasses.replace(sc, base_dir=self.base_dir)
+
     def program(self) -> tuple[dict, ...]:
         """Field breakpoints with P converted to P*."""
         out = []
@@ -679,6 +698,18 @@ MAX_BYTES = 16 * 2**20
 
 def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
+    return loads(read_text(path), source=str(path))
+
+
+def parse_yaml(text: str, source: str):
+    """Scenario YAML text as Python data, bounded like :func:`loads` reads it (duplicate keys,
+    alias expansion and nesting refused in one line); for documents that are not scenarios
+    themselves (sweeps)."""
+    return _parse(text, source)
+
+
+def read_text(path: str | Path) -> str:
+    """The text of a scenario file: a regular UTF-8 file of at most MAX_BYTES, else one line."""
     p = Path(path)
     src = one_line(str(p))
     try:
@@ -695,7 +726,7 @@ def load(path: str | Path) -> Scenario:
         raise ScenarioError(f"{src}: is a folder, not a scenario file") from None
     except OSError as exc:
         raise ScenarioError(f"{src}: cannot read ({exc.strerror})") from None
-    return loads(decode(data, src), source=str(p))
+    return decode(data, src)
 
 
 def _check_analysis(ctx: _Ctx, sc: Scenario):

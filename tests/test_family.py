@@ -9,8 +9,8 @@ import pytest
 from scipy.integrate import quad
 
 from hmdyn import shooting
+from hmdyn.orchestrator import compute_static
 from hmdyn.physics import Beam
-from hmdyn.run import compute_static
 from hmdyn.scenario import loads
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"

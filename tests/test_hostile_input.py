@@ -549,7 +549,7 @@ def test_solver_hints_name_only_keys_the_user_can_set(status, extra, analysis):
 def test_static_failure_hints_name_scenario_keys(text):
     """A failed continuation (e.g. 170 deg, P* = 0.3 at the automatic N = 136: 'continuation
     step fell below 1e-07', 13 s) hints in keys the scenario uses."""
-    from hmdyn.run import static_failure
+    from hmdyn.orchestrator import static_failure
 
     sc = loads(text, "x.yaml")
     hint = static_failure("continuation step fell below 1e-07 at lam=362", sc)
@@ -563,7 +563,7 @@ def test_static_failure_hints_name_scenario_keys(text):
 @pytest.mark.parametrize("command", ["branches", "folds", "verify"])
 def test_static_failure_hints_name_the_command_s_flags(command):
     """The same failure under a command names that command's own options (the parser's)."""
-    from hmdyn.run import static_failure
+    from hmdyn.orchestrator import static_failure
 
     sub = next(a for a in cli.build_parser()._actions if a.dest == "command").choices[command]
     options = {o for a in sub._actions for o in a.option_strings}

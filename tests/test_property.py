@@ -9,8 +9,8 @@ UTF-16, Latin-1, appended binary). For each one:
 * ``hmdyn check`` either says ``ok`` (exit 0, one line on stdout, nothing on stderr) or exits 2
   with exactly one ``hmdyn: error:`` line naming the file, and never lets an exception escape
   (a traceback);
-* ``hmdyn run``'s own validation (:func:`hmdyn.run.prepare` after loading, everything run does
-  before the work) accepts exactly the same documents and refuses the others with the same line.
+* ``hmdyn run``'s own validation (:func:`hmdyn.orchestrator.prepare` after loading, everything
+  run does before the work) accepts exactly the same documents and refuses the others with the same line.
 
 The run time is bounded by a fixed number of examples and derandomised (the same examples on
 every run, so CI is reproducible): about 10 s here.
@@ -27,7 +27,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from hmdyn import cli
-from hmdyn.run import prepare
+from hmdyn.orchestrator import prepare
 from hmdyn.scenario import ScenarioError, describe_keys, load
 
 BASES = [
