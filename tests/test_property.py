@@ -10,7 +10,8 @@ UTF-16, Latin-1, appended binary). For each one:
   with exactly one ``hmdyn: error:`` line naming the file, and never lets an exception escape
   (a traceback);
 * ``hmdyn run``'s own validation (:func:`hmdyn.orchestrator.prepare` after loading, everything
-  run does before the work) accepts exactly the same documents and refuses the others with the same line.
+  run does before the work) accepts exactly the same documents and refuses the others with the
+  same line.
 
 The run time is bounded by a fixed number of examples and derandomised (the same examples on
 every run, so CI is reproducible): about 10 s here.
