@@ -1,0 +1,318 @@
+"""The sweep file: a base scenario and the keys to vary -> a validated :class:`Sweep` of
+:class:`~hmdyn.sweep.cell.Cell` s. Every cell is built and checked like a scenario file (and
+pre-flighted) before anything runs; a mistake names the cell, its values and the key."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .. import keypath
+from ..keypath import fail, parse_yaml, short
+from ..preflight import preflight
+from ..scenario import ScenarioError, _closest, loads, read_text
+from .cell import _TEXT, COLUMNS, Cell
+
+__all__ = ["Sweep", "load_sweep", "loads_sweep", "is_sweep", "MAX_CELLS"]
+
+_TOP = ("schema", "analysis", "name", "description", "base", "sweep")
+_SWEEP_KEYS = ("grid", "zip", "save_cells", "figures", "map")
+_MAP_KEYS = ("x", "lines", "y", "value", "kind", "overlay", "legend")
+#: the longest a sweep may be; far above what a cluster runs in a day, it catches a typo in num
+MAX_CELLS = 1_000_000
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: its cells and how to run, store and draw them."""
+
+    name: str
+    text: str
+    source: str
+    base_text: str
+    keys: tuple  # swept key paths, in table order
+    axes: tuple  # ((key, ...), ...): the Cartesian axes, zip groups as one axis each
+    cells: tuple  # Cell, ...
+    save_cells: bool = False
+    figures: bool = False
+    map: dict = field(default_factory=dict)
+    beam_S: float = 0.0
+    extensible: bool = True
+
+
+# ---------------------------------------------------------------------------------------------
+def _read(path: Path, what: str) -> str:
+    try:
+        return read_text(path)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{exc}{what}") from None
+
+
+def is_sweep(path: str | Path) -> bool:
+    """True when the file at ``path`` is a scenario document with ``analysis: sweep`` (read
+    with the same bounds as a scenario; anything unreadable is left to the scenario reader,
+    which says why)."""
+    try:
+        raw = parse_yaml(read_text(path), str(path))
+    except ScenarioError:
+        return False
+    return isinstance(raw, dict) and raw.get("analysis") == "sweep"
+
+
+def _values(source: str, where: str, v) -> list:
+    """A list of values, or {from, to, num[, log]} -> the list."""
+    if isinstance(v, list):
+        if not v:
+            fail(source, where, "an empty list (give at least one value)")
+        if len(v) > MAX_CELLS:
+            fail(source, where, f"{len(v)} values (allowed: at most {MAX_CELLS})")
+        return list(v)
+    if isinstance(v, dict):
+        bad = sorted(set(v) - {"from", "to", "num", "log"})
+        if bad or not {"from", "to", "num"} <= set(v):
+            hint = _closest(bad[0], ["from", "to", "num", "log"]) if bad else ""
+            fail(source, where, f"{short(v)} is not a list or {{from, to, num, log}}{hint}")
+        for k in ("from", "to"):
+            x = v[k]
+            if not (isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)):
+                fail(source, f"{where}.{k}", f"{short(x)} is not a finite number")
+        n = v["num"]
+        if not (isinstance(n, int) and not isinstance(n, bool)) or not 1 <= n <= MAX_CELLS:
+            fail(source, f"{where}.num", f"{short(n)} is not allowed (allowed: an integer "
+                 f"in [1, {MAX_CELLS}])")
+        log = v.get("log", False)
+        if not isinstance(log, bool):
+            fail(source, f"{where}.log", f"{short(log)} is not allowed (allowed: true, false)")
+        a, b = float(v["from"]), float(v["to"])
+        if log:
+            if not (a > 0 and b > 0):
+                fail(source, where, f"log spacing needs from and to > 0 (got {a:g}, {b:g})")
+            vals = np.geomspace(a, b, n) if n > 1 else np.array([a])
+        else:
+            vals = np.linspace(a, b, n) if n > 1 else np.array([a])
+        return [float(x) for x in vals]
+    fail(source, where, f"{short(v)} is not a list or {{from, to, num, log}}")
+
+
+def _canonical(raw: dict) -> str:
+    """The cell's identity: its key tree without name and description, keys sorted."""
+    core = {k: v for k, v in raw.items() if k not in ("name", "description")}
+    return json.dumps(core, sort_keys=True, default=str, separators=(",", ":"))
+
+
+def loads_sweep(text: str, source: str = "<string>", name: str | None = None) -> Sweep:
+    """Validate a sweep document and every one of its cells (nothing runs)."""
+    raw = parse_yaml(text, source)
+    if not isinstance(raw, dict):
+        fail(source, "(top level)", "a sweep must be a mapping of keys")
+    for k in raw:
+        if k not in _TOP:
+            fail(source, str(k), f"unknown key{_closest(k, _TOP)} (allowed: {', '.join(_TOP)})")
+    if raw.get("analysis") != "sweep":
+        fail(source, "analysis", f"{short(raw.get('analysis'))} is not 'sweep'")
+    if raw.get("schema", 1) != 1:
+        fail(source, "schema", f"{short(raw.get('schema'))} is not allowed (allowed: 1)")
+    nm = raw.get("name") or name or Path(source).stem
+    if not isinstance(nm, str):
+        fail(source, "name", f"{short(nm)} must be a non-empty string")
+    from ..outputs import name_problem
+
+    bad = name_problem(nm)
+    if bad:  # the table's file names are built from it: one plain file name only
+        fail(source, "name", bad)
+    base_raw, base_text, base_source, base_dir = _base(raw.get("base"), source)
+    # the base alone must be a valid scenario: its mistakes are named once, not per cell
+    base_sc = loads(base_text, source=base_source, name=f"{nm}-base")
+    spec = raw.get("sweep")
+    if not isinstance(spec, dict):
+        fail(source, "sweep", f"{short(spec)} must be a mapping with grid and/or zip")
+    for k in spec:
+        if k not in _SWEEP_KEYS:
+            fail(source, f"sweep.{k}", f"unknown key{_closest(k, _SWEEP_KEYS)} "
+                 f"(allowed: {', '.join(_SWEEP_KEYS)})")
+    axes = _axes(spec, source)
+    keys = [k for ax in axes for k, _ in ax]
+    save_cells = spec.get("save_cells", False)
+    figures = spec.get("figures", False)
+    for k, v in (("save_cells", save_cells), ("figures", figures)):
+        if not isinstance(v, bool):
+            fail(source, f"sweep.{k}", f"{short(v)} is not allowed (allowed: true, false)")
+    if figures and not save_cells:
+        fail(source, "sweep.figures", "true needs sweep.save_cells: true (figures are drawn "
+             "from each cell's result file)")
+    numeric = [k for ax in axes for k, vals in ax
+               if all(isinstance(v, int | float) and not isinstance(v, bool) for v in vals)]
+    mp = _map_spec(source, spec.get("map"), keys, numeric)
+    cells = _cells(axes, base_raw, base_dir, source, nm, figures)
+    return Sweep(name=nm, text=text, source=source, base_text=base_text, keys=tuple(keys),
+                 axes=tuple(tuple(k for k, _ in ax) for ax in axes), cells=tuple(cells),
+                 save_cells=save_cells, figures=figures, map=mp, beam_S=base_sc.beam.S,
+                 extensible=base_sc.beam.extensible)
+
+
+def _base(base, source: str):
+    """``(raw tree, text, source, folder)`` of the base scenario: a file or an inline mapping."""
+    base_dir = Path(source).resolve().parent
+    if isinstance(base, str):
+        bpath = (base_dir / base) if not Path(base).is_absolute() else Path(base)
+        base_text = _read(bpath, f" (the base of {source})")
+        base_source = str(bpath)
+        base_raw = parse_yaml(base_text, base_source)
+        base_dir = bpath.resolve().parent
+    elif isinstance(base, dict):
+        base_raw = copy.deepcopy(base)
+        base_raw.setdefault("analysis", "dynamics")
+        base_text = yaml.safe_dump(base_raw, sort_keys=False)
+        base_source = f"{source}: base"
+    else:
+        fail(source, "base", f"{short(base)} must be a scenario file name or an inline "
+             "scenario mapping")
+    if not isinstance(base_raw, dict):
+        fail(base_source, "(top level)", "a scenario must be a mapping of keys")
+    if base_raw.get("analysis") != "dynamics":
+        fail(base_source, "analysis", f"{short(base_raw.get('analysis'))}: a sweep runs "
+             "dynamic scenarios (allowed: dynamics)")
+    return base_raw, base_text, base_source, base_dir
+
+
+def _axes(spec: dict, source: str) -> list[list[tuple[str, list]]]:
+    """The product's axes: one per grid key, one per zip group (its keys move together)."""
+    axes: list[list[tuple[str, list]]] = []
+    grid = spec.get("grid") or {}
+    if not isinstance(grid, dict):
+        fail(source, "sweep.grid", f"{short(grid)} must be a mapping KEY.PATH: VALUES")
+    for key, vals in grid.items():
+        axes.append([(key, _values(source, f"sweep.grid.{key}", vals))])
+    zips = spec.get("zip") or []
+    zips = [zips] if isinstance(zips, dict) else zips
+    if not isinstance(zips, list):
+        fail(source, "sweep.zip", f"{short(zips)} must be a mapping (or a list of mappings) "
+             "KEY.PATH: VALUES of equal lengths")
+    for g, group in enumerate(zips):
+        where = f"sweep.zip[{g}]" if len(zips) > 1 else "sweep.zip"
+        if not isinstance(group, dict) or not group:
+            fail(source, where, f"{short(group)} must be a mapping KEY.PATH: VALUES")
+        ax = [(key, _values(source, f"{where}.{key}", vals)) for key, vals in group.items()]
+        lens = {len(v) for _, v in ax}
+        if len(lens) > 1:
+            fail(source, where, "the lists of a zip group must have equal lengths (got "
+                 + ", ".join(f"{k}: {len(v)}" for k, v in ax) + ")")
+        axes.append(ax)
+    if not axes:
+        fail(source, "sweep", "give grid and/or zip (the keys to vary)")
+    keys = [k for ax in axes for k, _ in ax]
+    dup = sorted({k for k in keys if keys.count(k) > 1})
+    if dup:
+        fail(source, "sweep", f"{dup[0]} is swept twice")
+    n_cells = math.prod(len(ax[0][1]) for ax in axes)
+    if n_cells > MAX_CELLS:
+        fail(source, "sweep", f"{n_cells} cells (allowed: at most {MAX_CELLS})")
+    return axes
+
+
+def _cells(axes, base_raw: dict, base_dir: Path, source: str, nm: str, figures: bool):
+    """Every cell's scenario, validated and pre-flighted like a file, and its hash."""
+    keys = [k for ax in axes for k, _ in ax]
+    segs = {k: keypath.parse(source, f"sweep: {k}", k) for k in keys}
+    n_cells = math.prod(len(ax[0][1]) for ax in axes)
+    cells = []
+    for index, combo in enumerate(_product([len(ax[0][1]) for ax in axes])):
+        over = []
+        for ax, j in zip(axes, combo, strict=True):
+            over.extend((k, vals[j]) for k, vals in ax)
+        craw = copy.deepcopy(base_raw)
+        craw.pop("name", None)
+        desc = ", ".join(f"{k} = {short(v)}" for k, v in over)
+        csrc = f"{source}: cell {index} ({desc})"
+        for k, v in over:
+            keypath.assign(craw, segs[k], v, k, csrc)
+        ctext = yaml.safe_dump(craw, sort_keys=False)
+        cname = f"{nm}-{index:0{len(str(n_cells - 1))}d}"
+        # every cell valid, and within the limits, before anything runs: the checks hmdyn check
+        # and hmdyn run make of a file
+        sc = dataclasses.replace(loads(ctext, source=csrc, name=cname), base_dir=str(base_dir))
+        preflight(sc)
+        digest = hashlib.sha256(_canonical(craw).encode()).hexdigest()[:16]
+        cells.append(Cell(index=index, overrides=tuple(over), text=ctext, source=csrc,
+                          name=cname, base_dir=str(base_dir), hash=digest, figures=figures))
+    if len({c.hash for c in cells}) < len(cells):
+        fail(source, "sweep", "two cells have the same scenario (a value is repeated)")
+    return cells
+
+
+def _product(sizes):
+    """Index tuples of a Cartesian product, the last axis fastest."""
+    idx = [0] * len(sizes)
+    total = math.prod(sizes)
+    for _ in range(total):
+        yield tuple(idx)
+        for a in reversed(range(len(sizes))):
+            idx[a] += 1
+            if idx[a] < sizes[a]:
+                break
+            idx[a] = 0
+
+
+def _map_spec(source, mp, keys, numeric) -> dict:
+    """sweep.map: which output to draw over which swept keys (defaults from the keys)."""
+    mp = {} if mp is None else mp
+    if not isinstance(mp, dict):
+        fail(source, "sweep.map", f"{short(mp)} must be a mapping ({', '.join(_MAP_KEYS)})")
+    for k in mp:
+        if k not in _MAP_KEYS:
+            fail(source, f"sweep.map.{k}", f"unknown key{_closest(k, _MAP_KEYS)} "
+                 f"(allowed: {', '.join(_MAP_KEYS)})")
+    out = {"x": mp.get("x", (numeric or keys)[0]), "value": mp.get("value", "snap_alpha_deg"),
+           "kind": mp.get("kind", "lines"), "overlay": mp.get("overlay", "none")}
+    second = mp.get("lines", mp.get("y"))
+    if "lines" in mp and "y" in mp:
+        fail(source, "sweep.map", "give lines (one curve per value) or y (a heat map), not both")
+    if second is None and len(keys) > 1:
+        second = next(k for k in keys if k != out["x"])
+    out["second"] = second
+    if "y" in mp:
+        out["kind"] = "heat"
+    for k in ("x", "second"):
+        if out[k] is not None and out[k] not in keys:
+            fail(source, f"sweep.map.{'x' if k == 'x' else ('y' if 'y' in mp else 'lines')}",
+                 f"{short(out[k])} is not a swept key (allowed: {', '.join(keys)})")
+    numeric = [c for c in COLUMNS if c not in _TEXT + ("index",)]
+    values = out["value"] if isinstance(out["value"], list) else [out["value"]]
+    if not values or len(values) > 4:
+        fail(source, "sweep.map.value", f"{short(out['value'])}: give one column or a list of "
+             "up to 4 (one panel each)")
+    for v in values:
+        if v not in numeric:
+            fail(source, "sweep.map.value", f"{short(v)} is not allowed{_closest(v, numeric)} "
+                 f"(allowed: {', '.join(numeric)})")
+    out["value"] = values
+    legend = mp.get("legend", "{key} = {value:g}")
+    if not isinstance(legend, str):
+        fail(source, "sweep.map.legend", f"{short(legend)} must be a text with {{value}}")
+    try:
+        legend.format(key="k", value=1.0)
+    except (KeyError, IndexError, ValueError) as exc:
+        fail(source, "sweep.map.legend", f"{short(legend)} is not a format with {{key}} and "
+             f"{{value}} ({exc})")
+    out["legend"] = legend
+    if out["kind"] not in ("lines", "heat"):
+        fail(source, "sweep.map.kind", f"{short(out['kind'])} is not allowed (allowed: lines, "
+             "heat)")
+    if out["overlay"] not in ("none", "fold_locus"):
+        fail(source, "sweep.map.overlay", f"{short(out['overlay'])} is not allowed (allowed: "
+             "none, fold_locus)")
+    return out
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep file and all its cells."""
+    p = Path(path)
+    return loads_sweep(_read(p, ""), source=str(p))
