@@ -178,3 +178,64 @@ def test_any_document_is_valid_or_one_line_and_check_agrees_with_run(data):
         assert (ran is None) == (code == 0), (ran, err)
         if ran is not None:
             assert ran == err.rstrip("\n")
+
+
+# --- sweep documents -------------------------------------------------------------------------
+SWEEP_BASE = {"analysis": "sweep", "base": BASES[4],
+              "sweep": {"grid": {"field.program[*].pstar": [0.0, 0.01]}}}
+SWEEP_PATHS = ["field.program[*].pstar", "field.program[1].tau", "field.program[9].tau",
+               "field.program.tau", "model.damping.viscous", "model.damping", "numerics.N",
+               "numerics.rtol", "initial.imperfection", "initial.branch", "analysis", "name",
+               "beam.slenderness", "beam.slendernes", "output.every", "x[0]", "", "a..b",
+               "field.program[-1].tau", "limits.memory_gib"]
+SWEEP_VALUES = st.one_of(
+    st.lists(SCALARS, min_size=0, max_size=3),
+    st.fixed_dictionaries({"from": SCALARS, "to": SCALARS, "num": st.sampled_from(
+        [0, 1, 2, 3, -1, 1.5, 10**7, "2"])}, optional={"log": st.sampled_from(
+            [True, False, "yes"])}),
+    SCALARS)
+
+
+@st.composite
+def sweep_documents(draw):
+    doc = yaml.safe_load(yaml.safe_dump(SWEEP_BASE))
+    section = draw(st.sampled_from(["grid", "grid", "zip"]))
+    axes = {draw(st.sampled_from(SWEEP_PATHS)): draw(SWEEP_VALUES)
+            for _ in range(draw(st.integers(1, 2)))}
+    doc["sweep"] = {section: axes} if draw(st.integers(0, 9)) else draw(VALUES)
+    if draw(st.integers(0, 4)) == 0:
+        _set(doc, draw(st.sampled_from(["base.beam.slenderness", "base.analysis", "name",
+                                        "sweep.map.x", "sweep.map.value", "sweep.figures",
+                                        "base", "schema", "extra"])), draw(VALUES))
+    text = yaml.safe_dump(doc, default_flow_style=draw(st.sampled_from([None, True, False])),
+                          allow_unicode=True)
+    text = _damage(text, draw(DAMAGE), draw(st.integers(0, 10**6)))
+    return _encode(text, draw(ENCODINGS), draw(st.integers(0, 255)))
+
+
+@settings(max_examples=EXAMPLES // 4, deadline=None, derandomize=not os.environ.get(
+    "HMDYN_PROPERTY_RANDOM"), database=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sweep_documents())
+def test_any_sweep_document_is_valid_or_one_line_and_check_agrees_with_run(data):
+    """The same property for sweep files: ``hmdyn check`` validates every cell (ok, or one
+    line naming the file), and the sweep's own loader agrees."""
+    from hmdyn.sweep import is_sweep, load_sweep
+
+    with tempfile.TemporaryDirectory(prefix="hmdyn-prop-") as d:
+        path = str(Path(d) / "s.yaml")
+        Path(path).write_bytes(data)
+        code, out, err = _check(path)
+        if code == 0:
+            assert err == "" and out.count("\n") == 1 and out.startswith(f"{path}: ok ("), out
+        else:
+            lines = err.splitlines()
+            assert code == 2 and len(lines) == 1, (code, err)
+            assert lines[0].startswith(f"hmdyn: error: {path}"), lines[0]
+            assert "Traceback" not in err and len(lines[0]) < 600
+        if is_sweep(path):
+            try:
+                load_sweep(path)
+                ran = None
+            except ScenarioError as exc:
+                ran = f"hmdyn: error: {exc}"
+            assert (ran is None) == (code == 0), (ran, err)

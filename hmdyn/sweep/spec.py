@@ -27,7 +27,7 @@ _TOP = ("schema", "analysis", "name", "description", "base", "sweep")
 _SWEEP_KEYS = ("grid", "zip", "save_cells", "figures", "map")
 _MAP_KEYS = ("x", "lines", "y", "value", "kind", "overlay", "legend")
 #: the longest a sweep may be; far above what a cluster runs in a day, it catches a typo in num
-MAX_CELLS = 1_000_000
+MAX_CELLS = 100_000
 
 
 @dataclass(frozen=True)
@@ -49,13 +49,6 @@ class Sweep:
 
 
 # ---------------------------------------------------------------------------------------------
-def _read(path: Path, what: str) -> str:
-    try:
-        return read_text(path)
-    except ScenarioError as exc:
-        raise ScenarioError(f"{exc}{what}") from None
-
-
 def is_sweep(path: str | Path) -> bool:
     """True when the file at ``path`` is a scenario document with ``analysis: sweep`` (read
     with the same bounds as a scenario; anything unreadable is left to the scenario reader,
@@ -162,8 +155,14 @@ def _base(base, source: str):
     """``(raw tree, text, source, folder)`` of the base scenario: a file or an inline mapping."""
     base_dir = Path(source).resolve().parent
     if isinstance(base, str):
+        if not base.strip():
+            fail(source, "base", "'' is empty (allowed: a scenario file name, relative to this "
+                 "file, or an inline scenario mapping)")
         bpath = (base_dir / base) if not Path(base).is_absolute() else Path(base)
-        base_text = _read(bpath, f" (the base of {source})")
+        try:
+            base_text = read_text(bpath)
+        except ScenarioError as exc:  # named as this file's key, then the base's own words
+            fail(source, "base", str(exc))
         base_source = str(bpath)
         base_raw = parse_yaml(base_text, base_source)
         base_dir = bpath.resolve().parent
@@ -314,5 +313,4 @@ def _map_spec(source, mp, keys, numeric) -> dict:
 
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file and all its cells."""
-    p = Path(path)
-    return loads_sweep(_read(p, ""), source=str(p))
+    return loads_sweep(read_text(path), source=str(path))
