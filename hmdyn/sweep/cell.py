@@ -157,15 +157,16 @@ def _run_and_save(sc, cell: Cell):
 
 
 def warm_up() -> str:
-    """Import and compile everything a cell needs, once per worker process."""
-    from .. import dynamics  # noqa: F401 - the import is the point
-    from ..kernels import residual_inertial, rhs_inertial  # noqa: F401
+    """Import and compile everything a cell needs, once per worker process: a short run of
+    each integrator that starts on a static branch, tracks it along a ramp and estimates its
+    error, so the statics, the solvers, the compiled kernels and the event code are all
+    loaded before the first cell (and the first cell costs what the others cost)."""
+    from .. import dynamics
 
     text = ("schema: 1\nanalysis: dynamics\nbeam: {slenderness: 20.5}\n"
             "field: {program: [{tau: 0, alpha_deg: 90, pstar: 0.001}, "
-            "{tau: 1, alpha_deg: 90, pstar: 0.001}]}\n"
-            "initial: {imperfection: 0.01}\nnumerics: {N: 8, error_estimate: false}\n")
+            "{tau: 2, alpha_deg: 88, pstar: 0.001}]}\n"
+            "initial: {branch: B2}\nnumerics: {N: 8, integrator: INTEGRATOR}\n")
     for integrator in ("cvode", "ida"):
-        dynamics.simulate(loads(text.replace("N: 8", f"N: 8, integrator: {integrator}"),
-                                source="<warm-up>"))
+        dynamics.simulate(loads(text.replace("INTEGRATOR", integrator), source="<warm-up>"))
     return __version__
