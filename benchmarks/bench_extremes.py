@@ -1,4 +1,5 @@
-"""The measured values behind the README's validated-envelope table and the kernel speed.
+"""The measured values behind the validated-envelope table (docs/validation.md) and the
+kernel speed.
 
 The tests (tests/test_extremes.py, tests/test_accuracy.py) assert bounds; this prints the
 numbers they bound, from the same scenes (their scenario builders are reused, not copied).

@@ -15,9 +15,9 @@ STUDY = Path(__file__).resolve().parent.parent / "bench" / "workprecision.json"
 
 def test_presets_are_the_committed_study_recommendation():
     """The presets are the study's recommendation, and the study's raw measurements (its rows,
-    not its recommendation) satisfy the README's rule for each: the preset beats its target
-    twice over and the next tighter rtol of the same N meets it too, or, at the tightest rtol
-    studied, the preset beats it four times over."""
+    not its recommendation) satisfy the rule of docs/performance.md for each: the preset beats
+    its target twice over and the next tighter rtol of the same N meets it too, or, at the
+    tightest rtol studied, the preset beats it four times over."""
     study = json.loads(STUDY.read_text())
     rows = [r for r in study["rows"] if r["status"] == "ok" and r["inertia"] == "full"
             and r["c_visc"] == 0.3 and r["eta"] == 0.01]

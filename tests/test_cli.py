@@ -104,13 +104,51 @@ def test_keys_markdown_lists_every_key():
     assert r.returncode == 0 and "`beam.slenderness`" in r.stdout and "`field.program`" in r.stdout
 
 
-def test_readme_key_table_is_current():
-    """The README's key table is the output of `hmdyn keys --markdown`."""
+def test_docs_key_table_is_current():
+    """The key table of docs/scenarios.md is the output of `hmdyn keys --markdown`."""
     from pathlib import Path
 
     r = _run("keys", "--markdown")
-    readme = (Path(__file__).parent.parent / "README.md").read_text()
-    assert r.stdout.strip() in readme
+    doc = (Path(__file__).parent.parent / "docs" / "scenarios.md").read_text()
+    assert r.stdout.strip() in doc
+
+
+def test_readme_and_docs_links_resolve_inside_the_repository():
+    """Every relative link and image of README.md and docs/*.md names a file of the repository
+    (an anchor, #..., names a heading of that file), and none leaves the repository: a user who
+    clones hmdyn has nothing outside it (issue 11: the README pointed to ../shared)."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).parent.parent.resolve()
+    pages = [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+
+    def anchors(page):
+        # GitHub's rule: lower case, punctuation dropped, spaces to hyphens
+        heads = re.findall(r"^#+ (.+)$", page.read_text(), flags=re.M)
+        return {re.sub(r"[^\w\- ]", "", h.lower()).replace(" ", "-") for h in heads}
+
+    bad = []
+    for page in pages:
+        text = page.read_text()
+        assert "../shared" not in text and "/work/" not in text, page.name
+        for target in re.findall(r"\]\(([^)\s]+)\)", text):
+            if re.match(r"[a-z]+://", target):
+                continue
+            path, _, anchor = target.partition("#")
+            dest = (page.parent / path).resolve() if path else page
+            if root not in dest.parents or not dest.is_file():
+                bad.append(f"{page.name}: {target}")
+            elif anchor and dest.suffix == ".md" and anchor not in anchors(dest):
+                bad.append(f"{page.name}: {target} (no such heading)")
+    assert not bad, bad
+
+
+def test_readme_is_a_front_door():
+    """The README stays under the 12 KB issue 11 set for it; the details live in docs/."""
+    from pathlib import Path
+
+    assert (Path(__file__).parent.parent / "README.md").stat().st_size < 12 * 1024
 
 
 def test_readme_opens_with_the_two_commands_and_ci_runs_the_second():

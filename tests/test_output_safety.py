@@ -1,9 +1,10 @@
 """Output confined to its folder; a run's files are one set; interrupts and write faults.
 
-Expectations come from the documented contract (README, command line and output layout), from
-the operating system (a tmpfs of a given size really is full, a read-only mount really refuses
-writes; the file-name limit is the file system's own NAME_MAX) and from the bytes of the files
-that were in the folder before the run: an interrupted or failed run must leave exactly them.
+Expectations come from the documented contract (docs/output.md: command line and output
+layout), from the operating system (a tmpfs of a given size really is full, a read-only mount
+really refuses writes; the file-name limit is the file system's own NAME_MAX) and from the bytes
+of the files that were in the folder before the run: an interrupted or failed run must leave
+exactly them.
 The tests that mount a tmpfs need root; elsewhere they are skipped and the same faults are
 injected as OS errors instead.
 """

@@ -65,7 +65,7 @@ def _born_between(beam, alpha, pstar_below, pstar_above):
 def test_folds_at_170_by_shooting_alone(paper_beam):
     """Both folds at 170 deg by the paper's method from seeds of its own scan: they equal the
     collocation's critical points to 1e-10 relative (measured 3e-13 and 1.8e-12) and the
-    README's critical-point table (0.0020502358, 0.0156429411)."""
+    critical-point table of docs/validation.md (0.0020502358, 0.0156429411)."""
     a = np.radians(170.0)
     cps = statics.critical_points(paper_beam, 170.0, 2)
     seeds = [(0.0020, 0.0022), (0.0155, 0.0158)]
