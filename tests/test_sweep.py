@@ -181,7 +181,7 @@ def test_local_cluster_of_two_processes_every_cell_equals_its_single_run(tmp_pat
     h5 = tmp_path / "out" / "sw.h5"
     result = {}
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
         def go():
             result["out"] = run_sweep(sw, tmp_path / "out", scheduler=cluster.scheduler_address,
                                       bar=False)

@@ -184,8 +184,10 @@ def _client(workers: int | None, scheduler: str | None, say):
     # distributed logs its own shutdown races (a heartbeat to a scheduler that has just
     # stopped) as tracebacks; what matters to a sweep reaches it through the futures
     logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    # the scheduler's HTTP server on a free port: a dashboard already on 8787 (a notebook's
+    # cluster, another sweep) must not stop or warn this one
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.CRITICAL)
+                           dashboard_address=":0", silence_logs=logging.CRITICAL)
     say(f"local Dask cluster: {n} worker process{'es' if n > 1 else ''}")
     return Client(cluster), cluster
 
