@@ -212,13 +212,8 @@ def trace(
 
     Notes
     -----
-    Near a sharp imperfect pitchfork a step can land on another branch and still converge.
-    Each step is checked (:func:`_jump`) and retried at half the size when it moved farther
-    than the step, when ``dlam/ds`` changed sign with no change of the parity of the unstable
-    count (along one regular curve ``sign(t_lam) sign(det G_u)`` is constant, so a true fold
-    changes the count by one), when the count changed by more than one, or (``generic``) when
-    it changed with no fold. A critical point that cannot be located between the two points
-    is treated the same way: the bracket is not on one curve.
+    Near a sharp imperfect pitchfork a step can land on another branch and still converge:
+    each step is checked and retried smaller (:func:`_attempt`).
     """
     curve = Curve()
     u = np.array(u0, dtype=float)
@@ -226,61 +221,21 @@ def trace(
     t_u, t_lam = _tangent(system, u, lam, np.asarray(direction[0], float), float(direction[1]))
     me, nn = stability(system, u, lam)
     curve.points.append(Point(u.copy(), lam, t_u, t_lam, me, nn))
-    wu, wl = _metric(system)
     h = h0
     while len(curve.points) < max_points:
-        prev = curve.points[-1]
-        res = _correct(system, prev.u + h * prev.t_u, prev.lam + h * prev.t_lam, prev.t_u,
-                       prev.t_lam, tol=tol, maxiter=8)
-        if res is None:
-            h *= 0.5
-            if h < h_min:
-                raise ContinuationError(
-                    f"continuation step fell below {h_min:g} at lam={prev.lam:.10g}"
-                )
-            continue
-        u, lam, iters = res
-        t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam)
-        cosang = wu * t_u @ prev.t_u + wl * t_lam * prev.t_lam
-        if cosang < np.cos(np.radians(max_turn_deg)) and h > h_min:
+        step = _attempt(system, curve, h, lam_min=lam_min, lam_max=lam_max, h_min=h_min,
+                        max_turn_deg=max_turn_deg, tol=tol, generic=generic)
+        if step is None:  # retry smaller
             h = max(h * 0.5, h_min)
             continue
-        # leaving the window: land exactly on the boundary at fixed lam
-        edge = None
-        if lam > lam_max or lam < lam_min:
-            edge = lam_max if lam > lam_max else lam_min
-            f = (edge - prev.lam) / (lam - prev.lam)
-            try:
-                u = _fix_lam(system, prev.u + f * (u - prev.u), edge)
-            except ContinuationError:
-                if h <= h_min:
-                    raise
-                h = max(h * 0.5, h_min)
-                continue
-            lam = edge
-            t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam)
-        me, nn = stability(system, u, lam)
-        pt = Point(u, lam, t_u, t_lam, me, nn)
-        why = _jump(system, prev, pt, h, generic)
-        if why is None:
-            try:
-                cp = _events(system, curve, prev, pt)
-            except ContinuationError as exc:
-                why = str(exc)
-        if why is not None:
-            if h <= h_min:
-                raise ContinuationError(
-                    f"a continuation step jumped between branches at lam={prev.lam:.10g} "
-                    f"({why}), even at the smallest step {h_min:g}")
-            h = max(h * 0.5, h_min)
-            continue
+        pt, cp, edge, cosang, iters = step
         if cp is not None:
             curve.critical.append(cp)
         curve.points.append(pt)
         if edge is not None:
             curve.exit = "lam_max" if edge == lam_max else "lam_min"
             return curve
-        if closed_check is not None and len(curve.points) > 3 and closed_check(u, lam):
+        if closed_check is not None and len(curve.points) > 3 and closed_check(pt.u, pt.lam):
             curve.exit = "closed"
             return curve
         # step control: fewer Newton iterations and a straighter path allow a longer step
@@ -291,6 +246,62 @@ def trace(
     return curve
 
 
+def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max: float,
+             h_min: float, max_turn_deg: float, tol: float, generic: bool):
+    """One predictor-corrector step of size ``h`` from the last point of ``curve``.
+
+    Returns ``(point, critical point or None, edge or None, cos of the turn, Newton
+    iterations)``, or ``None`` when the step is to be retried at ``max(h / 2, h_min)`` (the
+    corrector failed, the tangent turned more than ``max_turn_deg``, the landing on the window's
+    edge failed, or the step jumped between branches); raises :class:`ContinuationError` where
+    no smaller step is left (see :func:`trace`).
+    """
+    prev = curve.points[-1]
+    wu, wl = _metric(system)
+    res = _correct(system, prev.u + h * prev.t_u, prev.lam + h * prev.t_lam, prev.t_u,
+                   prev.t_lam, tol=tol, maxiter=8)
+    if res is None:
+        if h * 0.5 < h_min:
+            raise ContinuationError(
+                f"continuation step fell below {h_min:g} at lam={prev.lam:.10g}"
+            )
+        return None
+    u, lam, iters = res
+    t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam)
+    cosang = wu * t_u @ prev.t_u + wl * t_lam * prev.t_lam
+    if cosang < np.cos(np.radians(max_turn_deg)) and h > h_min:
+        return None
+    # leaving the window: land exactly on the boundary at fixed lam
+    edge = None
+    if lam > lam_max or lam < lam_min:
+        edge = lam_max if lam > lam_max else lam_min
+        f = (edge - prev.lam) / (lam - prev.lam)
+        try:
+            u = _fix_lam(system, prev.u + f * (u - prev.u), edge)
+        except ContinuationError:
+            if h <= h_min:
+                raise
+            return None
+        lam = edge
+        t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam)
+    me, nn = stability(system, u, lam)
+    pt = Point(u, lam, t_u, t_lam, me, nn)
+    cp = None
+    why = _jump(system, prev, pt, h, generic)
+    if why is None:
+        try:
+            cp = _events(system, curve, prev, pt)
+        except ContinuationError as exc:
+            why = str(exc)
+    if why is not None:
+        if h <= h_min:
+            raise ContinuationError(
+                f"a continuation step jumped between branches at lam={prev.lam:.10g} "
+                f"({why}), even at the smallest step {h_min:g}")
+        return None
+    return pt, cp, edge, cosang, iters
+
+
 def _dist(system: System, a: Point, b: Point) -> float:
     wu, wl = _metric(system)
     du = b.u - a.u
@@ -298,7 +309,7 @@ def _dist(system: System, a: Point, b: Point) -> float:
 
 
 def _jump(system: System, a: Point, b: Point, h: float, generic: bool) -> str | None:
-    """Why the step ``a`` -> ``b`` (of size ``h``) left the curve, or ``None`` (see trace)."""
+    """Why the step ``a`` -> ``b`` (of size ``h``) left the curve, or ``None`` (see _attempt)."""
     d = _dist(system, a, b)
     if d > 1.5 * h:
         return f"moved {d / h:.3g} times the step"

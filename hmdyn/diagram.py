@@ -309,56 +309,75 @@ def _with_origin(sys_: Collocation, cur: Curve, cp: dict) -> Curve:
 
 
 
+def _add(diag: BranchDiagram, sys_: Collocation, label: str, pts, cps=()) -> None:
+    """Store the points ``pts`` as branch ``label`` of ``diag``; mark it on the critical
+    points ``cps`` it is born in."""
+    beam = diag.beam
+    arr = _curve_arrays(sys_, pts)
+    diag.branches[label] = StaticBranch(label, diag.alpha_deg, beam.S, beam.extensible, **arr)
+    for cp in cps:
+        cp.branches = tuple(sorted(set(cp.branches) | {label}, key=lambda s: int(s[1:])))
+
+
 def _label(diag: BranchDiagram, sys_: Collocation, curves, symmetric: bool) -> BranchDiagram:
+    """Label the traced ``curves`` (``[(kind, Curve), ...]``, the curve through P = 0 first;
+    kinds ``"PF"`` pitchfork-born, ``"F"`` traced down from P*_max) as the module docstring
+    says, and collect their critical points."""
     beam, a_deg = diag.beam, diag.alpha_deg
-    tipE = sys_.grid.E[-1]
-
-    def add(label, pts, cps=()):
-        arr = _curve_arrays(sys_, pts)
-        diag.branches[label] = StaticBranch(label, a_deg, beam.S, beam.extensible, **arr)
-        for cp in cps:
-            cp.branches = tuple(sorted(set(cp.branches) | {label}, key=lambda s: int(s[1:])))
-
     # the curve through P = 0
     _, c0 = curves[0]
     if symmetric:
-        lab0 = "B1" if abs(a_deg - 180.0) < 1e-12 else "B2"
-        pf_cps = [_cp_object(sys_, beam, a_deg, c, "pitchfork")
-                  for c in c0.critical if c["kind"] == "bifurcation"]
-        add(lab0, c0.points, pf_cps)
-        diag.critical.extend(pf_cps)
-        # pitchfork-born halves: pair them by their pitchfork, B2/B3 then B4/B5
-        pf_curves = [c for kind, c in curves if kind == "PF"]
-        pf_curves.sort(key=lambda c: (c.origin["lam"], -np.sign(tipE @ c.points[1].u)))
-        next_label = 2
-        for i in range(0, len(pf_curves), 2):
-            pair = pf_curves[i : i + 2]
-            cp_obj = min(pf_cps, key=lambda c, p=pair[0]: abs(c.P - p.origin["lam"]))
-            for c in pair:
-                up = tipE @ c.points[1].u > 0
-                lab = f"B{next_label if up else next_label + 1}"
-                if lab in diag.branches:  # should not happen; keep both
-                    lab = f"B{next_label + 1 if up else next_label}"
-                add(lab, c.points, [cp_obj])
-            next_label += 2
-        fold_curves = [c for kind, c in curves if kind == "F"]
+        next_label = _label_symmetric(diag, sys_, c0, [c for kind, c in curves if kind == "PF"])
     else:
-        add("B2", c0.points)
-        next_label = None
-        fold_curves = [c for kind, c in curves if kind == "F"]
+        _add(diag, sys_, "B2", c0.points)
+        next_label = 6
         for cp in c0.critical:
             if cp["kind"] == "fold":
                 diag.critical.append(_cp_object(sys_, beam, a_deg, cp, "fold"))
+    _label_fold_curves(diag, sys_, [c for kind, c in curves if kind == "F"], symmetric,
+                       next_label)
+    diag.critical.sort(key=lambda c: c.P)
+    return diag
 
-    # curves born in folds: sort by their lowest fold
-    def lowest_fold(c):
-        fl = [cp["lam"] for cp in c.critical if cp["kind"] == "fold"]
-        return min(fl) if fl else np.inf
 
-    fold_curves.sort(key=lowest_fold)
+def _label_symmetric(diag: BranchDiagram, sys_: Collocation, c0: Curve, pf_curves) -> int:
+    """At 0/180 deg: the straight beam ``c0`` (B1 at 180 deg, B2 at 0) and the halves born in
+    its pitchforks, paired by pitchfork (B2/B3, then B4/B5); returns the next free label."""
+    beam, a_deg = diag.beam, diag.alpha_deg
+    tipE = sys_.grid.E[-1]
+    lab0 = "B1" if abs(a_deg - 180.0) < 1e-12 else "B2"
+    pf_cps = [_cp_object(sys_, beam, a_deg, c, "pitchfork")
+              for c in c0.critical if c["kind"] == "bifurcation"]
+    _add(diag, sys_, lab0, c0.points, pf_cps)
+    diag.critical.extend(pf_cps)
+    pf_curves = sorted(pf_curves, key=lambda c: (c.origin["lam"], -np.sign(tipE @ c.points[1].u)))
+    next_label = 2
+    for i in range(0, len(pf_curves), 2):
+        pair = pf_curves[i : i + 2]
+        cp_obj = min(pf_cps, key=lambda c, p=pair[0]: abs(c.P - p.origin["lam"]))
+        for c in pair:
+            up = tipE @ c.points[1].u > 0
+            lab = f"B{next_label if up else next_label + 1}"
+            if lab in diag.branches:  # should not happen; keep both
+                lab = f"B{next_label + 1 if up else next_label}"
+            _add(diag, sys_, lab, c.points, [cp_obj])
+        next_label += 2
+    return next_label
+
+
+def _lowest_fold(c: Curve) -> float:
+    fl = [cp["lam"] for cp in c.critical if cp["kind"] == "fold"]
+    return min(fl) if fl else np.inf
+
+
+def _label_fold_curves(diag: BranchDiagram, sys_: Collocation, fold_curves, symmetric: bool,
+                       k_extra: int) -> None:
+    """Split each curve born in folds at its lowest fold and label the halves: off 0/180 deg
+    B1/B3 and B4/B5 by their unstable counts, then (and at 0/180 deg) ``B{k_extra}``, ..."""
+    beam = diag.beam
+    tipE = sys_.grid.E[-1]
     labels_nonsym = [("B1", "B3"), ("B4", "B5")]
-    k_extra = 6 if not symmetric else next_label
-    for j, c in enumerate(fold_curves):
+    for j, c in enumerate(sorted(fold_curves, key=_lowest_fold)):
         folds = [cp for cp in c.critical if cp["kind"] == "fold"]
         if not folds:  # a curve from P*_max that never folds back is not explained: refuse
             p = c.points[-1]
@@ -366,7 +385,7 @@ def _label(diag: BranchDiagram, sys_: Collocation, curves, symmetric: bool) -> B
                 f"the curve traced down from the equilibrium at theta_L = "
                 f"{tipE @ c.points[0].u:+.6g} has no fold in the window (it ended at "
                 f"P* = {P_to_pstar(p.lam, beam.S):.6g}, {c.exit})")
-        cp_objs = [_cp_object(sys_, beam, a_deg, cp, "fold") for cp in folds]
+        cp_objs = [_cp_object(sys_, beam, diag.alpha_deg, cp, "fold") for cp in folds]
         diag.critical.extend(cp_objs)
         main = min(range(len(folds)), key=lambda i: folds[i]["lam"])
         # the two halves meeting at the lowest fold, each with everything beyond it (a half may
@@ -398,8 +417,5 @@ def _label(diag: BranchDiagram, sys_: Collocation, curves, symmetric: bool) -> B
         else:
             lu, ll = f"B{k_extra}", f"B{k_extra + 1}"
             k_extra += 2
-        add(lu, [fold_pt] + upper, [cp_objs[main]])
-        add(ll, [fold_pt] + lower, [cp_objs[main]])
-    diag.critical.sort(key=lambda c: c.P)
-    return diag
-
+        _add(diag, sys_, lu, [fold_pt] + upper, [cp_objs[main]])
+        _add(diag, sys_, ll, [fold_pt] + lower, [cp_objs[main]])

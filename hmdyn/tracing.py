@@ -121,16 +121,6 @@ def _rest_branch(sys_: Collocation, a_deg: float, pmax: float, h_max: float, *,
         return trace(sys_, u, lam, direction, lam_min=0.0, lam_max=pmax, h0=h / 4, h_max=h,
                      max_points=budget, closed_check=closed_check, generic=not symmetric)
 
-    def closed(c):
-        # trace checks closed_check only from a run's 4th point: a resumed run may pass the
-        # stop condition within its first steps; cut there, so the end brackets it
-        i = next((i for i, p in enumerate(c.points[1:], 1) if closed_check(p.u, p.lam)), None)
-        if i is None or i == len(c.points) - 1:
-            return c
-        cut = _head(c, i + 1)
-        cut.exit = "closed"
-        return cut
-
     seg = run(np.zeros(n), 0.0, (np.zeros(n), 1.0), h_max, max_points)
     if symmetric:  # the straight beam itself; its pitchforks are wanted, not avoided
         return seg
@@ -139,26 +129,51 @@ def _rest_branch(sys_: Collocation, a_deg: float, pmax: float, h_max: float, *,
         k = next((i for i, p in enumerate(seg.points) if p.n_neg > 0), None)
         if k is None:
             out = _join(out, seg)
-            return closed(out) if closed_check is not None else out
+            return _cut_closed(out, closed_check)
         if k == 0:  # a start that is already unstable is no jump that finer steps can undo
             raise _near_symmetric_error(a_deg, sys_.grid.N)
         out = _join(out, _head(seg, k))
         last = out.points[-1]
         budget = max_points - len(out.points) + 1
-        for refine in REST_REFINE:
-            fine = run(last.u, last.lam, (last.t_u, last.t_lam), h_max / refine,
-                       min(budget, _REFINE_SPAN * refine + 4))
-            if all(p.n_neg == 0 for p in fine.points):
-                break
-        else:
-            raise _near_symmetric_error(a_deg, sys_.grid.N)
+        fine = _retrace_finer(run, last, h_max, budget, a_deg, sys_.grid.N)
         out = _join(out, fine)
         budget = max_points - len(out.points) + 1
         if fine.exit != "max_points" or budget < 2:
-            return closed(out) if closed_check is not None else out
+            return _cut_closed(out, closed_check)
         last = out.points[-1]
         seg = run(last.u, last.lam, (last.t_u, last.t_lam), h_max, budget)
 
+
+
+def _cut_closed(c: Curve, closed_check) -> Curve:
+    """``c`` cut after its first point (past the start) where ``closed_check`` holds.
+
+    :func:`hmdyn.continuation.trace` checks ``closed_check`` only from a run's 4th point: a
+    resumed run may pass the stop condition within its first steps; cut there, so the end
+    brackets it. Without ``closed_check``, ``c`` itself.
+    """
+    if closed_check is None:
+        return c
+    i = next((i for i, p in enumerate(c.points[1:], 1) if closed_check(p.u, p.lam)), None)
+    if i is None or i == len(c.points) - 1:
+        return c
+    cut = _head(c, i + 1)
+    cut.exit = "closed"
+    return cut
+
+
+def _retrace_finer(run, last: Point, h_max: float, budget: int, a_deg: float, N: int) -> Curve:
+    """Retrace from the stable point ``last`` with the steps of :data:`REST_REFINE` in turn,
+    :data:`_REFINE_SPAN` coarse steps' worth each, until no point is unstable (or refuse).
+
+    ``run(u, lam, direction, h, budget)`` is the continuation run of :func:`_rest_branch`.
+    """
+    for refine in REST_REFINE:
+        fine = run(last.u, last.lam, (last.t_u, last.t_lam), h_max / refine,
+                   min(budget, _REFINE_SPAN * refine + 4))
+        if all(p.n_neg == 0 for p in fine.points):
+            return fine
+    raise _near_symmetric_error(a_deg, N)
 
 
 def trace_branch(beam: Beam, alpha_deg: float, label: str, *, pstar_max: float | None = None,
@@ -202,7 +217,6 @@ def trace_branch(beam: Beam, alpha_deg: float, label: str, *, pstar_max: float |
     alpha = np.radians(a_deg)
     cap = pstar_to_P(pstar_max, beam.S) if pstar_max else beam.S / 6.0
     sys_ = _system(beam, N, alpha, cap if pstar_max else 50.0)
-    n = sys_.n
     limit = alpha if label == "B2" else alpha - 2.0 * np.pi
     if stop_fraction > 0 and limit == 0.0:
         raise ValueError("B2 at alpha = 0 deg is the straight beam (theta_L = 0 for every P): "
@@ -220,29 +234,7 @@ def trace_branch(beam: Beam, alpha_deg: float, label: str, *, pstar_max: float |
         # where a step jumps the sharp imperfect pitchfork, or refused (ContinuationError)
         pts = _rest_branch(sys_, a_deg, cap, h_max, max_points=5000, closed_check=reached).points
     else:
-        cps = [start] if start is not None else critical_points(beam, a_deg, 1, N=N)
-        if not cps and not symmetric and abs(a_deg - 180.0) < 1e-4 and np.isfinite(
-                pitchfork_pstar(1, beam)):
-            # the fold exists (it tends to the 180 deg pitchfork); its locus, continued from
-            # 180 deg, could not be followed this close to the cusp
-            raise _near_symmetric_error(a_deg, N, why="the fold locus B3 is born at could not "
-                                        "be followed that close", limit_deg=1e-7)
-        if not cps:
-            raise ValueError(f"{label} does not exist at alpha={deg_text(a_deg)} deg")
-        cp = cps[0]
-        u_c = cp.theta[1:-1]
-        cpd = {"u": u_c, "lam": cp.P, "v": _null_guess_static(sys_, u_c, cp.P)}
-        sgn = 1.0 if label == "B2" else -1.0
-        if symmetric:
-            u0, P0 = _correct_on_plane(sys_, sgn * 1e-4 * cpd["v"] * np.sqrt(n), cp.P, cpd["v"])
-        else:
-            # step off the fold along the side whose tip angle is lower (B3) or higher
-            u0, P0 = _correct_on_plane(sys_, u_c + sgn * 1e-3 * cpd["v"] * np.sqrt(n), cp.P,
-                                       cpd["v"])
-        cur = trace(sys_, u0, P0, (sgn * cpd["v"], 0.0), lam_min=0.0, lam_max=cap,
-                    h0=h_max / 10, h_max=h_max, max_points=5000, closed_check=reached,
-                    generic=not symmetric)
-        pts = [_fold_point(sys_, cpd)] + cur.points
+        pts = _from_first_critical(sys_, a_deg, label, start, cap, h_max, reached)
     if target is not None:
         if not reached(pts[-1].u, pts[-1].lam):
             raise ValueError(f"{label} at alpha={deg_text(a_deg)} deg does not reach theta_L = "
@@ -251,6 +243,38 @@ def trace_branch(beam: Beam, alpha_deg: float, label: str, *, pstar_max: float |
     arr = _curve_arrays(sys_, pts)
     return StaticBranch(label, a_deg, beam.S, beam.extensible, **arr)
 
+
+
+def _from_first_critical(sys_: Collocation, a_deg: float, label: str,
+                         start: CriticalPoint | None, cap: float, h_max: float,
+                         reached) -> list[Point]:
+    """B2 (at 180 deg) or B3 from the first critical point at ``a_deg`` up to ``cap`` or
+    ``reached``: the points of :func:`trace_branch`, the critical point first."""
+    beam, N, n = sys_.beam, sys_.grid.N, sys_.n
+    symmetric = abs(np.sin(sys_.alpha)) < 1e-14
+    cps = [start] if start is not None else critical_points(beam, a_deg, 1, N=N)
+    if not cps and not symmetric and abs(a_deg - 180.0) < 1e-4 and np.isfinite(
+            pitchfork_pstar(1, beam)):
+        # the fold exists (it tends to the 180 deg pitchfork); its locus, continued from
+        # 180 deg, could not be followed this close to the cusp
+        raise _near_symmetric_error(a_deg, N, why="the fold locus B3 is born at could not "
+                                    "be followed that close", limit_deg=1e-7)
+    if not cps:
+        raise ValueError(f"{label} does not exist at alpha={deg_text(a_deg)} deg")
+    cp = cps[0]
+    u_c = cp.theta[1:-1]
+    cpd = {"u": u_c, "lam": cp.P, "v": _null_guess_static(sys_, u_c, cp.P)}
+    sgn = 1.0 if label == "B2" else -1.0
+    if symmetric:
+        u0, P0 = _correct_on_plane(sys_, sgn * 1e-4 * cpd["v"] * np.sqrt(n), cp.P, cpd["v"])
+    else:
+        # step off the fold along the side whose tip angle is lower (B3) or higher
+        u0, P0 = _correct_on_plane(sys_, u_c + sgn * 1e-3 * cpd["v"] * np.sqrt(n), cp.P,
+                                   cpd["v"])
+    cur = trace(sys_, u0, P0, (sgn * cpd["v"], 0.0), lam_min=0.0, lam_max=cap,
+                h0=h_max / 10, h_max=h_max, max_points=5000, closed_check=reached,
+                generic=not symmetric)
+    return [_fold_point(sys_, cpd)] + cur.points
 
 
 def _land_on_tip(sys_: Collocation, a: Point, b: Point, target: float) -> Point:
