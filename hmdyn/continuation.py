@@ -207,13 +207,9 @@ def trace(
     ------
     ContinuationError
         When Newton fails even at the smallest step, when a step still jumps between branches
-        at the smallest step (:func:`_jump`), or when a fold or bifurcation found between two
-        points cannot be located there.
-
-    Notes
-    -----
-    Near a sharp imperfect pitchfork a step can land on another branch and still converge:
-    each step is checked and retried smaller (:func:`_attempt`).
+        at the smallest step (near a sharp imperfect pitchfork a step can land on another
+        branch and still converge: each step is checked and retried smaller, :func:`_attempt`),
+        or when a fold or bifurcation found between two points cannot be located there.
     """
     curve = Curve()
     u = np.array(u0, dtype=float)

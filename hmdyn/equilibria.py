@@ -13,12 +13,35 @@ from dataclasses import dataclass
 import numpy as np
 
 from .cheb import BeamGrid, interp
-from .collocation import DEFAULT_N, Collocation, PathSystem, _system, normalize_alpha_deg
+from .collocation import (
+    DEFAULT_N,
+    Collocation,
+    PathSystem,
+    StaticBranch,
+    _system,
+    normalize_alpha_deg,
+)
 from .continuation import ContinuationError, newton, stability, trace
 from .diagram import branch_diagram
 from .physics import Beam, deg_text, pstar_to_P
 
 __all__ = ["equilibrium", "equilibria", "ProgramTrack", "track_program", "closest_branch"]
+
+
+def _brackets(b: StaticBranch, pstar: float) -> np.ndarray:
+    """Indices ``k`` where the points ``k`` and ``k + 1`` of ``b`` bracket ``pstar`` (or one of
+    them is at it), in order along the branch."""
+    ps = b.pstar
+    return np.nonzero((ps[:-1] - pstar) * (ps[1:] - pstar) <= 0)[0]
+
+
+def _polish(sys_: Collocation, b: StaticBranch, k: int, pstar: float) -> np.ndarray:
+    """The equilibrium at ``pstar`` by Newton from the linear interpolation (in P*) between the
+    points ``k`` and ``k + 1`` of ``b``: theta at the interior nodes."""
+    ps = b.pstar
+    f = (pstar - ps[k]) / (ps[k + 1] - ps[k]) if ps[k + 1] != ps[k] else 0.0
+    guess = b.theta[k] + f * (b.theta[k + 1] - b.theta[k])
+    return newton(sys_, guess[1:-1], pstar_to_P(pstar, b.S))
 
 
 def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: int = DEFAULT_N,
@@ -41,19 +64,14 @@ def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: i
             f"found {', '.join(d.labels()) or 'none'}"
         )
     b = d.branches[branch]
-    ps = b.pstar
-    i = np.nonzero((ps[:-1] - pstar) * (ps[1:] - pstar) <= 0)[0]
+    i = _brackets(b, pstar)
     if i.size == 0:
         raise ValueError(
             f"branch {branch} at alpha={deg_text(alpha_deg)} deg spans P* in "
-            f"[{ps.min():.6g}, {ps.max():.6g}]; {pstar:g} is outside"
+            f"[{b.pstar.min():.6g}, {b.pstar.max():.6g}]; {pstar:g} is outside"
         )
-    k = int(i[0])
-    f = (pstar - ps[k]) / (ps[k + 1] - ps[k]) if ps[k + 1] != ps[k] else 0.0
-    guess = b.theta[k] + f * (b.theta[k + 1] - b.theta[k])
     sys_ = _system(beam, N, np.radians(normalize_alpha_deg(alpha_deg)), pstar_to_P(top, beam.S))
-    u = newton(sys_, guess[1:-1], pstar_to_P(pstar, beam.S))
-    return sys_.full(u)
+    return sys_.full(_polish(sys_, b, int(i[0]), pstar))
 
 
 def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N):
@@ -73,12 +91,8 @@ def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N
     out = []
     for lab in d.labels():
         b = d.branches[lab]
-        ps = b.pstar
-        idx = np.nonzero((ps[:-1] - pstar) * (ps[1:] - pstar) <= 0)[0]
-        for k in idx:
-            f = (pstar - ps[k]) / (ps[k + 1] - ps[k]) if ps[k + 1] != ps[k] else 0.0
-            g = b.theta[k] + f * (b.theta[k + 1] - b.theta[k])
-            u = newton(sys_, g[1:-1], pstar_to_P(pstar, beam.S))
+        for k in _brackets(b, pstar):
+            u = _polish(sys_, b, k, pstar)
             th = sys_.full(u)
             same = [lb for lb, t in out if np.max(np.abs(th - t)) < 1e-8]
             # two labels meet only at a critical point (a fold or pitchfork exactly at pstar)
@@ -90,7 +104,6 @@ def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N
             if not same:
                 out.append((lab, th))
     return sorted(out, key=lambda x: x[1][-1])
-
 
 
 @dataclass

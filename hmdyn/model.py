@@ -10,10 +10,13 @@ import numpy as np
 from scipy.linalg import lapack
 
 from .cheb import BeamGrid
+from .collocation import Collocation, eq18b, eq18b_jacobian
+from .continuation import ContinuationError, newton
 from .kernels import kinetic_inertial, residual_inertial, rhs_inertial
 from .physics import Beam, energy_density, torque, torque_dtheta
 
-__all__ = ["INERTIA_LEVELS", "DEFAULT_N", "DEFAULT_C_VISC", "DEFAULT_ETA", "BeamModel"]
+__all__ = ["INERTIA_LEVELS", "DEFAULT_N", "DEFAULT_C_VISC", "DEFAULT_ETA", "BeamModel",
+           "damped_eigenvalues"]
 
 #: Allowed values of :attr:`BeamModel.inertia`.
 INERTIA_LEVELS = ("full", "translational", "none")
@@ -295,14 +298,11 @@ class BeamModel:
         ``theta_zetazeta + P sin(alpha - theta) + P^2/(2S) sin(2 alpha - 2 theta)``; its zeros
         are the discrete equilibria.
         """
-        theta = np.asarray(theta, dtype=float)
-        return self._D2E @ theta + torque(theta, P, alpha, self.beam)
+        return eq18b(self._D2E, np.asarray(theta, dtype=float), P, alpha, self.beam)
 
     def static_jacobian(self, theta, P: float, alpha: float) -> np.ndarray:
         """d static_force / d theta, (n, n): ``D2E + diag(torque_theta)`` (minus Eq. 18b's H)."""
-        J = self._D2E.copy()
-        J.flat[self._diag] += torque_dtheta(np.asarray(theta, dtype=float), P, alpha, self.beam)
-        return J
+        return eq18b_jacobian(self._D2E, np.asarray(theta, dtype=float), P, alpha, self.beam)
 
     def equilibrium(
         self, theta_guess, P: float, alpha: float, *, tol: float = 1e-12, maxiter: int = 50
@@ -310,20 +310,18 @@ class BeamModel:
         """Newton solve of ``static_force = 0`` (the discrete Eq. 18b) from a guess.
 
         Returns the interior theta of the equilibrium of *this* discretization (the right
-        initial state for a run that should stay put). Raises RuntimeError without convergence.
+        initial state for a run that should stay put). It is the statics' Newton
+        (:func:`hmdyn.continuation.newton` on :class:`hmdyn.collocation.Collocation`, the same
+        Eq. 18b on the same grid). Raises RuntimeError without convergence.
         """
-        theta = np.array(theta_guess, dtype=float)
-        for _ in range(maxiter):
-            step = np.linalg.solve(
-                self.static_jacobian(theta, P, alpha), -self.static_force(theta, P, alpha)
-            )
-            theta += step
-            if np.max(np.abs(step)) <= tol * max(1.0, np.max(np.abs(theta))):
-                return theta
-        raise RuntimeError(
-            f"Newton on the discrete Eq. 18b did not converge in {maxiter} iterations "
-            f"(P = {P:g}, alpha = {np.rad2deg(alpha):g} deg); try a better guess"
-        )
+        system = Collocation(self.beam, self.grid, alpha=alpha, param="P")
+        try:
+            return newton(system, theta_guess, P, tol=tol, maxiter=maxiter)
+        except ContinuationError:
+            raise ContinuationError(
+                f"Newton on the discrete Eq. 18b did not converge in {maxiter} iterations "
+                f"(P = {P:g}, alpha = {np.rad2deg(alpha):g} deg); try a better guess"
+            ) from None
 
     def mass(self, theta) -> np.ndarray:
         """Mass operator ``M(theta)`` of Eq. 16b at the interior nodes, (n, n).
@@ -525,14 +523,31 @@ class BeamModel:
         """
         if not self.second_order:
             raise ValueError("inertia='none' has no oscillation modes")
-        M, C, K = self.linearize(theta, P, alpha)
-        n = self.n
-        A = np.zeros((2 * n, 2 * n))
-        A[:n, n:] = self._eye
-        A[n:, :n] = -np.linalg.solve(M, K)
-        A[n:, n:] = -np.linalg.solve(M, C)
-        lam = np.linalg.eigvals(A)
+        lam = self.damped_eigenvalues(theta, P, alpha)
         lam = lam[lam.imag >= 0]
         wn = np.abs(lam)
         order = np.argsort(wn)
         return wn[order], (-lam.real / np.where(wn > 0, wn, 1.0))[order]
+
+    def damped_eigenvalues(self, theta, P: float, alpha: float) -> np.ndarray:
+        """Eigenvalues of the damped linearization at an equilibrium (:func:`damped_eigenvalues`
+        of :meth:`linearize`)."""
+        M, C, K = self.linearize(theta, P, alpha)
+        return damped_eigenvalues(M, C, K, second_order=self.second_order)
+
+
+def damped_eigenvalues(M, C, K, *, second_order: bool = True) -> np.ndarray:
+    """Eigenvalues ``lambda`` of ``M x'' + C x' + K x = 0`` (``x ~ exp(lambda tau)``).
+
+    Second order: the companion matrix ``[[0, I], [-M^{-1} K, -M^{-1} C]]``, 2n eigenvalues.
+    First order (``inertia = "none"``, ``M = 0``): ``C x' + K x = 0``, the n eigenvalues of
+    ``-C^{-1} K``.
+    """
+    if not second_order:
+        return np.linalg.eigvals(-np.linalg.solve(C, K))
+    n = K.shape[0]
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -np.linalg.solve(M, K)
+    A[n:, n:] = -np.linalg.solve(M, C)
+    return np.linalg.eigvals(A)

@@ -71,17 +71,9 @@ def predicted_rate(model, theta_int, P: float, alpha: float) -> float:
 
     ``M x'' + C x' + K x = 0`` with M the mass operator, C the damping and K = -dF/dtheta, via the
     companion matrix ``[[0, I], [-M^-1 K, -M^-1 C]]``. For ``inertia = "none"``:
-    eigenvalues of ``-C^-1 K``.
+    eigenvalues of ``-C^-1 K`` (:meth:`hmdyn.model.BeamModel.damped_eigenvalues`).
     """
-    M, C, K = model.linearize(theta_int, P, alpha)
-    n = K.shape[0]
-    if M is None:
-        return float(np.max(np.linalg.eigvals(-np.linalg.solve(C, K)).real))
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -np.linalg.solve(M, K)
-    A[n:, n:] = -np.linalg.solve(M, C)
-    return float(np.max(np.linalg.eigvals(A).real))
+    return float(np.max(model.damped_eigenvalues(theta_int, P, alpha).real))
 
 
 def perturbation_shapes(sys_: statics.Collocation, u, P: float, n_modes: int = 2, seed: int = 0):
