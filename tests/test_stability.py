@@ -103,3 +103,19 @@ def test_verify_scenario_writes_table_and_figure(tmp_path):
                   "predicted_rate", "perturbation", "rate", "ends_on", "marginal"):
             assert g[k].shape == (3,)
         assert set(f["branches"]) == {"B1", "B2", "B3"}
+
+
+
+def test_predicted_rate_of_the_overdamped_unloaded_beam(paper_beam):
+    """inertia = "none" at P = 0, theta = 0: ``(c - eta d2) x' = d2 x`` with the clamped-free
+    modes sin((2k + 1) pi zeta / 2), d2 -> -mu; the slowest, mu = (pi/2)^2, decays at
+    -mu / (c + eta mu). N = 16 resolves mu to ~1e-12; rel 1e-9 is that with margin. (The
+    first-order case of the damped linearisation: M = 0, eigenvalues of -C^-1 K.)"""
+    from hmdyn.cheb import BeamGrid
+    from hmdyn.model import BeamModel
+
+    c, eta = 3.0, 0.01
+    m = BeamModel(paper_beam, BeamGrid(16), inertia="none", c_visc=c, eta=eta)
+    mu = (np.pi / 2) ** 2
+    rate = stability.predicted_rate(m, np.zeros(m.n), 0.0, 0.0)
+    assert rate == pytest.approx(-mu / (c + eta * mu), rel=1e-9)
