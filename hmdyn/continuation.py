@@ -2,7 +2,7 @@
 
 The continuation is generic: a *system* supplies ``G(u, lam)``, ``G_u``, ``G_lam`` and, for the
 exact location of critical points, the second derivatives contracted with a vector
-(``G_uu v`` as a matrix and ``G_ulam v`` as a vector). :mod:`hmdyn.statics` provides the
+(``G_uu v`` as a matrix and ``G_ulam v`` as a vector). :mod:`hmdyn.collocation` provides the
 Chebyshev collocation system of Eq. 18b.
 
 References
