@@ -8,7 +8,7 @@
 >>> r.tau, r.theta_L                                   # the arrays of the HDF5 layout
 >>> r.save("ramp.h5"); hmdyn.open("ramp.h5").theta_L   # the same arrays back
 
-A :class:`Result` holds the key tree of its HDF5 file (the layout in the README), reads nothing
+A :class:`Result` holds the key tree of its HDF5 file (the layout in docs/output.md), reads nothing
 lazily and pickles, so sweeps can ship it between processes.
 """
 

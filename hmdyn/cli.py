@@ -510,7 +510,7 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-#: exit codes (the README's command-line section lists them)
+#: exit codes (docs/output.md lists them)
 EXIT_USER, EXIT_SOLVER, EXIT_WRITE = 2, 3, 4
 
 

@@ -2,7 +2,7 @@
 
 A result is written as a *tree*: nested dicts whose leaves are arrays, strings or numbers, and
 whose ``"@attrs"`` entries become HDF5 attributes. The analysis-specific layouts (the contracts
-documented in the README) are built by the ``*_tree`` functions below from result objects.
+documented in docs/output.md) are built by the ``*_tree`` functions below from result objects.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The schema is a table (:data:`SCHEMA`); validation walks it and reports the first problem as one
 line naming the file, the key path, the bad value, the allowed values and, for a misspelt key or
-value, the closest valid one. ``hmdyn keys`` prints the table; the README reproduces it.
+value, the closest valid one. ``hmdyn keys`` prints the table; docs/scenarios.md reproduces it.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 # (L/h = 20.5, P* up to 0.02): each sampled equilibrium is perturbed (two lowest modes of the
 # second variation and a smooth random shape), integrated at the fixed field, and its verdict and
 # rate compared with the linearised dynamics and the second variation. The figure is the branch
-# diagram with the verified points; the README's stability table comes from `hmdyn verify`.
+# diagram with the verified points; the stability table of docs/validation.md comes from `hmdyn verify`.
 schema: 1
 analysis: verify
 description: stability by perturbation, alpha = 170 deg, all branches
