@@ -17,16 +17,12 @@ __all__ = ["folder", "names", "find", "resolve", "copy_out", "describe"]
 
 def folder() -> Path | None:
     """The folder of the shipped scenarios, or None when there is none."""
-    try:
-        from importlib.resources import files
-
-        p = Path(str(files("hmdyn.scenarios")))
-        if any(p.glob("*.yaml")):
-            return p
-    except (ModuleNotFoundError, TypeError):
-        pass
-    src = Path(__file__).resolve().parent.parent / "scenarios"  # a source checkout
-    return src if any(src.glob("*.yaml")) else None
+    here = Path(__file__).resolve().parent
+    # installed: the package data hmdyn/scenarios/; a source checkout: the repository's folder
+    for d in (here / "scenarios", here.parent / "scenarios"):
+        if any(d.glob("*.yaml")):
+            return d
+    return None
 
 
 def names() -> list[str]:

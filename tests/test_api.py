@@ -113,3 +113,18 @@ def test_cli_lists_copies_and_runs_shipped_scenarios(tmp_path):
                        cwd=empty)
     assert r.returncode == 2 and r.stderr.count("\n") == 1
     assert "no such file, and no shipped scenario of that name" in r.stderr
+
+
+def test_every_subpackage_is_installed():
+    """pyproject.toml lists the packages explicitly (the shipped scenarios map a top-level folder
+    into the package): every folder of hmdyn/ with an __init__.py must be in that list, or a
+    wheel would install without it."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"][
+        "packages"])
+    pkg = ROOT / "hmdyn"
+    found = {"hmdyn"} | {"hmdyn." + ".".join(p.parent.relative_to(pkg).parts)
+                         for p in pkg.rglob("__init__.py") if p.parent != pkg}
+    assert found <= listed, sorted(found - listed)
+    assert "hmdyn.scenarios" in listed
