@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import functools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,6 +25,8 @@ __all__ = [
     "integrate",
     "auto_max_order",
     "auto_max_step",
+    "stability_radius",
+    "radius_cap",
 ]
 
 #: Allowed values of :attr:`SolverOptions.integrator`.
@@ -85,7 +88,9 @@ class SolverOptions:
         per stage). A ringing onto a stable branch shrinks its errors at its own decay rate,
         so the tolerance may follow its amplitude down, not more: after the window the
         error is the ringing's relative phase error times its amplitude. The slow passage
-        through a fold before ``T_on`` keeps the base tolerances.
+        through a fold before ``T_on`` keeps the base tolerances. These single-step stages
+        (transit and ring-down) run at BDF 5 (:data:`RINGDOWN_ORDER`) with the step cap of
+        :func:`radius_cap`: there accuracy, not stability, limits the step.
     """
 
     integrator: str = "cvode"
@@ -297,6 +302,63 @@ def auto_max_order(model: BeamModel, y, P: float, alpha: float, lam=None) -> int
         if zmin >= _ORDER_MARGIN * np.cos(np.deg2rad(_BDF_WEDGE_DEG[q])):
             order = q
     return order
+
+
+def _bdf_rho(q: int) -> np.ndarray:
+    """Coefficients (highest power first) of rho(x) of BDF-q, ``sum_j nabla^j y_{n+1} / j =
+    h f_{n+1}`` (sigma = x^q; Hairer & Wanner II, Sec. III.1)."""
+    from math import comb
+
+    rho = np.zeros(q + 1)
+    for j in range(1, q + 1):
+        for k in range(j + 1):
+            rho[k] += (-1) ** k * comb(j, k) / j
+    return rho
+
+
+def stability_radius(q: int, phi_deg: float, r_max: float = 20.0, n: int = 4000) -> float:
+    """Largest r (to r_max / n) such that BDF-q is stable, every root of ``rho(x) - z x^q`` in
+    the unit disk, at each ``z = s e^{i (pi - phi)}``, 0 < s < r, on the ray at angle phi from
+    the negative real axis; inf when the whole ray up to r_max is stable (inside the wedge).
+
+    The roots of all n points come from one batch of companion-matrix eigenvalues.
+    """
+    rho = _bdf_rho(q).astype(complex)
+    r = np.linspace(r_max / n, r_max, n)
+    lead = rho[0] - r * np.exp(1j * np.deg2rad(180.0 - phi_deg))  # coefficient of x^q
+    C = np.zeros((n, q, q), complex)
+    C[:, 0, :] = -rho[1:][None, :] / lead[:, None]
+    C[:, np.arange(1, q), np.arange(q - 1)] = 1.0
+    bad = np.max(np.abs(np.linalg.eigvals(C)), axis=1) > 1.0 + 1e-12
+    return float(r[np.argmax(bad)] - r_max / n) if np.any(bad) else float("inf")
+
+
+_RADIUS_MAX = 5.0
+
+
+@functools.lru_cache(maxsize=4096)
+def _radius_at(q: int, phi_deg: float) -> float:
+    return stability_radius(q, phi_deg, r_max=_RADIUS_MAX, n=1000)
+
+
+def radius_cap(lam, q: int, margin: float = 0.8) -> float:
+    """Step cap keeping ``h lambda`` of each decaying mode outside BDF-q's wedge inside its
+    stability region: ``min margin * r_q(phi) / |lambda|`` over the modes whose angle
+    ``phi = acos(zeta)`` from the negative real axis exceeds the wedge angle a_q
+    (:func:`stability_radius`, at most 5); 0 (no cap) when every decaying mode is inside.
+    A mode inside the wedge is stable at any step (A(a_q)-stability)."""
+    lam = np.asarray(lam)
+    mag = np.abs(lam)
+    keep = (lam.real < 0) & (mag > 0)
+    phi = np.degrees(np.arccos(np.clip(-lam.real[keep] / mag[keep], -1, 1)))
+    out = phi > _BDF_WEDGE_DEG[q]
+    if not np.any(out):
+        return 0.0
+    # the radius shrinks towards the imaginary axis: rounding phi up to 0.05 deg is on the safe
+    # side and lets one solve serve a stage's many nearby modes
+    caps = [margin * min(_radius_at(q, float(np.ceil(f * 20.0) / 20.0)), _RADIUS_MAX) / m
+            for f, m in zip(phi[out], mag[keep][out], strict=True)]
+    return float(min(caps))
 
 
 #: modes with a damping ratio below this count as lightly damped for the step cap
@@ -523,6 +585,29 @@ def _relaxed_options(sun_opts: dict, relax: float) -> dict:
                 atol=sun_opts["atol"] * relax)
 
 
+#: BDF order of the transient's single-step stages (SolverOptions.relax): the fast motion and
+#: its ringing limit the step by accuracy there (steps ~0.003-0.03 tau on the main job), below
+#: the cap :func:`radius_cap` puts on BDF 5 (0.13 tau for its first mode), so the higher order
+#: is free of the instability near the imaginary axis and takes fewer steps (main job, CVODE,
+#: N = 16, rtol 1e-8, relax 1000: 1777 steps from the onset to the end of the schedule at the
+#: base order 3, 1111 at BDF 5; benchmarks/bench_snap.py)
+RINGDOWN_ORDER = 5
+#: safety factor on the stability radius (the spectrum moves during a stage)
+RADIUS_MARGIN = 0.8
+
+
+def _ringdown_options(model, piece, sun_opts: dict, t: float, y) -> tuple[dict, float]:
+    """Solver options for a ring-down stage: BDF :data:`RINGDOWN_ORDER` with the step cap of
+    :func:`radius_cap` for the spectrum at ``(t, y)`` (and the piece's own cap, when smaller);
+    ``(options, radius cap)`` (0: no mode outside the wedge)."""
+    lam = _spectrum(model, y, *piece.field(t))
+    cap = radius_cap(lam, RINGDOWN_ORDER, RADIUS_MARGIN)
+    old = sun_opts["max_step"]
+    ms = old if cap == 0 else (cap if old == 0 else min(old, cap))
+    return dict(sun_opts, max_order=max(RINGDOWN_ORDER, sun_opts["max_order"]),
+                max_step=ms), cap
+
+
 class _PeakPassed:
     """Stop rule: the kinetic energy has passed its peak (it fell below its largest value)."""
 
@@ -630,8 +715,9 @@ def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fa
         # base tolerances up to its peak (the snap's transit, whose timing is measured), then
         # relaxed through the ring-down
         rising = _PeakPassed(ctl.kinetic(y))
-        t, y, seg, r = _single_steps(make, model, piece, sun_opts, watch, t, y, t1, is_ida,
-                                     consistent, ctl.kinetic, rising, fail)
+        t, y, seg, r = _single_steps(make, model, piece, _ringdown_options(
+            model, piece, sun_opts, t, y)[0], watch, t, y, t1, is_ida, consistent, ctl.kinetic,
+            rising, fail)
         nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
         segs.append(seg)
         if t >= t1:
@@ -643,9 +729,9 @@ def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fa
         t_start, f = t, ctl.relax
         while f > 1.0 and t < t1:
             ringing = _RungDown(t, rising.peak, ctl.window, (f / ctl.relax) ** 2)
-            t, y, seg, r = _single_steps(make, model, piece, _relaxed_options(sun_opts, f),
-                                         watch, t, y, t1, is_ida, consistent, ctl.kinetic,
-                                         ringing, fail)
+            stage = _ringdown_options(model, piece, _relaxed_options(sun_opts, f), t, y)[0]
+            t, y, seg, r = _single_steps(make, model, piece, stage, watch, t, y, t1, is_ida,
+                                         consistent, ctl.kinetic, ringing, fail)
             nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
             segs.append(seg)
             f = f / 10.0 if f > 10.0 else 1.0

@@ -17,6 +17,8 @@ from hmdyn.integrate import (  # noqa: E402
     SolverOptions,
     auto_max_order,
     integrate,
+    radius_cap,
+    stability_radius,
 )
 from hmdyn.model import BeamModel  # noqa: E402
 from hmdyn.physics import slenderness_to_S  # noqa: E402
@@ -101,6 +103,47 @@ def test_auto_max_order_follows_the_damping():
     assert auto_max_order(m, m.pack(th), P, np.pi / 2) == 3
     m, th, P = paper_equilibrium(inertia="none", c_visc=1.0, eta=0.0)
     assert auto_max_order(m, th, P, np.pi / 2) == 5
+
+
+def _locus_radius(q, phi_deg):
+    """Independent of the root test of stability_radius: the smallest |z| where the boundary
+    locus z(theta) = sum_j (1 - e^{-i theta})^j / j of BDF-q (rho/sigma on the unit circle)
+    crosses the ray of angle phi from the negative real axis (inf when it never does)."""
+    th = np.linspace(1e-6, np.pi, 400_001)
+    w = 1.0 - np.exp(-1j * th)
+    z = sum(w**j / j for j in range(1, q + 1))
+    ang = np.angle(z * np.exp(1j * np.deg2rad(phi_deg)))  # about 0 on the opposite ray
+    d = np.angle(-z * np.exp(1j * np.deg2rad(phi_deg)))  # 0 where z lies on the ray
+    cross = np.nonzero((np.sign(d[:-1]) != np.sign(d[1:])) & (np.abs(ang[:-1]) > 1.0))[0]
+    return float(np.min(np.abs(z[cross]))) if cross.size else np.inf
+
+
+@pytest.mark.parametrize("q, wedge", [(3, 86.03), (4, 73.35), (5, 51.84)])
+def test_stability_radius_has_the_bdf_wedge_and_the_boundary_locus(q, wedge):
+    """A(alpha) stability of BDF-q (Hairer & Wanner II, Table V.2.3: alpha = 86.03, 73.35,
+    51.84 deg): the ray at angle phi is stable at any length below the wedge and only up to
+    a finite radius above it, and that radius is where the boundary locus crosses the ray
+    (the root test's grid step is 0.005, the tolerance)."""
+    assert stability_radius(q, wedge - 0.05) == np.inf
+    for phi in (wedge + 0.05, 81.37, 89.0):
+        if phi <= wedge:
+            continue
+        r = stability_radius(q, phi)
+        assert np.isfinite(r)
+        assert r == pytest.approx(_locus_radius(q, phi), abs=6e-3)
+    assert stability_radius(2, 89.99) == np.inf  # BDF 2 is A-stable
+
+
+def test_radius_cap_uses_only_the_modes_outside_the_wedge():
+    """Damping ratio 0.15 (angle acos(0.15) = 81.37 deg from the negative real axis) is inside
+    BDF 3's wedge (no cap) and outside BDF 5's: the cap is margin * radius / |lambda| with the
+    radius from the boundary locus; a heavily damped mode (zeta = 0.9) never caps."""
+    zeta, w = 0.15, 5.7
+    lam1 = w * (-zeta + 1j * np.sqrt(1 - zeta**2))
+    lam = np.array([lam1, np.conj(lam1), 200 * (-0.9 + 0.1j * np.sqrt(19)), -1e4])
+    assert radius_cap(lam, 3) == 0.0
+    phi = np.degrees(np.arccos(zeta))
+    assert radius_cap(lam, 5, 0.8) == pytest.approx(0.8 * _locus_radius(5, phi) / w, rel=1e-2)
 
 
 # ------------------------------------------------------ physics in the time domain
