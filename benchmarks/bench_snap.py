@@ -1,9 +1,11 @@
 """What the snap costs and what the ring-down tolerance schedule buys, on the main job.
 
-For CVODE and IDA at the settings ``numerics.accuracy: 1e-6`` chooses on the flagship
-(scenarios/ramp_alpha.yaml: N = 16, rtol = 1e-8, atol = rtol / 100 as in the study), with and
-without the ring-down schedule (hmdyn.integrate.SolverOptions.relax), measured in one run against
-a tight reference computed here (N = 40, rtol = 1e-12, BDF 5: the study's reference):
+For CVODE and IDA on the flagship (scenarios/ramp_alpha.yaml) at N = 16, rtol = 1e-8 and 1e-7
+(atol = rtol / 100 as in the study), with and without the ring-down schedule
+(hmdyn.integrate.SolverOptions.relax), measured in one run against a tight reference computed
+here (N = 40, rtol = 1e-12, BDF 5: the study's reference). The issue's target: at most 3000
+steps at an accuracy of at most 1e-6, the onset moved by less than 1e-4 deg by the schedule,
+the final state on the static B2 to 1e-8:
 
 - internal steps, in all and through the snap and its ring-down (tau 440..470);
 - the accuracy of hmdyn.bench.errors (max of the tip-angle error away from the snap window,
@@ -12,7 +14,7 @@ a tight reference computed here (N = 40, rtol = 1e-12, BDF 5: the study's refere
   against the same integrator without the schedule;
 - the final state against the static equilibrium (Newton at the final field).
 
-Run ``python benchmarks/bench_snap.py`` (about a minute on one core; step counts depend on the
+Run ``python benchmarks/bench_snap.py`` (about 30 s on one core; step counts depend on the
 BLAS kernel, e.g. OPENBLAS_CORETYPE=Haswell against the AVX-512 default).
 """
 
@@ -33,7 +35,7 @@ from hmdyn.physics import pstar_to_P  # noqa: E402
 from hmdyn.scenario import load  # noqa: E402
 
 SC = load(Path(__file__).resolve().parent.parent / "scenarios" / "ramp_alpha.yaml")
-N, RTOL, EVERY = 16, 1e-8, 0.1
+N, RTOLS, EVERY = 16, (1e-8, 1e-7), 0.1
 
 
 def final_error(sc, res) -> float:
@@ -48,7 +50,7 @@ def final_error(sc, res) -> float:
 def main():
     prog = dynamics.field_program(SC)
     starts = bench.Starts(SC)
-    cfg0 = bench.Config("cvode", N, RTOL)
+    cfg0 = bench.Config("cvode", N, RTOLS[0])
     bench._run(SC, starts, replace(cfg0, rtol=1e-3), EVERY)  # load the compiled kernels
     ref = bench._reference(SC, starts, bench.Config("cvode", 40, 1e-12), 40, 1e-12, 5, EVERY)
     wins = bench.reference_windows(ref)
@@ -56,21 +58,21 @@ def main():
     a_ref = dynamics.locate_snaps(ref_model, prog, ref)[0]["alpha_deg"]
     model = BeamModel(SC.beam, BeamGrid(N))
     print(f"reference N = 40, rtol = 1e-12: {ref.n_steps} steps, snap onset {a_ref:.7f} deg")
-    print("| integrator | relax | steps | steps 440..470 | wall [s] | accuracy | away from the "
-          "snap | snap angle [rad] | final | onset [deg] | onset - reference [deg] | onset "
-          "change by the schedule [deg] | final vs static [rad] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for integ in ("cvode", "ida"):
+    print("| integrator | rtol | relax | steps | steps 440..470 | wall [s] | accuracy | away "
+          "from the snap | snap angle [rad] | final | onset [deg] | onset - reference [deg] | "
+          "onset change by the schedule [deg] | final vs static [rad] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for integ, rtol in ((i, r) for r in RTOLS for i in ("cvode", "ida")):
         a_plain = None
         for relax in (1.0, bench.RELAX):
-            cfg = bench.Config(integ, N, RTOL, relax=relax)
+            cfg = bench.Config(integ, N, rtol, relax=relax)
             res = min((bench._run(SC, starts, cfg, EVERY) for _ in range(3)),
                       key=lambda r: r.wall_time)
             e = bench.errors(res, ref, prog, wins)
             ts = res.steps.tau
             a_on = dynamics.locate_snaps(model, prog, res)[0]["alpha_deg"]
             a_plain = a_on if a_plain is None else a_plain
-            print(f"| {integ.upper()} | {relax:g} | {res.n_steps} | "
+            print(f"| {integ.upper()} | {rtol:g} | {relax:g} | {res.n_steps} | "
                   f"{int(np.sum((ts > 440) & (ts <= 470)))} | {res.wall_time:.3f} | "
                   f"{e['accuracy']:.1e} | {e['err_smooth']:.1e} | {e['err_snap_alpha']:.1e} | "
                   f"{e['err_final']:.1e} | {a_on:.7f} | {a_on - a_ref:.1e} | "

@@ -90,7 +90,10 @@ class SolverOptions:
         error is the ringing's relative phase error times its amplitude. The slow passage
         through a fold before ``T_on`` keeps the base tolerances. These single-step stages
         (transit and ring-down) run at BDF 5 (:data:`RINGDOWN_ORDER`) with the step cap of
-        :func:`radius_cap`: there accuracy, not stability, limits the step.
+        :func:`radius_cap`: there accuracy, not stability, limits the step. With a schedule
+        each program piece also starts, and each schedule ends, with a lead-in at BDF 4
+        under its cap (:data:`LEAD_ORDER`) through the ringing a jump in the field's rate or
+        the snap leaves, until the cap binds; then the base order takes over.
     """
 
     integrator: str = "cvode"
@@ -590,22 +593,49 @@ def _relaxed_options(sun_opts: dict, relax: float) -> dict:
 #: the cap :func:`radius_cap` puts on BDF 5 (0.13 tau for its first mode), so the higher order
 #: is free of the instability near the imaginary axis and takes fewer steps (main job, CVODE,
 #: N = 16, rtol 1e-8, relax 1000: 1777 steps from the onset to the end of the schedule at the
-#: base order 3, 1111 at BDF 5; benchmarks/bench_snap.py)
+#: base order 3, 1111 at BDF 5, without the lead-in; benchmarks/bench_snap.py)
 RINGDOWN_ORDER = 5
 #: safety factor on the stability radius (the spectrum moves during a stage)
 RADIUS_MARGIN = 0.8
 
 
-def _ringdown_options(model, piece, sun_opts: dict, t: float, y) -> tuple[dict, float]:
-    """Solver options for a ring-down stage: BDF :data:`RINGDOWN_ORDER` with the step cap of
+def _ringdown_options(model, piece, sun_opts: dict, t: float, y,
+                      order: int = RINGDOWN_ORDER) -> tuple[dict, float]:
+    """Solver options for a ring-down stage: BDF ``order`` with the step cap of
     :func:`radius_cap` for the spectrum at ``(t, y)`` (and the piece's own cap, when smaller);
     ``(options, radius cap)`` (0: no mode outside the wedge)."""
     lam = _spectrum(model, y, *piece.field(t))
-    cap = radius_cap(lam, RINGDOWN_ORDER, RADIUS_MARGIN)
+    cap = radius_cap(lam, order, RADIUS_MARGIN)
     old = sun_opts["max_step"]
     ms = old if cap == 0 else (cap if old == 0 else min(old, cap))
-    return dict(sun_opts, max_order=max(RINGDOWN_ORDER, sun_opts["max_order"]),
-                max_step=ms), cap
+    return dict(sun_opts, max_order=max(order, sun_opts["max_order"]), max_step=ms), cap
+
+
+#: BDF order of the lead-in, the single steps that start each program piece and follow a
+#: transient's schedule (SolverOptions.relax): the ringing a jump in the field's rate (or the
+#: snap) leaves limits the step by accuracy there. Order 4, not 5: on the main job the modes
+#: outside BDF 5's wedge include the third (|lambda| = 48, zeta = 0.39), which caps BDF 5 at
+#: 0.019 tau, while BDF 4's cap is set by the second (0.053 tau); measured on the main job,
+#: CVODE N = 16, rtol 1e-8, relax 1000: 3565 steps with the lead-in at order 4, 3923 at 5,
+#: 3998 without a lead-in (benchmarks/bench_snap.py)
+LEAD_ORDER = 4
+#: the lead-in ends after this many consecutive steps at its stability cap: the ringing no
+#: longer limits the step, and the wedge-safe base order takes over without the cap (20
+#: instead: 3571 steps; 50: 3581)
+LEAD_COUNT = 5
+
+
+class _CapBinds:
+    """Stop rule of the lead-in: the last ``count`` steps all reached the stability cap (the
+    ringing no longer limits the step), or the kinetic energy reached ``T_on``."""
+
+    def __init__(self, t0: float, cap: float, T_on: float, count: int):
+        self.t, self.cap, self.T_on, self.count, self.n = t0, cap, T_on, count, 0
+
+    def __call__(self, t: float, T: float) -> bool:
+        h, self.t = t - self.t, t
+        self.n = self.n + 1 if h >= 0.999 * self.cap else 0
+        return T >= self.T_on or self.n >= self.count
 
 
 class _PeakPassed:
@@ -684,11 +714,14 @@ def _single_steps(make, model, piece, sun_opts, watch, t, y, t1, is_ida, consist
 def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fail):
     """Integrate one program piece; ``(ts, ys, yps, nfev, njev, message)`` of its steps.
 
-    Without a schedule (``ctl`` None) one ``solve`` in SUNDIALS' C loop. With one, that loop
-    runs with a terminal root function ``T - T_on`` (rising); from the root on, a solver at the
-    relaxed tolerances takes single steps until the transient has rung down, and the base
-    solver restarts there (a restart per switch: scikit-sundae cannot change the tolerances of
-    a running solver).
+    Without a schedule (``ctl`` None) one ``solve`` in SUNDIALS' C loop. With one, a lead-in of
+    single steps at BDF :data:`LEAD_ORDER` under its stability cap (:func:`radius_cap`) takes
+    the ringing left by the piece's start until the cap binds (:class:`_CapBinds`); then that
+    loop runs at the base order with a terminal root function ``T - T_on`` (rising); from the
+    root on, solvers at BDF :data:`RINGDOWN_ORDER` take single steps, at the base tolerances to
+    the peak of T and relaxed until the transient has rung down, and a lead-in and the base
+    solver follow (a restart per switch: scikit-sundae cannot change the tolerances or the
+    order of a running solver).
     """
     segs, nfev, njev, message = [], 0, 0, ""
 
@@ -697,6 +730,18 @@ def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fa
 
     t = t0
     while True:
+        if ctl is not None and LEAD_ORDER > sun_opts["max_order"]:
+            # the lead-in: the ringing after the piece's start (a jump in the field's rate) or
+            # after a transient's schedule, at BDF LEAD_ORDER under its stability cap
+            lead, cap = _ringdown_options(model, piece, sun_opts, t, y, LEAD_ORDER)
+            if cap > 0:
+                binds = _CapBinds(t, cap, ctl.T_on, LEAD_COUNT)
+                t, y, seg, r = _single_steps(make, model, piece, lead, watch, t, y, t1, is_ida,
+                                             consistent, ctl.kinetic, binds, fail)
+                nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
+                segs.append(seg)
+                if t >= t1:
+                    break
         opts = dict(sun_opts)
         if ctl is not None and np.isfinite(ctl.T_on):
             onset = (_OnsetRootIDA if is_ida else _OnsetRoot)(ctl.kinetic, ctl.T_on)
