@@ -146,6 +146,24 @@ def test_radius_cap_uses_only_the_modes_outside_the_wedge():
     assert radius_cap(lam, 5, 0.8) == pytest.approx(0.8 * _locus_radius(5, phi) / w, rel=1e-2)
 
 
+def test_dense_output_is_not_spoiled_by_a_restart():
+    """A restart puts the new solver's first steps ~1e-6 tau after the restart time; with
+    those nodes in a degree-5 stencil, errors of 1e-10 in the steps (a solver's local errors)
+    would be amplified by step/gap ~ 1e4. The interpolant of sin(t) from steps carrying such
+    errors must stay within 1e-8 of sin (the degree-5 interpolation error at h = 0.05 is
+    h^6/6! ~ 2e-11) next to the restart."""
+    from hmdyn.integrate import _dense_output
+
+    t_a = np.arange(0.0, 1.0 + 1e-12, 0.05)
+    t_b = 1.0 + np.cumsum(1e-6 * 2.0 ** np.arange(16))  # a fresh solver's growing steps
+    ts = np.concatenate([t_a, t_b])
+    rng = np.random.default_rng(1)
+    ys = (np.sin(ts) + 1e-10 * rng.standard_normal(ts.size))[:, None]
+    tq = np.linspace(0.8, 1.0, 41)
+    err = np.abs(_dense_output(ts, ys, tq)[:, 0] - np.sin(tq))
+    assert err.max() < 1e-8
+
+
 # ------------------------------------------------------ physics in the time domain
 @pytest.mark.parametrize("inertia, S, tol", [("translational", 1e6, 1e-6), ("full", 3e4, 5e-3)])
 def test_mode1_period_matches_euler_bernoulli(inertia, S, tol):
