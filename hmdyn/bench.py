@@ -108,7 +108,7 @@ def _decades(lo: int, hi: int) -> tuple[float, ...]:
 
 #: study grids: ``full`` is the committed study, ``quick`` a smoke test of the machinery
 GRIDS = {
-    "full": {"N": (8, 12, 16, 24, 32, 48, 64), "rtol": _decades(3, 11),
+    "full": {"N": (8, 12, 16, 24, 32, 48, 64), "rtol": _decades(3, 11), "repeat": 3,
              "integrators": ("cvode", "ida"), "levels_N": 16, "static_N": tuple(range(4, 66, 2)),
              "relax": {"factor": RELAX, "N": (16, 24), "rtol": _decades(6, 10)},
              "reference": REFERENCE, "reference_undamped": REFERENCE_UNDAMPED},
@@ -358,6 +358,14 @@ def study(sc, grid: str | dict = "full", *, every: float = 0.1,
             row |= {"model_" + key: m[key] for key in ("accuracy", "err_snap_alpha",
                                                         "err_smooth", "err_max")}
         rows.append(row)
+    # the wall time of a cell is the best of `repeat` runs taken in rounds over all cells (the
+    # steps and errors are the same every time): on a shared machine the load changes over
+    # minutes, and consecutive repeats of one cell would share its episode
+    ok = [(k, r) for k, r in enumerate(rows) if r["status"] == "ok"]
+    for rnd in range(1, g.get("repeat", 1)):
+        say(f"timing round {rnd + 1} of {g['repeat']}")
+        for k, r in ok:
+            r["wall_s"] = min(r["wall_s"], _run(sc, starts, cells[k], every).wall_time)
     say("static convergence in N")
     static = static_convergence(sc, g["static_N"])
     out = {"scenario": str(sc.source), "hmdyn_version": __version__, "every": every,
