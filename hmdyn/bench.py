@@ -25,8 +25,9 @@ The errors, all of the tip angle theta_L in radians:
 scenario targets (hmdyn.accuracy), and what a run's own a-posteriori estimate reports as its
 ``accuracy`` part (:func:`hmdyn.dynamics.simulate`).
 Timings are the integrator's wall time in this process (the compiled kernels warmed up
-first), one core (OMP_NUM_THREADS=1 is set by the CLI before numpy
-loads). A static part measures the tip angle of the starting equilibrium against N (spectral
+first; on the full grid the best of three runs taken in rounds over all cells), one core
+(OMP_NUM_THREADS=1 is set by the CLI before numpy loads). A static part measures the tip
+angle of the starting equilibrium against N (spectral
 convergence and the round-off plateau).
 
 :func:`study` is a pure function of the scenario and the grid (no files); :func:`write` writes

@@ -627,16 +627,28 @@ RINGDOWN_ORDER = 5
 RADIUS_MARGIN = 0.8
 
 
+#: a higher order is used only where its stability cap is at least this fraction of the first
+#: mode's period: with no Kelvin-Voigt damping the stiff modes sit near the imaginary axis and
+#: cap BDF 4-5 at ~1e-4 tau (viscous damping only, main job: 84613 steps instead of 12722)
+MIN_CAP_PERIODS = 0.01
+
+
 def _ringdown_options(model, piece, sun_opts: dict, t: float, y,
                       order: int = RINGDOWN_ORDER) -> tuple[dict, float]:
-    """Solver options for a ring-down stage: BDF ``order`` with the step cap of
-    :func:`radius_cap` for the spectrum at ``(t, y)`` (and the piece's own cap, when smaller);
-    ``(options, radius cap)`` (0: no mode outside the wedge)."""
+    """Solver options for a ring-down stage: the highest BDF order up to ``order`` whose step
+    cap (:func:`radius_cap` for the spectrum at ``(t, y)``, and the piece's own cap when
+    smaller) is none or at least :data:`MIN_CAP_PERIODS` first-mode periods; ``(options, radius
+    cap)``; the base options and 0 when no higher order qualifies."""
     lam = _spectrum(model, y, *piece.field(t))
-    cap = radius_cap(lam, order, RADIUS_MARGIN)
+    w1 = first_mode(lam)
+    h_min = MIN_CAP_PERIODS * 2.0 * np.pi / w1 if np.isfinite(w1) else 0.0
     old = sun_opts["max_step"]
-    ms = old if cap == 0 else (cap if old == 0 else min(old, cap))
-    return dict(sun_opts, max_order=max(order, sun_opts["max_order"]), max_step=ms), cap
+    for q in range(order, sun_opts["max_order"], -1):
+        cap = radius_cap(lam, q, RADIUS_MARGIN)
+        if cap == 0 or cap >= h_min:
+            ms = old if cap == 0 else (cap if old == 0 else min(old, cap))
+            return dict(sun_opts, max_order=q, max_step=ms), cap
+    return sun_opts, 0.0
 
 
 #: BDF order of the lead-in, the single steps that start each program piece and follow a

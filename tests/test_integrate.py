@@ -146,6 +146,35 @@ def test_radius_cap_uses_only_the_modes_outside_the_wedge():
     assert radius_cap(lam, 5, 0.8) == pytest.approx(0.8 * _locus_radius(5, phi) / w, rel=1e-2)
 
 
+def test_ringdown_order_falls_back_where_its_cap_would_crawl():
+    """With the default damping the stiff modes are overdamped (Kelvin-Voigt) and the
+    schedule's stages get BDF 5 under a cap of 0.8 r_5(phi) / |lambda| of a low mode; with
+    viscous damping only, the highest mode (|lambda| ~ 1e4, zeta = c / (2 |lambda|) ~ 1e-5, on
+    the imaginary axis) would cap every order above 3 at ~1e-4 tau, far below 1 % of the first
+    mode's period, so the stages keep the base order."""
+    from hmdyn.integrate import _ringdown_options, _spectrum
+
+    class Field:
+        def __init__(self, P):
+            self.P = P
+
+        def field(self, t):
+            return self.P, np.pi / 2
+
+    base = dict(max_order=3, max_step=0.0, rtol=1e-8)
+    m, th, P = paper_equilibrium()
+    y = m.pack(th)
+    opts, cap = _ringdown_options(m, Field(P), base, 0.0, y)
+    assert opts["max_order"] == 5
+    assert cap == pytest.approx(radius_cap(_spectrum(m, y, P, np.pi / 2), 5, 0.8))
+    m, th, P = paper_equilibrium(eta=0.0)
+    y = m.pack(th)
+    lam = _spectrum(m, y, P, np.pi / 2)
+    assert 0 < radius_cap(lam, 4) < 1e-3  # the closed-form reason: the stiff mode is undamped
+    opts, cap = _ringdown_options(m, Field(P), base, 0.0, y)
+    assert opts is base and cap == 0.0
+
+
 def test_dense_output_is_not_spoiled_by_a_restart():
     """A restart puts the new solver's first steps ~1e-6 tau after the restart time; with
     those nodes in a degree-5 stencil, errors of 1e-10 in the steps (a solver's local errors)
