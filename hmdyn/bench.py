@@ -25,8 +25,9 @@ The errors, all of the tip angle theta_L in radians:
 scenario targets (hmdyn.accuracy), and what a run's own a-posteriori estimate reports as its
 ``accuracy`` part (:func:`hmdyn.dynamics.simulate`).
 Timings are the integrator's wall time in this process (the compiled kernels warmed up
-first), one core (OMP_NUM_THREADS=1 is set by the CLI before numpy
-loads). A static part measures the tip angle of the starting equilibrium against N (spectral
+first; on the full grid the best of three runs taken in rounds over all cells), one core
+(OMP_NUM_THREADS=1 is set by the CLI before numpy loads). A static part measures the tip
+angle of the starting equilibrium against N (spectral
 convergence and the round-off plateau).
 
 :func:`study` is a pure function of the scenario and the grid (no files); :func:`write` writes
@@ -108,7 +109,7 @@ def _decades(lo: int, hi: int) -> tuple[float, ...]:
 
 #: study grids: ``full`` is the committed study, ``quick`` a smoke test of the machinery
 GRIDS = {
-    "full": {"N": (8, 12, 16, 24, 32, 48, 64), "rtol": _decades(3, 11),
+    "full": {"N": (8, 12, 16, 24, 32, 48, 64), "rtol": _decades(3, 11), "repeat": 3,
              "integrators": ("cvode", "ida"), "levels_N": 16, "static_N": tuple(range(4, 66, 2)),
              "relax": {"factor": RELAX, "N": (16, 24), "rtol": _decades(6, 10)},
              "reference": REFERENCE, "reference_undamped": REFERENCE_UNDAMPED},
@@ -358,6 +359,14 @@ def study(sc, grid: str | dict = "full", *, every: float = 0.1,
             row |= {"model_" + key: m[key] for key in ("accuracy", "err_snap_alpha",
                                                         "err_smooth", "err_max")}
         rows.append(row)
+    # the wall time of a cell is the best of `repeat` runs taken in rounds over all cells (the
+    # steps and errors are the same every time): on a shared machine the load changes over
+    # minutes, and consecutive repeats of one cell would share its episode
+    ok = [(k, r) for k, r in enumerate(rows) if r["status"] == "ok"]
+    for rnd in range(1, g.get("repeat", 1)):
+        say(f"timing round {rnd + 1} of {g['repeat']}")
+        for k, r in ok:
+            r["wall_s"] = min(r["wall_s"], _run(sc, starts, cells[k], every).wall_time)
     say("static convergence in N")
     static = static_convergence(sc, g["static_N"])
     out = {"scenario": str(sc.source), "hmdyn_version": __version__, "every": every,

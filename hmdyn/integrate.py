@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import functools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,6 +25,8 @@ __all__ = [
     "integrate",
     "auto_max_order",
     "auto_max_step",
+    "stability_radius",
+    "radius_cap",
 ]
 
 #: Allowed values of :attr:`SolverOptions.integrator`.
@@ -85,7 +88,12 @@ class SolverOptions:
         per stage). A ringing onto a stable branch shrinks its errors at its own decay rate,
         so the tolerance may follow its amplitude down, not more: after the window the
         error is the ringing's relative phase error times its amplitude. The slow passage
-        through a fold before ``T_on`` keeps the base tolerances.
+        through a fold before ``T_on`` keeps the base tolerances. These single-step stages
+        (transit and ring-down) run at BDF 5 (:data:`RINGDOWN_ORDER`) with the step cap of
+        :func:`radius_cap`: there accuracy, not stability, limits the step. With a schedule
+        each program piece also starts, and each schedule ends, with a lead-in at BDF 4
+        under its cap (:data:`LEAD_ORDER`) through the ringing a jump in the field's rate or
+        the snap leaves, until the cap binds; then the base order takes over.
     """
 
     integrator: str = "cvode"
@@ -299,6 +307,63 @@ def auto_max_order(model: BeamModel, y, P: float, alpha: float, lam=None) -> int
     return order
 
 
+def _bdf_rho(q: int) -> np.ndarray:
+    """Coefficients (highest power first) of rho(x) of BDF-q, ``sum_j nabla^j y_{n+1} / j =
+    h f_{n+1}`` (sigma = x^q; Hairer & Wanner II, Sec. III.1)."""
+    from math import comb
+
+    rho = np.zeros(q + 1)
+    for j in range(1, q + 1):
+        for k in range(j + 1):
+            rho[k] += (-1) ** k * comb(j, k) / j
+    return rho
+
+
+def stability_radius(q: int, phi_deg: float, r_max: float = 20.0, n: int = 4000) -> float:
+    """Largest r (to r_max / n) such that BDF-q is stable, every root of ``rho(x) - z x^q`` in
+    the unit disk, at each ``z = s e^{i (pi - phi)}``, 0 < s < r, on the ray at angle phi from
+    the negative real axis; inf when the whole ray up to r_max is stable (inside the wedge).
+
+    The roots of all n points come from one batch of companion-matrix eigenvalues.
+    """
+    rho = _bdf_rho(q).astype(complex)
+    r = np.linspace(r_max / n, r_max, n)
+    lead = rho[0] - r * np.exp(1j * np.deg2rad(180.0 - phi_deg))  # coefficient of x^q
+    C = np.zeros((n, q, q), complex)
+    C[:, 0, :] = -rho[1:][None, :] / lead[:, None]
+    C[:, np.arange(1, q), np.arange(q - 1)] = 1.0
+    bad = np.max(np.abs(np.linalg.eigvals(C)), axis=1) > 1.0 + 1e-12
+    return float(r[np.argmax(bad)] - r_max / n) if np.any(bad) else float("inf")
+
+
+_RADIUS_MAX = 5.0
+
+
+@functools.lru_cache(maxsize=4096)
+def _radius_at(q: int, phi_deg: float) -> float:
+    return stability_radius(q, phi_deg, r_max=_RADIUS_MAX, n=1000)
+
+
+def radius_cap(lam, q: int, margin: float = 0.8) -> float:
+    """Step cap keeping ``h lambda`` of each decaying mode outside BDF-q's wedge inside its
+    stability region: ``min margin * r_q(phi) / |lambda|`` over the modes whose angle
+    ``phi = acos(zeta)`` from the negative real axis exceeds the wedge angle a_q
+    (:func:`stability_radius`, at most 5); 0 (no cap) when every decaying mode is inside.
+    A mode inside the wedge is stable at any step (A(a_q)-stability)."""
+    lam = np.asarray(lam)
+    mag = np.abs(lam)
+    keep = (lam.real < 0) & (mag > 0)
+    phi = np.degrees(np.arccos(np.clip(-lam.real[keep] / mag[keep], -1, 1)))
+    out = phi > _BDF_WEDGE_DEG[q]
+    if not np.any(out):
+        return 0.0
+    # the radius shrinks towards the imaginary axis: rounding phi up to 0.05 deg is on the safe
+    # side and lets one solve serve a stage's many nearby modes
+    caps = [margin * min(_radius_at(q, float(np.ceil(f * 20.0) / 20.0)), _RADIUS_MAX) / m
+            for f, m in zip(phi[out], mag[keep][out], strict=True)]
+    return float(min(caps))
+
+
 #: modes with a damping ratio below this count as lightly damped for the step cap
 _LIGHT_DAMPING = 0.5
 
@@ -464,12 +529,40 @@ def _sundials_options(model: BeamModel, opts: SolverOptions, max_order: int,
     )
 
 
+#: a step shorter than this fraction of the step before it marks a solver restart (a fresh
+#: solver starts at order 1 with a step of ~1e-6 tau; the error test alone shrinks the step by
+#: at most 10x per failure, and a handful of failures in a row are needed to come near this)
+_RESTART_SHRINK = 1e-2
+
+
+def _interpolation_nodes(ts):
+    """Indices of the steps the interpolant uses (None: all): after a restart the new solver's
+    first steps lie within ~1e-6 tau of the restart time, and a degree-5 stencil holding two
+    nodes that close amplifies their local errors by (step / gap) (measured: 2.8e-6 rad at the
+    output next to a restart, IDA N = 24, rtol 1e-10); the steps within a tenth of the step
+    before the restart are left out of the stencils (the restart node itself is kept)."""
+    gaps = np.diff(ts)
+    if gaps.size < 2:
+        return None
+    r = np.nonzero(gaps[1:] < _RESTART_SHRINK * gaps[:-1])[0] + 1  # ts[r] restarts
+    if r.size == 0:
+        return None
+    keep = np.ones(ts.size, bool)
+    for k in r:
+        j = int(np.searchsorted(ts, ts[k] + 0.1 * gaps[k - 1], side="left"))
+        keep[k + 1:min(j, ts.size - 1)] = False  # the piece's last step always stays
+    return keep
+
+
 def _dense_output(ts, ys, tq, degree: int = _DENSE_DEGREE):
     """Lagrange interpolation of the step history at times tq (inside [ts[0], ts[-1]]).
 
     Degree-p polynomial through the p + 1 steps nearest each tq (centred where possible), the
     same kind of interpolant as the BDF method's own dense output.
     """
+    keep = _interpolation_nodes(ts)
+    if keep is not None:
+        ts, ys = ts[keep], ys[keep]
     m = ts.size
     p = min(degree, m - 1)
     k = np.clip(np.searchsorted(ts, tq, side="right") - 1, 0, m - 2)
@@ -521,6 +614,68 @@ class _Transient:
 def _relaxed_options(sun_opts: dict, relax: float) -> dict:
     return dict(sun_opts, rtol=min(sun_opts["rtol"] * relax, 1e-2),
                 atol=sun_opts["atol"] * relax)
+
+
+#: BDF order of the transient's single-step stages (SolverOptions.relax): the fast motion and
+#: its ringing limit the step by accuracy there (steps ~0.003-0.03 tau on the main job), below
+#: the cap :func:`radius_cap` puts on BDF 5 (0.13 tau for its first mode), so the higher order
+#: is free of the instability near the imaginary axis and takes fewer steps (main job, CVODE,
+#: N = 16, rtol 1e-8, relax 1000: 1777 steps from the onset to the end of the schedule at the
+#: base order 3, 1111 at BDF 5, without the lead-in; benchmarks/bench_snap.py)
+RINGDOWN_ORDER = 5
+#: safety factor on the stability radius (the spectrum moves during a stage)
+RADIUS_MARGIN = 0.8
+
+
+#: a higher order is used only where its stability cap is at least this fraction of the first
+#: mode's period: with no Kelvin-Voigt damping the stiff modes sit near the imaginary axis and
+#: cap BDF 4-5 at ~1e-4 tau (viscous damping only, main job: 84613 steps instead of 12722)
+MIN_CAP_PERIODS = 0.01
+
+
+def _ringdown_options(model, piece, sun_opts: dict, t: float, y,
+                      order: int = RINGDOWN_ORDER) -> tuple[dict, float]:
+    """Solver options for a ring-down stage: the highest BDF order up to ``order`` whose step
+    cap (:func:`radius_cap` for the spectrum at ``(t, y)``, and the piece's own cap when
+    smaller) is none or at least :data:`MIN_CAP_PERIODS` first-mode periods; ``(options, radius
+    cap)``; the base options and 0 when no higher order qualifies."""
+    lam = _spectrum(model, y, *piece.field(t))
+    w1 = first_mode(lam)
+    h_min = MIN_CAP_PERIODS * 2.0 * np.pi / w1 if np.isfinite(w1) else 0.0
+    old = sun_opts["max_step"]
+    for q in range(order, sun_opts["max_order"], -1):
+        cap = radius_cap(lam, q, RADIUS_MARGIN)
+        if cap == 0 or cap >= h_min:
+            ms = old if cap == 0 else (cap if old == 0 else min(old, cap))
+            return dict(sun_opts, max_order=q, max_step=ms), cap
+    return sun_opts, 0.0
+
+
+#: BDF order of the lead-in, the single steps that start each program piece and follow a
+#: transient's schedule (SolverOptions.relax): the ringing a jump in the field's rate (or the
+#: snap) leaves limits the step by accuracy there. Order 4, not 5: on the main job the modes
+#: outside BDF 5's wedge include the third (|lambda| = 48, zeta = 0.39), which caps BDF 5 at
+#: 0.019 tau, while BDF 4's cap is set by the second (0.053 tau); measured on the main job,
+#: CVODE N = 16, rtol 1e-8, relax 1000: 3565 steps with the lead-in at order 4, 3923 at 5,
+#: 3998 without a lead-in (benchmarks/bench_snap.py)
+LEAD_ORDER = 4
+#: the lead-in ends after this many consecutive steps at its stability cap: the ringing no
+#: longer limits the step, and the wedge-safe base order takes over without the cap (20
+#: instead: 3571 steps; 50: 3581)
+LEAD_COUNT = 5
+
+
+class _CapBinds:
+    """Stop rule of the lead-in: the last ``count`` steps all reached the stability cap (the
+    ringing no longer limits the step), or the kinetic energy reached ``T_on``."""
+
+    def __init__(self, t0: float, cap: float, T_on: float, count: int):
+        self.t, self.cap, self.T_on, self.count, self.n = t0, cap, T_on, count, 0
+
+    def __call__(self, t: float, T: float) -> bool:
+        h, self.t = t - self.t, t
+        self.n = self.n + 1 if h >= 0.999 * self.cap else 0
+        return T >= self.T_on or self.n >= self.count
 
 
 class _PeakPassed:
@@ -599,11 +754,14 @@ def _single_steps(make, model, piece, sun_opts, watch, t, y, t1, is_ida, consist
 def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fail):
     """Integrate one program piece; ``(ts, ys, yps, nfev, njev, message)`` of its steps.
 
-    Without a schedule (``ctl`` None) one ``solve`` in SUNDIALS' C loop. With one, that loop
-    runs with a terminal root function ``T - T_on`` (rising); from the root on, a solver at the
-    relaxed tolerances takes single steps until the transient has rung down, and the base
-    solver restarts there (a restart per switch: scikit-sundae cannot change the tolerances of
-    a running solver).
+    Without a schedule (``ctl`` None) one ``solve`` in SUNDIALS' C loop. With one, a lead-in of
+    single steps at BDF :data:`LEAD_ORDER` under its stability cap (:func:`radius_cap`) takes
+    the ringing left by the piece's start until the cap binds (:class:`_CapBinds`); then that
+    loop runs at the base order with a terminal root function ``T - T_on`` (rising); from the
+    root on, solvers at BDF :data:`RINGDOWN_ORDER` take single steps, at the base tolerances to
+    the peak of T and relaxed until the transient has rung down, and a lead-in and the base
+    solver follow (a restart per switch: scikit-sundae cannot change the tolerances or the
+    order of a running solver).
     """
     segs, nfev, njev, message = [], 0, 0, ""
 
@@ -612,6 +770,18 @@ def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fa
 
     t = t0
     while True:
+        if ctl is not None and LEAD_ORDER > sun_opts["max_order"]:
+            # the lead-in: the ringing after the piece's start (a jump in the field's rate) or
+            # after a transient's schedule, at BDF LEAD_ORDER under its stability cap
+            lead, cap = _ringdown_options(model, piece, sun_opts, t, y, LEAD_ORDER)
+            if cap > 0:
+                binds = _CapBinds(t, cap, ctl.T_on, LEAD_COUNT)
+                t, y, seg, r = _single_steps(make, model, piece, lead, watch, t, y, t1, is_ida,
+                                             consistent, ctl.kinetic, binds, fail)
+                nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
+                segs.append(seg)
+                if t >= t1:
+                    break
         opts = dict(sun_opts)
         if ctl is not None and np.isfinite(ctl.T_on):
             onset = (_OnsetRootIDA if is_ida else _OnsetRoot)(ctl.kinetic, ctl.T_on)
@@ -630,8 +800,9 @@ def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fa
         # base tolerances up to its peak (the snap's transit, whose timing is measured), then
         # relaxed through the ring-down
         rising = _PeakPassed(ctl.kinetic(y))
-        t, y, seg, r = _single_steps(make, model, piece, sun_opts, watch, t, y, t1, is_ida,
-                                     consistent, ctl.kinetic, rising, fail)
+        t, y, seg, r = _single_steps(make, model, piece, _ringdown_options(
+            model, piece, sun_opts, t, y)[0], watch, t, y, t1, is_ida, consistent, ctl.kinetic,
+            rising, fail)
         nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
         segs.append(seg)
         if t >= t1:
@@ -643,9 +814,9 @@ def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fa
         t_start, f = t, ctl.relax
         while f > 1.0 and t < t1:
             ringing = _RungDown(t, rising.peak, ctl.window, (f / ctl.relax) ** 2)
-            t, y, seg, r = _single_steps(make, model, piece, _relaxed_options(sun_opts, f),
-                                         watch, t, y, t1, is_ida, consistent, ctl.kinetic,
-                                         ringing, fail)
+            stage = _ringdown_options(model, piece, _relaxed_options(sun_opts, f), t, y)[0]
+            t, y, seg, r = _single_steps(make, model, piece, stage, watch, t, y, t1, is_ida,
+                                         consistent, ctl.kinetic, ringing, fail)
             nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
             segs.append(seg)
             f = f / 10.0 if f > 10.0 else 1.0

@@ -20,6 +20,8 @@ from hmdyn.integrate import (  # noqa: E402
     SolverOptions,
     auto_max_order,
     integrate,
+    radius_cap,
+    stability_radius,
 )
 from hmdyn.model import BeamModel  # noqa: E402
 from hmdyn.physics import slenderness_to_S  # noqa: E402
@@ -104,6 +106,94 @@ def test_auto_max_order_follows_the_damping():
     assert auto_max_order(m, m.pack(th), P, np.pi / 2) == 3
     m, th, P = paper_equilibrium(inertia="none", c_visc=1.0, eta=0.0)
     assert auto_max_order(m, th, P, np.pi / 2) == 5
+
+
+def _locus_radius(q, phi_deg):
+    """Independent of the root test of stability_radius: the smallest |z| where the boundary
+    locus z(theta) = sum_j (1 - e^{-i theta})^j / j of BDF-q (rho/sigma on the unit circle)
+    crosses the ray of angle phi from the negative real axis (inf when it never does)."""
+    th = np.linspace(1e-6, np.pi, 400_001)
+    w = 1.0 - np.exp(-1j * th)
+    z = sum(w**j / j for j in range(1, q + 1))
+    ang = np.angle(z * np.exp(1j * np.deg2rad(phi_deg)))  # about 0 on the opposite ray
+    d = np.angle(-z * np.exp(1j * np.deg2rad(phi_deg)))  # 0 where z lies on the ray
+    cross = np.nonzero((np.sign(d[:-1]) != np.sign(d[1:])) & (np.abs(ang[:-1]) > 1.0))[0]
+    return float(np.min(np.abs(z[cross]))) if cross.size else np.inf
+
+
+@pytest.mark.parametrize("q, wedge", [(3, 86.03), (4, 73.35), (5, 51.84)])
+def test_stability_radius_has_the_bdf_wedge_and_the_boundary_locus(q, wedge):
+    """A(alpha) stability of BDF-q (Hairer & Wanner II, Table V.2.3: alpha = 86.03, 73.35,
+    51.84 deg): the ray at angle phi is stable at any length below the wedge and only up to
+    a finite radius above it, and that radius is where the boundary locus crosses the ray
+    (the root test's grid step is 0.005, the tolerance)."""
+    assert stability_radius(q, wedge - 0.05) == np.inf
+    for phi in (wedge + 0.05, 81.37, 89.0):
+        if phi <= wedge:
+            continue
+        r = stability_radius(q, phi)
+        assert np.isfinite(r)
+        assert r == pytest.approx(_locus_radius(q, phi), abs=6e-3)
+    assert stability_radius(2, 89.99) == np.inf  # BDF 2 is A-stable
+
+
+def test_radius_cap_uses_only_the_modes_outside_the_wedge():
+    """Damping ratio 0.15 (angle acos(0.15) = 81.37 deg from the negative real axis) is inside
+    BDF 3's wedge (no cap) and outside BDF 5's: the cap is margin * radius / |lambda| with the
+    radius from the boundary locus; a heavily damped mode (zeta = 0.9) never caps."""
+    zeta, w = 0.15, 5.7
+    lam1 = w * (-zeta + 1j * np.sqrt(1 - zeta**2))
+    lam = np.array([lam1, np.conj(lam1), 200 * (-0.9 + 0.1j * np.sqrt(19)), -1e4])
+    assert radius_cap(lam, 3) == 0.0
+    phi = np.degrees(np.arccos(zeta))
+    assert radius_cap(lam, 5, 0.8) == pytest.approx(0.8 * _locus_radius(5, phi) / w, rel=1e-2)
+
+
+def test_ringdown_order_falls_back_where_its_cap_would_crawl():
+    """With the default damping the stiff modes are overdamped (Kelvin-Voigt) and the
+    schedule's stages get BDF 5 under a cap of 0.8 r_5(phi) / |lambda| of a low mode; with
+    viscous damping only, the highest mode (|lambda| ~ 1e4, zeta = c / (2 |lambda|) ~ 1e-5, on
+    the imaginary axis) would cap every order above 3 at ~1e-4 tau, far below 1 % of the first
+    mode's period, so the stages keep the base order."""
+    from hmdyn.integrate import _ringdown_options, _spectrum
+
+    class Field:
+        def __init__(self, P):
+            self.P = P
+
+        def field(self, t):
+            return self.P, np.pi / 2
+
+    base = dict(max_order=3, max_step=0.0, rtol=1e-8)
+    m, th, P = paper_equilibrium()
+    y = m.pack(th)
+    opts, cap = _ringdown_options(m, Field(P), base, 0.0, y)
+    assert opts["max_order"] == 5
+    assert cap == pytest.approx(radius_cap(_spectrum(m, y, P, np.pi / 2), 5, 0.8))
+    m, th, P = paper_equilibrium(eta=0.0)
+    y = m.pack(th)
+    lam = _spectrum(m, y, P, np.pi / 2)
+    assert 0 < radius_cap(lam, 4) < 1e-3  # the closed-form reason: the stiff mode is undamped
+    opts, cap = _ringdown_options(m, Field(P), base, 0.0, y)
+    assert opts is base and cap == 0.0
+
+
+def test_dense_output_is_not_spoiled_by_a_restart():
+    """A restart puts the new solver's first steps ~1e-6 tau after the restart time; with
+    those nodes in a degree-5 stencil, errors of 1e-10 in the steps (a solver's local errors)
+    would be amplified by step/gap ~ 1e4. The interpolant of sin(t) from steps carrying such
+    errors must stay within 1e-8 of sin (the degree-5 interpolation error at h = 0.05 is
+    h^6/6! ~ 2e-11) next to the restart."""
+    from hmdyn.integrate import _dense_output
+
+    t_a = np.arange(0.0, 1.0 + 1e-12, 0.05)
+    t_b = 1.0 + np.cumsum(1e-6 * 2.0 ** np.arange(16))  # a fresh solver's growing steps
+    ts = np.concatenate([t_a, t_b])
+    rng = np.random.default_rng(1)
+    ys = (np.sin(ts) + 1e-10 * rng.standard_normal(ts.size))[:, None]
+    tq = np.linspace(0.8, 1.0, 41)
+    err = np.abs(_dense_output(ts, ys, tq)[:, 0] - np.sin(tq))
+    assert err.max() < 1e-8
 
 
 # ------------------------------------------------------ physics in the time domain
