@@ -59,22 +59,15 @@ def run(sc, outdir: str | Path | None = None, *, progress=None, figures: bool = 
         return open(out.h5, summary=out.summary)
     if not isinstance(sc, Scenario):
         raise TypeError(f"run() takes a Scenario from hmdyn.load, not {type(sc).__name__}")
-    if outdir is not None:
-        from .orchestrator import run as run_files
+    from . import orchestrator
 
-        out = run_files(sc, Path(outdir), progress=progress, figures=figures)
+    if outdir is not None:
+        out = orchestrator.run(sc, Path(outdir), progress=progress, figures=figures)
         return open(out.h5, summary=out.summary)
     from . import io
 
-    if sc.analysis == "dynamics":
-        from . import dynamics
-
-        sim = dynamics.simulate(sc, say=progress)
-        tree, summary = dynamics._tree(sim, sc), dynamics.summary(sim, sc)
-    else:
-        from .orchestrator import compute_static
-
-        tree, summary = compute_static(sc, progress)
+    orchestrator.prepare(sc)  # the checks hmdyn run makes before it starts
+    tree, summary = orchestrator.compute(sc, progress)
     return Result(io.roundtrip(tree), summary=summary)
 
 

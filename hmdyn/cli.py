@@ -571,7 +571,7 @@ def main(argv=None) -> int:
     except _solver_errors() as exc:
         msg = str(exc)
         if args.command in _STATIC_FLAGS and type(exc).__name__ == "ContinuationError":
-            from .orchestrator import static_failure
+            from .analyses._static import static_failure
 
             msg = static_failure(msg, flags=_STATIC_FLAGS[args.command])
         print(f"hmdyn: error: {one_line(msg)}", file=sys.stderr)

@@ -5,24 +5,23 @@ returns the integrator's :class:`~hmdyn.integrate.DynamicResult` together with t
 in it (snaps between static branches, settling) and the static branches followed along the field
 program, which are what the events are checked against. The events are located on the solver's
 own steps and their interpolant (:func:`locate_snaps`), never on the output grid, and each snap
-window is kept densely (:func:`dense_windows`). :func:`run` writes it all.
+window is kept densely (:func:`dense_windows`). :mod:`hmdyn.analyses.dynamics` writes it all.
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from . import io, statics
+from . import statics
 from .cheb import BeamGrid, interp
 from .physics import deg_text, pstar_to_P
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["DEFAULTS", "Simulation", "simulate", "run", "detect_snaps", "locate_snaps",
+__all__ = ["DEFAULTS", "Simulation", "simulate", "detect_snaps", "locate_snaps",
            "dense_windows", "build", "running_max"]
 
 #: default numerics of a dynamic run (chosen from benchmarks/bench_dynamics.py: tip-angle error
@@ -128,7 +127,7 @@ def initial_state(sc: Scenario, N: int):
         amp = float(ini["imperfection"])
         # first clamped-free mode shape of the rotation: theta(0) = 0, theta'(1) = 0
         return amp * np.sin(0.5 * np.pi * z), np.zeros(N + 1), f"straight, tip imperfection {amp:g}"
-    from .preflight import restart_state
+    from .restart import restart_state
 
     src = Path(ini["from"])
     th, om, zeta, tau = restart_state(sc)  # each kind of bad file is its own one-line error
@@ -677,99 +676,6 @@ def summary(sim: Simulation, sc: Scenario) -> list[str]:
         lines.append(f"  {st} on {fs['branch']}: final state vs the static equilibrium "
                      f"{fs['error']:.2e} rad (nodal max)")
     return lines
-
-
-def _tree(sim: Simulation, sc: Scenario) -> dict:
-    r = sim.result
-    snaps = sim.snaps
-    tree = {
-        "@attrs": io.provenance(sc.text, name=sc.name, analysis="dynamics", source=sc.source,
-                                S=sc.beam.S, slenderness=sc.beam.slenderness,
-                                extensible=sc.beam.extensible, inertia=r.inertia,
-                                time_scale_s=sc.physical.time_scale if sc.physical else None,
-                                c_visc=r.c_visc, eta=r.eta, initial=sim.initial),
-        "grid": {"zeta": r.zeta},
-        "time": {"tau": r.tau},
-        "field": {"alpha_deg": r.alpha_deg, "pstar": r.pstar},
-        "state": {"theta": r.theta, "theta_tau": r.theta_tau},
-        "tip": {"theta_L": r.theta_L, "dx": r.dx, "dy": r.dy},
-        "energy": {"kinetic": r.kinetic, "potential": r.potential},
-        "events": {
-            "snap": {
-                "tau": np.array([s["tau"] for s in snaps]),
-                "alpha_deg": np.array([s["alpha_deg"] for s in snaps]),
-                "pstar": np.array([s["pstar"] for s in snaps]),
-                "tau_peak": np.array([s["tau_peak"] for s in snaps]),
-                "branch_from": [s["branch_from"] for s in snaps] or np.array([], dtype="S1"),
-                "branch_to": [s["branch_to"] for s in snaps] or np.array([], dtype="S1"),
-            },
-            "settle": {"@attrs": {"tau": sim.settle["tau"] if sim.settle else np.nan,
-                                  "tol": SETTLE_TOL}},
-        },
-        "solver": {"@attrs": {"integrator": r.integrator, "N": r.N, "rtol": r.rtol,
-                              "atol": r.atol, "max_order": r.max_order, "n_steps": r.n_steps,
-                              "n_rhs": r.n_rhs, "n_jac": r.n_jac, "wall_time": r.wall_time,
-                              "success": bool(r.success), "message": r.message,
-                              "max_step": r.max_step, "relax": r.relax,
-                              "relaxed_tau": r.relaxed_tau,
-                              "error_estimate": sim.error_estimate,
-                              "error_estimate_method": "max over the run of |theta_L - "
-                              "theta_L(rtol/10, atol/10)|, or the Chebyshev tail if larger, rad",
-                              **{f"error_estimate_{k}": v for k, v in sim.estimates.items()
-                                 if k != "error_estimate"},
-                              "accuracy_target": (np.nan if sim.accuracy is None
-                                                  else sim.accuracy)}},
-    }
-    if sim.windows:
-        tree["windows"] = {
-            f"w{k:02d}": {**{q: w[q] for q in ("tau", "alpha_deg", "pstar", "theta", "theta_tau",
-                                               "theta_L", "dx", "dy", "kinetic", "potential")},
-                          "@attrs": {"snap": k, "tau_start": float(w["tau"][0]),
-                                     "tau_end": float(w["tau"][-1]),
-                                     "spacing": w["spacing"]}}
-            for k, w in enumerate(sim.windows)}
-    if sim.final_static is not None:
-        fs = sim.final_static
-        tree["events"]["final"] = {"@attrs": {"branch": fs["branch"], "error": fs["error"]},
-                                   "theta": fs["theta"]}
-    if sim.tracks:
-        tree["static"] = {}
-        for lab, tr in sim.tracks.items():
-            g = {"tau": tr.tau, "alpha_deg": tr.alpha_deg, "pstar": tr.pstar,
-                 "theta_L": tr.theta_L, "@attrs": {"branch": lab}}
-            if tr.fold is not None:
-                g["@attrs"].update({f"fold_{k}": v for k, v in tr.fold.items()})
-            tree["static"][lab] = g
-    return tree
-
-
-def run(sc: Scenario, outdir, *, progress: Callable[[str], None] | None = None,
-        figures: bool = True, bar: bool | None = None):
-    """Simulate, write ``outdir/<name>.h5`` atomically, draw the figures; a RunOutput."""
-    from .orchestrator import RunOutput
-
-    t0 = time.perf_counter()
-    tick, close = _progress_bar(sc, enabled=progress is not None if bar is None else bar)
-    sim = simulate(sc, progress=tick, say=progress, integrated=close)
-    tree = _tree(sim, sc)
-    tree["@attrs"]["wall_time_total"] = time.perf_counter() - t0
-    h5 = io.write_tree(Path(outdir) / f"{sc.name}.h5", tree)
-    out = RunOutput(h5=h5, summary=summary(sim, sc))
-    if figures:
-        from . import plots
-
-        out.figures = plots.draw_dynamic(h5, outdir, sc.name, sc.get("output.plots"),
-                                         dpi=sc.get("output.dpi", 150))
-        gif = sc.data["output"]["gif"]
-        if gif["enabled"]:
-            from .animate import animate
-
-            if progress is not None:
-                progress(f"rendering {gif['frames']} GIF frames")
-            out.figures.append(animate(h5, Path(outdir) / f"{sc.name}.gif",
-                                       frames=gif["frames"], fps=gif["fps"], dpi=gif["dpi"],
-                                       warp=gif["warp"], inset=gif["inset"]))
-    return out
 
 
 def _progress_bar(sc: Scenario, enabled: bool):

@@ -139,9 +139,9 @@ def interrupts_raised():
 
 
 def _plot_names() -> tuple[str, ...]:
-    from .scenario import SCHEMA
+    from .analyses import REGISTRY
 
-    return tuple(SCHEMA["output"].children["plots"].choices)
+    return tuple(sorted({p for a in REGISTRY.values() for p in a.plots}))
 
 
 def member_names(name: str) -> list[str]:

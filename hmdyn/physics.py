@@ -36,8 +36,12 @@ def deg_text(alpha_deg: float) -> str:
 
 
 def slenderness_to_S(slenderness: float) -> float:
-    """``S = A L^2 / I = 12 (L/h)^2`` for a rectangular section of thickness h (Eq. 15)."""
-    return 12.0 * float(slenderness) ** 2
+    """``S = A L^2 / I = 12 (L/h)^2`` for a rectangular section of thickness h (Eq. 15);
+    ``inf`` (not OverflowError) when the square overflows, for the caller's range check."""
+    try:
+        return 12.0 * float(slenderness) ** 2
+    except OverflowError:
+        return float("inf")
 
 
 def S_to_slenderness(S: float) -> float:

@@ -15,22 +15,17 @@ import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .analyses import REGISTRY  # noqa: E402
 from .io import atomic_path, read_tree  # noqa: E402
 from .physics import deg_text  # noqa: E402
 
-__all__ = ["draw", "save", "plot_branches", "plot_shapes", "plot_family", "plot_locus",
-           "DEFAULT_PLOTS"]
+__all__ = ["save", "png_path", "plot_branches", "plot_shapes", "plot_family", "plot_locus",
+           "plot_branch_tip_path", "plot_tip_path", "plot_verify", "draw_dynamic"]
 
 COLORS = {"B1": "#444444", "B2": "#1f77b4", "B3": "#d62728", "B4": "#2ca02c", "B5": "#9467bd",
           "B6": "#8c564b", "B7": "#e377c2", "B8": "#bcbd22", "B9": "#17becf"}
 YLABEL = {"theta_L": r"free-end rotation $\theta_L$ (rad)", "dy": r"$\delta y$",
           "dx": r"$\delta x$", "energy": r"$U^*$", "min_eig": r"smallest eigenvalue of $H$"}
-DEFAULT_PLOTS = {
-    "branches": ("theta_L", "dy", "shapes"),
-    "family": ("theta_L", "dy", "tip_path"),
-    "fold_locus": ("theta_L", "dy"),
-    "verify": ("verified",),
-}
 
 
 def _xlabel(axis):
@@ -248,34 +243,13 @@ def save(fig, path: str | Path, dpi: int = 150) -> Path:
     return path
 
 
-def draw(h5_path: str | Path, outdir: str | Path, name: str, which=None, *, axis="pstar",
-         dpi=150, labels=None) -> list[Path]:
-    """Draw the figures ``which`` of a static result file into ``outdir/<name>_<plot>.png``."""
-    tree = read_tree(h5_path)
-    analysis = tree["@attrs"].get("analysis")
-    which = tuple(which) if which else DEFAULT_PLOTS.get(analysis, ())
-    out = []
-    for w in which:
-        if analysis == "branches":
-            if w == "shapes":
-                fig = plot_shapes(tree, axis, labels)
-            elif w == "tip_path":
-                fig = _branch_tip_path(tree, labels)
-            else:
-                fig = plot_branches(tree, w, axis, labels)
-        elif analysis == "family":
-            fig = plot_tip_path(tree) if w == "tip_path" else plot_family(tree, w, axis)
-        elif analysis == "fold_locus":
-            fig = plot_locus(tree, w, axis)
-        elif analysis == "verify":
-            fig = plot_verify(tree, axis)
-        else:
-            continue
-        out.append(save(fig, Path(outdir) / f"{name}_{w}.png", dpi))
-    return out
+def png_path(outdir: str | Path, name: str, plot: str) -> Path:
+    """Where a run's figure ``plot`` goes: ``outdir/<name>_<plot>.png``."""
+    return Path(outdir) / f"{name}_{plot}.png"
 
 
-def _branch_tip_path(tree, labels=None):
+def plot_branch_tip_path(tree, labels=None):
+    """The tip's path (dx, dy) along each branch of a diagram."""
     title, d = _diagrams(tree)[0]
     fig, ax = plt.subplots(figsize=(5.2, 5.2))
     for lab, b in _labelled(d["branches"]):
@@ -294,7 +268,6 @@ def _branch_tip_path(tree, labels=None):
 
 
 # --- dynamic runs ------------------------------------------------------------------------------
-DYNAMIC_DEFAULT = ("tip", "branches", "energy")
 
 
 
@@ -431,9 +404,9 @@ def draw_dynamic(h5_path, outdir, name, which=None, *, dpi=150) -> list[Path]:
     makers = {"tip": plot_tip_history, "branches": plot_tip_vs_field, "field": plot_field,
               "energy": plot_energy, "tip_path": plot_dynamic_tip_path}
     out = []
-    for w in tuple(which) if which else DYNAMIC_DEFAULT:
+    for w in tuple(which) if which else REGISTRY["dynamics"].default_plots:
         if w in makers:
-            out.append(save(makers[w](tree), Path(outdir) / f"{name}_{w}.png", dpi))
+            out.append(save(makers[w](tree), png_path(outdir, name, w), dpi))
     return out
 
 

@@ -18,6 +18,7 @@ from typing import Any
 
 import yaml
 
+from . import analyses
 from .outputs import one_line
 from .physics import Beam, P_to_pstar, slenderness_to_S
 from .scaling import Physical
@@ -26,16 +27,10 @@ __all__ = ["ScenarioError", "Scenario", "load", "loads", "SCHEMA", "describe_key
            "excerpt", "check_value", "key", "Key"]
 
 SCHEMA_VERSION = 1
-ANALYSES = ("branches", "fold_locus", "family", "dynamics", "verify")
+#: the analyses a scenario may ask for, and the figures each draws (hmdyn.analyses.REGISTRY)
+ANALYSES = analyses.names()
 BRANCH_LABELS = tuple(f"B{k}" for k in range(1, 10))
-STATIC_PLOTS = ("theta_L", "dx", "dy", "energy", "min_eig", "shapes", "tip_path")
-FAMILY_PLOTS = ("theta_L", "dy", "dx", "tip_path")
-LOCUS_PLOTS = ("theta_L", "dy", "pstar")
-DYNAMIC_PLOTS = ("tip", "field", "energy", "tip_path", "branches")
-VERIFY_PLOTS = ("verified",)
-#: the figures each analysis draws (hmdyn.plots)
-PLOTS = {"branches": STATIC_PLOTS, "fold_locus": LOCUS_PLOTS, "family": FAMILY_PLOTS,
-         "dynamics": DYNAMIC_PLOTS, "verify": VERIFY_PLOTS}
+PLOTS = {a.name: a.plots for a in analyses.REGISTRY.values()}
 
 
 class _Loader(yaml.SafeLoader):
@@ -205,8 +200,7 @@ SCHEMA: dict[str, Key] = {
     "output": _sec("What to write besides OUTDIR/<name>.h5.", {
         "plots": Key("choices", "Figures to draw (PNG); per analysis: " + "; ".join(
                          f"{a}: {', '.join(v)}" for a, v in PLOTS.items()) + ".", default=None,
-                     choices=tuple(sorted(set(STATIC_PLOTS + FAMILY_PLOTS + LOCUS_PLOTS
-                                              + DYNAMIC_PLOTS + VERIFY_PLOTS))),
+                     choices=tuple(sorted({p for v in PLOTS.values() for p in v})),
                      per_analysis=PLOTS),
         "axis": Key("choice", "Horizontal axis of static plots.", default="pstar",
                     choices=("pstar", "P")),

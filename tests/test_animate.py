@@ -9,7 +9,7 @@ import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from hmdyn import animate as anim  # noqa: E402
-from hmdyn import dynamics, io  # noqa: E402
+from hmdyn import io, orchestrator  # noqa: E402
 from hmdyn.scenario import loads  # noqa: E402
 
 SCENARIO = """
@@ -32,7 +32,7 @@ SMALL = {"size": (3.0, 2.25), "dpi": 40}  # 120 x 90 pixels: fast
 def h5(tmp_path_factory):
     d = tmp_path_factory.mktemp("anim")
     sc = loads(SCENARIO, str(d / "a.yaml"))
-    return dynamics.run(sc, d, figures=False, bar=False).h5
+    return orchestrator.run(sc, d, figures=False).h5
 
 
 @pytest.fixture(scope="module")

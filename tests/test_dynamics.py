@@ -9,7 +9,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from references import FOLD_ALPHA  # noqa: E402  (the B3 fold at P* = 0.004, by shooting)
 
-from hmdyn import cli, dynamics, statics  # noqa: E402
+from hmdyn import cli, dynamics, orchestrator, statics  # noqa: E402
 from hmdyn.physics import pstar_to_P  # noqa: E402
 from hmdyn.scenario import loads  # noqa: E402
 
@@ -135,7 +135,7 @@ numerics: {{N: 12}}
 
 def test_result_file_contract_and_restart(tmp_path):
     sc = near_fold(40.0)
-    out = dynamics.run(sc, tmp_path, figures=True, bar=False)
+    out = orchestrator.run(sc, tmp_path, figures=True)
     with h5py.File(out.h5) as f:
         n_t, n_z = f["state/theta"].shape
         assert n_z == 13 and f["grid/zeta"].shape == (13,) and f["time/tau"].shape == (n_t,)
@@ -300,7 +300,7 @@ def test_snap_events_do_not_depend_on_the_output_grid():
 def test_snap_window_holds_dense_samples(tmp_path):
     """The result file holds the snap window at the solver's steps plus samples at 1/64 of
     the first-mode period, whatever output.every is (here 0.5, ~1/3 of that period)."""
-    out = dynamics.run(near_fold(40.0), tmp_path, figures=False, bar=False)
+    out = orchestrator.run(near_fold(40.0), tmp_path, figures=False)
     with h5py.File(out.h5) as f:
         w = f["windows/w00"]
         tau = w["tau"][:]

@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import quad
 
 from hmdyn import shooting
-from hmdyn.orchestrator import compute_static
+from hmdyn.orchestrator import compute
 from hmdyn.physics import Beam
 from hmdyn.scenario import loads
 
@@ -17,13 +17,14 @@ SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def run_scenario(name, **replace):
-    """compute_static of scenarios/<name>.yaml, with text replacements (e.g. fewer angles)."""
+    """The computed tree (hmdyn.orchestrator.compute) of scenarios/<name>.yaml, with text
+    replacements (e.g. fewer angles)."""
     text = (SCENARIOS / f"{name}.yaml").read_text()
     for old, new in replace.items():
         assert old in text
         text = text.replace(old, new)
     sc = loads(text, f"{name}.yaml")
-    tree, _ = compute_static(sc)
+    tree, _ = compute(sc)
     curves = [tree["family"][k] for k in sorted(tree["family"]) if k.startswith("c")]
     return sc, curves, tree.get("workspace")
 

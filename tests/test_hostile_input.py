@@ -342,12 +342,14 @@ def test_plot_names_are_checked_per_analysis(tmp_path, capsys, analysis_text, pl
 
 
 def test_every_default_plot_is_allowed_for_its_analysis():
-    """Independent reference: the defaults hmdyn.plots draws must pass validation."""
-    from hmdyn import plots
+    """The figures an analysis draws by default (its registry line) must pass the same
+    validation as names a scenario gives, and the schema allows what the registry declares."""
+    from hmdyn.analyses import REGISTRY
 
-    for analysis, names in plots.DEFAULT_PLOTS.items():
-        assert set(names) <= set(scenario.PLOTS[analysis]), analysis
-    assert set(plots.DYNAMIC_DEFAULT) <= set(scenario.PLOTS["dynamics"])
+    for name, a in REGISTRY.items():
+        assert a.default_plots and set(a.default_plots) <= set(scenario.PLOTS[name]), name
+        assert scenario.PLOTS[name] == a.plots, name
+    assert tuple(REGISTRY) == scenario.SCHEMA["analysis"].choices
 
 
 # --- no silent wrong answers ------------------------------------------------------------------
@@ -549,7 +551,7 @@ def test_solver_hints_name_only_keys_the_user_can_set(status, extra, analysis):
 def test_static_failure_hints_name_scenario_keys(text):
     """A failed continuation (e.g. 170 deg, P* = 0.3 at the automatic N = 136: 'continuation
     step fell below 1e-07', 13 s) hints in keys the scenario uses."""
-    from hmdyn.orchestrator import static_failure
+    from hmdyn.analyses._static import static_failure
 
     sc = loads(text, "x.yaml")
     hint = static_failure("continuation step fell below 1e-07 at lam=362", sc)
@@ -563,7 +565,7 @@ def test_static_failure_hints_name_scenario_keys(text):
 @pytest.mark.parametrize("command", ["branches", "folds", "verify"])
 def test_static_failure_hints_name_the_command_s_flags(command):
     """The same failure under a command names that command's own options (the parser's)."""
-    from hmdyn.orchestrator import static_failure
+    from hmdyn.analyses._static import static_failure
 
     sub = next(a for a in cli.build_parser()._actions if a.dest == "command").choices[command]
     options = {o for a in sub._actions for o in a.option_strings}

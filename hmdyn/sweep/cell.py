@@ -139,20 +139,14 @@ def _failed_row(message: str) -> dict:
 def _run_and_save(sc, cell: Cell):
     """Simulate and write the cell's own result file (and figures), as ``hmdyn run`` would."""
     from .. import dynamics, io
+    from ..analyses import REGISTRY
+    from ..analyses import dynamics as analysis
 
     sim = dynamics.simulate(sc)
-    h5 = io.write_tree(Path(cell.save_dir) / f"{sc.name}.h5", dynamics._tree(sim, sc))
+    h5 = io.write_tree(Path(cell.save_dir) / f"{sc.name}.h5", analysis.tree(sim, sc))
     if cell.figures:
-        from .. import plots
-
-        plots.draw_dynamic(h5, cell.save_dir, sc.name, sc.get("output.plots"),
-                           dpi=sc.get("output.dpi", 150))
-        gif = sc.data["output"]["gif"]
-        if gif["enabled"]:
-            from ..animate import animate
-
-            animate(h5, Path(cell.save_dir) / f"{sc.name}.gif", frames=gif["frames"],
-                    fps=gif["fps"], dpi=gif["dpi"], warp=gif["warp"], inset=gif["inset"])
+        analysis.draw(h5, cell.save_dir, sc.name,
+                      sc.get("output.plots") or REGISTRY["dynamics"].default_plots, sc)
     return sim
 
 

@@ -1,0 +1,111 @@
+"""``analysis: branches``: the equilibrium branches B1..B5 of Eq. 18 at one or more field angles.
+
+File layout (one angle):
+
+- ``/branches/<B1..B5>/{pstar, P, theta_L, dx, dy, energy, min_eig, stable}``: along the
+  branch, ordered away from where it is born; ``stable`` is 1 where the smallest eigenvalue
+  ``min_eig`` of the second variation is positive;
+- ``/branches/<B>/{n_unstable, theta, x, y}``: negative eigenvalues, the shape theta at the
+  N+1 Chebyshev nodes, the centerline; attributes ``alpha_deg, S, extensible, label``;
+- ``/folds/{kind, pstar, P, theta_L, dx, dy, alpha_deg, branches}``: the critical points
+  ("fold" or "pitchfork") ordered by P*, and the branches that meet there.
+
+With several angles the same groups sit under ``/diagrams/d00, d01, ...`` (attribute
+``alpha_deg``). Root attributes: provenance (:func:`hmdyn.io.provenance`), ``name, analysis,
+source, S, slenderness, extensible, time_scale_s, N, wall_time``.
+"""
+
+from __future__ import annotations
+
+import time
+
+from .. import statics
+from ..physics import deg_text, pstar_to_P
+from ..scenario import Scenario, ScenarioError
+from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, fmt_cp, guarded, root_attrs
+
+__all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
+
+
+def validate(sc: Scenario) -> None:
+    """Nothing beyond the schema and the pre-flight."""
+
+
+def compute(sc: Scenario, say=None):
+    """The branch diagrams' tree and summary lines."""
+    return guarded(_compute, sc, say or (lambda msg: None))
+
+
+def _compute(sc: Scenario, say):
+    beam = sc.beam
+    summary: list[str] = []
+    lo, hi = sc.pstar_window()
+    N = N_of(sc, pstar_to_P(hi, beam.S))
+    labels = sc.get("branches")
+    diags, found = [], []
+    for a in sc.alphas_deg:
+        say(f"branch diagram at alpha = {deg_text(a)} deg")
+        t0 = time.perf_counter()
+        d = statics.branch_diagram(beam, a, hi, N=N)
+        if labels:
+            found.append((a, d.labels()))
+            d.branches = {k: v for k, v in d.branches.items() if k in labels}
+        diags.append(d)
+        summary.append(f"alpha = {deg_text(a)} deg, L/h = {beam.slenderness:.4g} "
+                       f"(S = {beam.S:.6g}), P* in [0, {hi:g}]: branches "
+                       f"{', '.join(d.labels())} ({time.perf_counter() - t0:.2f} s)")
+        for c in d.critical:
+            summary.append("  " + fmt_cp(c) + f"  [{', '.join(c.branches)}]")
+        for lab in d.labels():
+            b = d.branches[lab]
+            st = b.stable
+            state = "stable" if st.all() else "unstable" if not st.any() else "mixed"
+            summary.append(f"  {lab}: {len(b.P)} points, P* {b.pstar.min():.5f}.."
+                           f"{b.pstar.max():.5f}, {state}")
+    if labels:
+        _check_labels(sc, labels, found, summary)
+    tree = diagrams_tree(diags)
+    tree.setdefault("@attrs", {})
+    tree["@attrs"].update(root_attrs(sc, N=N))
+    return tree, summary
+
+
+def _check_labels(sc: Scenario, labels, found, summary):
+    """``branches:`` names labels: refuse one that matches no branch at any angle (the file
+    would hold an empty or partial diagram), note one missing at some angles."""
+    anywhere = {lab for _, labs in found for lab in labs}
+    lost = [lab for lab in labels if lab not in anywhere]
+    if lost:
+        at = "; ".join(f"alpha = {deg_text(a)} deg: {', '.join(labs) or 'none'}"
+                       for a, labs in found)
+        raise ScenarioError(f"{sc.source}: branches: {', '.join(lost)} matched no branch "
+                            f"(found: {at}); list only branches that exist")
+    for a, labs in found:
+        missing = [lab for lab in labels if lab not in labs]
+        if missing:
+            summary.append(f"  note: {', '.join(missing)} not found at alpha = {deg_text(a)} "
+                           "deg")
+
+
+def check(sc: Scenario, tree: dict, say=None) -> None:
+    """An explicit ``numerics.N`` must resolve the diagram."""
+    check_resolution(sc, tree, _compute, say)
+
+
+def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
+    """``outdir/<name>_<plot>.png``: theta_L, dx, dy, energy, min_eig against the load,
+    the shapes, the tip path."""
+    from .. import plots
+
+    tree, labels = plots.read_tree(h5), sc.get("branches")
+    axis, dpi = sc.get("output.axis", "pstar"), sc.get("output.dpi", 150)
+    out = []
+    for w in which:
+        if w == "shapes":
+            fig = plots.plot_shapes(tree, axis, labels)
+        elif w == "tip_path":
+            fig = plots.plot_branch_tip_path(tree, labels)
+        else:
+            fig = plots.plot_branches(tree, w, axis, labels)
+        out.append(plots.save(fig, plots.png_path(outdir, name, w), dpi))
+    return out

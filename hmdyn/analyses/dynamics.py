@@ -1,0 +1,137 @@
+"""``analysis: dynamics``: the beam's motion under a field program (Eq. 16b), its snaps
+between static branches and their checks (:mod:`hmdyn.dynamics`).
+
+File layout (n_t output times, N + 1 Chebyshev nodes):
+
+- ``/grid/zeta`` (N+1 nodes, clamp first); ``/time/tau`` (n_t output times);
+- ``/field/{alpha_deg, pstar}``: the field at the output times;
+- ``/state/theta``, ``/state/theta_tau``: (n_t, N+1) rotation and its rate at every node;
+- ``/tip/{theta_L, dx, dy}`` (Eq. 17, stretch included); ``/energy/{kinetic, potential}``;
+- ``/events/snap/{tau, alpha_deg, pstar, tau_peak, branch_from, branch_to}``: one row per
+  transition between static branches;
+- ``/windows/wNN/{tau, alpha_deg, pstar, theta, theta_tau, theta_L, dx, dy, kinetic,
+  potential}`` (attributes ``snap, tau_start, tau_end, spacing``): dense samples through each
+  snap;
+- ``/events/settle`` attributes ``tau, tol``; ``/events/final/theta`` (attributes ``branch,
+  error``): the static equilibrium nearest the final state;
+- ``/static/<B>/{tau, alpha_deg, pstar, theta_L}`` (attributes ``branch, fold_*``): the static
+  branch followed along the field program;
+- ``/solver`` attributes: the integrator's settings and work, the a-posteriori error estimate
+  and its parts (``error_estimate_*``), ``accuracy_target``.
+
+Root attributes: provenance, ``name, analysis, source, S, slenderness, extensible, inertia,
+time_scale_s, c_visc, eta, initial, wall_time_total``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .. import io
+from ..dynamics import SETTLE_TOL, Simulation, _progress_bar, simulate, summary
+from ..scenario import Scenario
+
+__all__ = ["validate", "compute", "check", "draw", "tree", "WALL_TIME"]
+
+#: the root attribute that receives the run's wall time (s)
+WALL_TIME = "wall_time_total"
+
+
+def validate(sc: Scenario) -> None:
+    """Nothing beyond the schema and the pre-flight (which checks ``initial.from``)."""
+
+
+def compute(sc: Scenario, say=None):
+    """Simulate (with a progress bar over tau when ``say`` is given); the tree and summary."""
+    tick, close = _progress_bar(sc, enabled=say is not None)
+    sim = simulate(sc, progress=tick, say=say, integrated=close)
+    return tree(sim, sc), summary(sim, sc)
+
+
+def check(sc: Scenario, tree: dict, say=None) -> None:
+    """The run's accuracy is reported in its summary and /solver, not refused."""
+
+
+def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
+    """``outdir/<name>_<plot>.png`` through each snap from its dense window samples, and with
+    ``output.gif.enabled`` ``outdir/<name>.gif``."""
+    from .. import plots
+
+    out = plots.draw_dynamic(h5, outdir, name, which, dpi=sc.get("output.dpi", 150))
+    gif = sc.data["output"]["gif"]
+    if gif["enabled"]:
+        from ..animate import animate
+
+        if say is not None:
+            say(f"rendering {gif['frames']} GIF frames")
+        out.append(animate(h5, Path(outdir) / f"{name}.gif", frames=gif["frames"],
+                           fps=gif["fps"], dpi=gif["dpi"], warp=gif["warp"],
+                           inset=gif["inset"]))
+    return out
+
+
+def tree(sim: Simulation, sc: Scenario) -> dict:
+    """The result file's key tree of a simulation (the layout above)."""
+    r = sim.result
+    snaps = sim.snaps
+    tree = {
+        "@attrs": io.provenance(sc.text, name=sc.name, analysis="dynamics", source=sc.source,
+                                S=sc.beam.S, slenderness=sc.beam.slenderness,
+                                extensible=sc.beam.extensible, inertia=r.inertia,
+                                time_scale_s=sc.physical.time_scale if sc.physical else None,
+                                c_visc=r.c_visc, eta=r.eta, initial=sim.initial),
+        "grid": {"zeta": r.zeta},
+        "time": {"tau": r.tau},
+        "field": {"alpha_deg": r.alpha_deg, "pstar": r.pstar},
+        "state": {"theta": r.theta, "theta_tau": r.theta_tau},
+        "tip": {"theta_L": r.theta_L, "dx": r.dx, "dy": r.dy},
+        "energy": {"kinetic": r.kinetic, "potential": r.potential},
+        "events": {
+            "snap": {
+                "tau": np.array([s["tau"] for s in snaps]),
+                "alpha_deg": np.array([s["alpha_deg"] for s in snaps]),
+                "pstar": np.array([s["pstar"] for s in snaps]),
+                "tau_peak": np.array([s["tau_peak"] for s in snaps]),
+                "branch_from": [s["branch_from"] for s in snaps] or np.array([], dtype="S1"),
+                "branch_to": [s["branch_to"] for s in snaps] or np.array([], dtype="S1"),
+            },
+            "settle": {"@attrs": {"tau": sim.settle["tau"] if sim.settle else np.nan,
+                                  "tol": SETTLE_TOL}},
+        },
+        "solver": {"@attrs": {"integrator": r.integrator, "N": r.N, "rtol": r.rtol,
+                              "atol": r.atol, "max_order": r.max_order, "n_steps": r.n_steps,
+                              "n_rhs": r.n_rhs, "n_jac": r.n_jac, "wall_time": r.wall_time,
+                              "success": bool(r.success), "message": r.message,
+                              "max_step": r.max_step, "relax": r.relax,
+                              "relaxed_tau": r.relaxed_tau,
+                              "error_estimate": sim.error_estimate,
+                              "error_estimate_method": "max over the run of |theta_L - "
+                              "theta_L(rtol/10, atol/10)|, or the Chebyshev tail if larger, rad",
+                              **{f"error_estimate_{k}": v for k, v in sim.estimates.items()
+                                 if k != "error_estimate"},
+                              "accuracy_target": (np.nan if sim.accuracy is None
+                                                  else sim.accuracy)}},
+    }
+    if sim.windows:
+        tree["windows"] = {
+            f"w{k:02d}": {**{q: w[q] for q in ("tau", "alpha_deg", "pstar", "theta", "theta_tau",
+                                               "theta_L", "dx", "dy", "kinetic", "potential")},
+                          "@attrs": {"snap": k, "tau_start": float(w["tau"][0]),
+                                     "tau_end": float(w["tau"][-1]),
+                                     "spacing": w["spacing"]}}
+            for k, w in enumerate(sim.windows)}
+    if sim.final_static is not None:
+        fs = sim.final_static
+        tree["events"]["final"] = {"@attrs": {"branch": fs["branch"], "error": fs["error"]},
+                                   "theta": fs["theta"]}
+    if sim.tracks:
+        tree["static"] = {}
+        for lab, tr in sim.tracks.items():
+            g = {"tau": tr.tau, "alpha_deg": tr.alpha_deg, "pstar": tr.pstar,
+                 "theta_L": tr.theta_L, "@attrs": {"branch": lab}}
+            if tr.fold is not None:
+                g["@attrs"].update({f"fold_{k}": v for k, v in tr.fold.items()})
+            tree["static"][lab] = g
+    return tree

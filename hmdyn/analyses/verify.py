@@ -1,0 +1,77 @@
+"""``analysis: verify``: the branch diagram, and its stability labels checked by perturbation
+(each sampled equilibrium is perturbed and integrated; hmdyn.stability).
+
+File layout: the branch diagram as for :mod:`hmdyn.analyses.branches`, plus
+``/verify/{branch, alpha_deg, pstar, theta_L, min_eig, hessian_stable, predicted_rate,
+perturbation, rate, ends_on, agree, marginal}``: one row per perturbed equilibrium (attribute
+``margin``). Root attributes as for branches (``wall_time``).
+"""
+
+from __future__ import annotations
+
+from .. import io, stability, statics
+from ..dynamics import rehint, scenario_hint
+from ..integrate import IntegrationError
+from ..physics import deg_text, pstar_to_P
+from ..scenario import Scenario
+from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, guarded, root_attrs
+
+__all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
+
+
+def validate(sc: Scenario) -> None:
+    """Nothing beyond the schema and the pre-flight."""
+
+
+def compute(sc: Scenario, say=None):
+    """The diagram and the verdicts' tree, and the summary lines (the verdict table)."""
+    return guarded(_compute, sc, say or (lambda msg: None))
+
+
+def _compute(sc: Scenario, say):
+    lo, hi = sc.pstar_window()
+    ver = sc.data["verify"]
+    pst = ver.get("pstar")
+    diags, rows, summary = [], [], []
+    for a in sc.alphas_deg:
+        say(f"branch diagram at alpha = {deg_text(a)} deg")
+        d = statics.branch_diagram(sc.beam, a, hi, N=N_of(sc, pstar_to_P(hi, sc.beam.S)))
+        diags.append(d)
+        try:
+            rows += stability.verify_diagram(d, samples=ver["samples"],
+                                             amplitude=ver["amplitude"],
+                                             pstars=pst["values"] if pst else None, say=say)
+        except IntegrationError as exc:  # hints in this scenario's keys
+            raise rehint(exc, scenario_hint(exc.status, sc)) from None
+    summary.append(f"stability by perturbation (amplitude {ver['amplitude']:g} rad), marginal "
+                   f"when |predicted rate| < {stability.MARGIN:g}:")
+    summary.append(f"  {'alpha':>6s} {'P*':>9s} {'branch':6s} {'min_eig':>9s} {'predicted':>10s} "
+                   f"{'perturbation':>12s} {'rate':>9s} {'ends on':>7s} agree")
+    for v in rows:
+        agree = "marginal" if v.marginal else "yes" if v.agree else "NO"
+        summary.append(f"  {deg_text(v.alpha_deg):>6s} {v.pstar:9.5f} {v.branch:6s} "
+                       f"{v.min_eig:9.3g} {v.predicted_rate:+10.4g} {v.perturbation:>12s} "
+                       f"{v.rate:+9.4g} {v.ends_on:>7s} {agree}")
+    bad = [v for v in rows if not v.agree]
+    summary.append(f"  disagreements: {len(bad)} of {len(rows)}"
+                   + "".join(f"; {v.branch} at alpha {deg_text(v.alpha_deg)}, P* {v.pstar:.5g}"
+                             for v in bad))
+    tree = diagrams_tree(diags)
+    tree.setdefault("@attrs", {}).update(root_attrs(sc))
+    tree["verify"] = io.verify_tree(rows, stability.MARGIN)
+    return tree, summary
+
+
+def check(sc: Scenario, tree: dict, say=None) -> None:
+    """An explicit ``numerics.N`` must resolve the diagram."""
+    check_resolution(sc, tree, _compute, say)
+
+
+def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
+    """``outdir/<name>_verified.png``: the diagram with the verdicts marked."""
+    from .. import plots
+
+    tree = plots.read_tree(h5)
+    axis, dpi = sc.get("output.axis", "pstar"), sc.get("output.dpi", 150)
+    return [plots.save(plots.plot_verify(tree, axis), plots.png_path(outdir, name, w), dpi)
+            for w in which]
