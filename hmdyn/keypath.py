@@ -1,7 +1,8 @@
 """Key paths into a scenario's key tree: ``model.damping.viscous``, ``field.program[2].tau``,
 ``field.program[*].pstar`` (every breakpoint), in the notation of hmdyn's error messages.
 
-:func:`parse` checks a path against the scenario schema (with a did-you-mean); :func:`assign`
+:func:`parse` checks a path against a key schema (the scenario's ``hmdyn.scenario.SCHEMA``, with
+a did-you-mean); :func:`assign`
 sets it in a raw (not yet validated) key tree, creating absent sections. Sweeps and
 :meth:`hmdyn.scenario.Scenario.replace` use both, so a key is written the same way everywhere.
 """
@@ -9,13 +10,25 @@ sets it in a raw (not yet validated) key tree, creating absent sections. Sweeps 
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass, field
 
-from .scenario import SCHEMA, Key, ScenarioError, _closest, parse_yaml
+from .errors import ScenarioError
+from .errors import closest as _closest
 
-__all__ = ["parse", "assign", "parse_yaml", "short"]  # parse_yaml: the bounded reader
+__all__ = ["parse", "assign", "short", "fail"]
 
 _SEG = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+|\*)\])?$")
-_BREAKPOINT_KEY = Key("number", "a key of one field.program breakpoint")
+
+
+@dataclass(frozen=True)
+class _Leaf:
+    """A key of one field.program breakpoint: a number, no children."""
+
+    kind: str = "number"
+    children: dict = field(default_factory=dict)
+
+
+_BREAKPOINT_KEY = _Leaf()
 
 
 def short(v, n=40) -> str:
@@ -29,13 +42,13 @@ def fail(source, path, msg):
     raise ScenarioError(f"{source}: {path}: {msg}")
 
 
-def parse(source: str, where: str, key: str) -> list[tuple[str, int | str | None]]:
+def parse(schema: dict, source: str, where: str, key: str) -> list[tuple[str, int | str | None]]:
     """``field.program[2].tau`` -> [("field", None), ("program", 2), ("tau", None)], checked
-    against the scenario schema (did-you-mean on a misspelt part)."""
+    against ``schema`` (name -> :class:`hmdyn.scenario.Key`; did-you-mean on a misspelt part)."""
     if not isinstance(key, str) or not key:
         fail(source, where, f"{short(key)} is not a key path (like field.program[2].tau)")
     out = []
-    spec = SCHEMA
+    spec = schema
     parts = key.split(".")
     k = None
     for i, part in enumerate(parts):

@@ -9,6 +9,7 @@ Picklable, no global state.
 
 from __future__ import annotations
 
+import importlib
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -17,7 +18,15 @@ from pathlib import Path
 from . import analyses, io
 from .scenario import Scenario
 
-__all__ = ["RunOutput", "run", "prepare", "compute"]
+__all__ = ["RunOutput", "run", "prepare", "compute", "draw", "analysis"]
+
+
+def analysis(name: str):
+    """The implementation module ``hmdyn.analyses.<name>`` of a registered analysis."""
+    if name not in analyses.REGISTRY:
+        raise ValueError(f"not a registered analysis: {name!r} (allowed: "
+                         f"{', '.join(analyses.REGISTRY)})")
+    return importlib.import_module(f"{analyses.__name__}.{name}")
 
 
 @dataclass
@@ -37,14 +46,14 @@ def prepare(sc: Scenario, outdir: str | Path | None = None):
     from .preflight import preflight
 
     est = preflight(sc)
-    analyses.module(sc.analysis).validate(sc)
+    analysis(sc.analysis).validate(sc)
     return est
 
 
 def compute(sc: Scenario, progress: Callable[[str], None] | None = None) -> tuple[dict, list]:
     """The result tree and summary lines of a scenario, checked (an explicit resolution that
     does not resolve it is refused) and timed; nothing is written."""
-    mod = analyses.module(sc.analysis)
+    mod = analysis(sc.analysis)
     t0 = time.perf_counter()
     tree, summary = mod.compute(sc, progress)
     mod.check(sc, tree, progress)
@@ -101,4 +110,4 @@ def _run_into(sc: Scenario, outdir: Path, progress, figures: bool) -> RunOutput:
 def draw(h5: Path, outdir: Path, sc: Scenario, progress=None) -> list[Path]:
     """The figures of a written result file: ``output.plots``, else the analysis's defaults."""
     which = tuple(sc.get("output.plots") or analyses.REGISTRY[sc.analysis].default_plots)
-    return analyses.module(sc.analysis).draw(h5, outdir, sc.name, which, sc, progress)
+    return analysis(sc.analysis).draw(h5, outdir, sc.name, which, sc, progress)

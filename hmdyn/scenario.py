@@ -8,7 +8,6 @@ value, the closest valid one. ``hmdyn keys`` prints the table; the README reprod
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 import re
 import reprlib
@@ -19,6 +18,8 @@ from typing import Any
 import yaml
 
 from . import analyses
+from .errors import ScenarioError
+from .errors import closest as _closest
 from .outputs import one_line
 from .physics import Beam, P_to_pstar, slenderness_to_S
 from .scaling import Physical
@@ -43,10 +44,6 @@ _Loader.add_implicit_resolver(
     |\.[0-9_]+(?:[eE][-+]?[0-9]+)?|\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""", re.X),
     list("-+0123456789."),
 )
-
-
-class ScenarioError(ValueError):
-    """A user mistake in a scenario; ``str()`` is the complete one-line message."""
 
 
 #: most nodes that YAML aliases may add to a document beyond those written out: a scenario
@@ -238,13 +235,6 @@ def _fmt(v) -> str:
 def _kfmt(k) -> str:
     """A key as it appears in a key path (a clipped excerpt unless it is plain text)."""
     return k if isinstance(k, str) and re.fullmatch(r"[\w.-]{1,40}", k) else excerpt(k)
-
-
-def _closest(word, options) -> str:
-    if not isinstance(word, str | int | float) or len(str(word)) > 100:
-        return ""
-    m = difflib.get_close_matches(str(word), [str(o) for o in options], n=1, cutoff=0.5)
-    return f"; did you mean {m[0]}?" if m else ""
 
 
 class _Ctx:
@@ -518,10 +508,10 @@ class Scenario:
         """
         from . import keypath
 
-        raw = keypath.parse_yaml(self.text, self.source)
+        raw = parse_yaml(self.text, self.source)
         raw = {} if raw is None else raw
         for key, value in dict(overrides).items():
-            keypath.assign(raw, keypath.parse(self.source, "replace", key), value, key,
+            keypath.assign(raw, keypath.parse(SCHEMA, self.source, "replace", key), value, key,
                            f"{self.source}: replace")
         text = yaml.safe_dump(raw, sort_keys=False)
         sc = loads(text, source=self.source, name=raw.get("name") or self.name)

@@ -19,16 +19,16 @@ Every analysis module (``hmdyn.analyses.<name>``) supplies the same interface, w
 
 The module's docstring documents the file layout it writes. A registry line names the
 analysis, the figures it can draw and those it draws by default; :mod:`hmdyn.scenario` reads
-the allowed analyses and figure names from here. This module imports nothing of hmdyn, so the
-scenario schema can read it without an import cycle; :func:`module` loads an implementation.
+the allowed analyses and figure names from here. This module is a table: it imports nothing
+(of hmdyn or of its analyses), so the scenario schema and the plots can read it without an
+import cycle; :func:`hmdyn.orchestrator.analysis` loads an implementation by name.
 """
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
 
-__all__ = ["Analysis", "REGISTRY", "module", "names"]
+__all__ = ["Analysis", "REGISTRY", "names"]
 
 
 @dataclass(frozen=True)
@@ -58,9 +58,3 @@ def names() -> tuple[str, ...]:
     """The analyses a scenario may ask for."""
     return tuple(REGISTRY)
 
-
-def module(name: str):
-    """The implementation module of the registered analysis ``name``."""
-    if name not in REGISTRY:
-        raise ValueError(f"not a registered analysis: {name!r} (allowed: {', '.join(REGISTRY)})")
-    return importlib.import_module(f"{__name__}.{name}")

@@ -16,9 +16,9 @@ import numpy as np
 import yaml
 
 from .. import keypath
-from ..keypath import fail, parse_yaml, short
+from ..keypath import fail, short
 from ..preflight import preflight
-from ..scenario import ScenarioError, _closest, loads, read_text
+from ..scenario import SCHEMA, ScenarioError, _closest, loads, parse_yaml, read_text
 from .cell import _TEXT, COLUMNS, Cell
 
 __all__ = ["Sweep", "load_sweep", "loads_sweep", "is_sweep", "MAX_CELLS"]
@@ -220,7 +220,7 @@ def _axes(spec: dict, source: str) -> list[list[tuple[str, list]]]:
 def _cells(axes, base_raw: dict, base_dir: Path, source: str, nm: str, figures: bool):
     """Every cell's scenario, validated and pre-flighted like a file, and its hash."""
     keys = [k for ax in axes for k, _ in ax]
-    segs = {k: keypath.parse(source, f"sweep: {k}", k) for k in keys}
+    segs = {k: keypath.parse(SCHEMA, source, f"sweep: {k}", k) for k in keys}
     n_cells = math.prod(len(ax[0][1]) for ax in axes)
     cells = []
     for index, combo in enumerate(_product([len(ax[0][1]) for ax in axes])):

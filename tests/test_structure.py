@@ -1,0 +1,115 @@
+"""The package's structure: checks over hmdyn's own source (no computation)."""
+
+import ast
+import importlib
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent.parent / "hmdyn"
+
+
+def _modules() -> dict[str, Path]:
+    """Dotted name -> file of every module of hmdyn (packages by their __init__)."""
+    out = {}
+    for p in PACKAGE.rglob("*.py"):
+        parts = list(p.relative_to(PACKAGE.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = p
+    return out
+
+
+def _imports(name: str, path: Path, known) -> set[str]:
+    """The hmdyn modules ``name`` imports anywhere in its file (top level or inside functions:
+    a cycle through a deferred import is still a cycle of the design), except the top-level
+    package itself (every module imports it implicitly; it is the public facade)."""
+    pkg = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            candidates = [mod] + [f"{mod}.{a.name}" for a in node.names]
+        elif isinstance(node, ast.Import):
+            candidates = [a.name for a in node.names]
+        else:
+            continue
+        out |= {c for c in candidates if c in known and c not in (name, "hmdyn")}
+    return out
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the hmdyn modules it imports; the orchestrator's edges to the analyses it
+    loads by name from the registry (importlib, hmdyn.orchestrator.analysis) are added, since
+    they are real dependencies."""
+    mods = _modules()
+    graph = {m: _imports(m, p, mods) for m, p in mods.items()}
+    from hmdyn.analyses import REGISTRY
+
+    graph["hmdyn.orchestrator"] |= {f"hmdyn.analyses.{a}" for a in REGISTRY}
+    return graph
+
+
+def _cycles(graph) -> list[list[str]]:
+    """The strongly connected components with more than one module (Tarjan)."""
+    index, low, stack, on, found = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_the_cycle_finder_finds_a_known_cycle():
+    """The checker itself: a three-module loop and a self-free chain, written by hand."""
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": set()}) == []
+
+
+def test_the_import_graph_sees_deferred_imports():
+    """The graph holds imports made inside functions (the one from preflight to dynamics is
+    deferred), so a cycle cannot hide behind one."""
+    g = import_graph()
+    assert "hmdyn.dynamics" in g["hmdyn.preflight"]
+
+
+def test_no_import_cycle_in_hmdyn():
+    """hmdyn's modules import each other without a cycle (issue 11: dynamics -> run ->
+    stability -> dynamics was one)."""
+    assert _cycles(import_graph()) == []
+
+
+def test_every_registered_analysis_supplies_the_interface():
+    """Each registry line names a module with validate, compute, check, draw and WALL_TIME,
+    and the module's docstring documents its file layout (names an HDF5 path)."""
+    from hmdyn.analyses import REGISTRY
+
+    for name in REGISTRY:
+        mod = importlib.import_module(f"hmdyn.analyses.{name}")
+        for attr in ("validate", "compute", "check", "draw"):
+            assert callable(getattr(mod, attr, None)), (name, attr)
+        assert isinstance(mod.WALL_TIME, str), name
+        assert "``/" in (mod.__doc__ or ""), name
