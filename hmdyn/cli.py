@@ -220,32 +220,55 @@ def _memory(N: int, flag: str):
                         "file with a larger limits.memory_gib")
 
 
+def _scenario(analysis: str, beam, alpha: float, **sections):
+    """The scenario of a static command's flags: a generated YAML text read and validated by
+    :func:`hmdyn.scenario.loads`, exactly as a file would be."""
+    import yaml
+
+    from .scenario import loads
+
+    doc = {"analysis": analysis, "beam": {"S": beam.S, "extensible": beam.extensible},
+           "field": {"alpha_deg": alpha}}
+    for sec, keys in sections.items():
+        given = {k: v for k, v in keys.items() if v is not None}
+        if given:
+            doc.setdefault(sec, {}).update(given)
+    return loads(yaml.safe_dump(doc, sort_keys=False), source=f"hmdyn {analysis}",
+                 name=analysis)
+
+
 def cmd_branches(args) -> int:
     from . import io, plots, statics
+    from .analyses import branches
+    from .analyses._static import with_N
 
     beam = _beam(args)
     auto = statics.auto_N(beam.P(args.pstar_max))
     _memory(args.N or auto, "--N" if args.N else "--pstar-max")
-    d = statics.branch_diagram(beam, args.alpha, args.pstar_max, N=args.N or auto)
+    sc = _scenario("branches", beam, args.alpha, field={"pstar": args.pstar_max},
+                   numerics={"N": args.N})
+    tree, _ = branches.diagrams(sc)
     if args.N:  # an explicit N must resolve the diagram, as numerics.N must
         from .accuracy import unresolved
 
-        why = unresolved(io.diagram_tree(d), args.N, auto, lambda n: io.diagram_tree(
-            statics.branch_diagram(beam, args.alpha, args.pstar_max, N=n)), "--N")
+        def at(n):
+            return branches.diagrams(with_N(sc, n))[0]
+
+        why = unresolved(tree, args.N, auto, at, "--N")
         if why:
             raise UserError(f"--N {why}")
-    for c in d.critical:
-        print(f"{c.kind:9s} P* = {c.pstar:.8f}  theta_L = {c.theta_L:+.5f}  "
-              f"[{', '.join(c.branches)}]")
-    for lab in d.labels():
-        b = d.branches[lab]
-        print(f"{lab}: P* {b.pstar.min():.5f}..{b.pstar.max():.5f}, theta_L "
-              f"{b.theta_L[0]:+.4f}..{b.theta_L[-1]:+.4f}, stable on "
-              f"{100 * b.stable.mean():.0f}% of points")
+    f = tree["folds"]
+    for kind, pstar, theta_L, meet in zip(f["kind"], f["pstar"], f["theta_L"], f["branches"],
+                                          strict=True):
+        print(f"{kind:9s} P* = {pstar:.8f}  theta_L = {theta_L:+.5f}  "
+              f"[{', '.join(meet.split(',')) if meet else ''}]")
+    for lab in sorted(tree["branches"], key=lambda s: int(s[1:])):
+        b = tree["branches"][lab]
+        print(f"{lab}: P* {b['pstar'].min():.5f}..{b['pstar'].max():.5f}, theta_L "
+              f"{b['theta_L'][0]:+.4f}..{b['theta_L'][-1]:+.4f}, stable on "
+              f"{100 * b['stable'].mean():.0f}% of points")
     if args.output or args.plot:
-        tree = io.diagram_tree(d)
-        tree["@attrs"].update(io.provenance("", analysis="branches", command=" ".join(
-            sys.argv[1:])))
+        tree["@attrs"]["command"] = " ".join(sys.argv[1:])
         if args.output:
             print(f"wrote {io.write_tree(args.output, tree)}")
         if args.plot:  # plots read the same tree the file holds
@@ -255,11 +278,11 @@ def cmd_branches(args) -> int:
 
 
 def cmd_folds(args) -> int:
-    from . import statics
+    from .analyses import fold_locus
     from .physics import deg_text
 
     beam = _beam(args)
-    cps = statics.critical_points(beam, args.alpha, args.count, N=args.N or statics.DEFAULT_N)
+    cps = fold_locus.critical_points(beam, args.alpha, args.count, args.N)
     if args.json:
         print(json.dumps({"alpha_deg": args.alpha, "S": beam.S,
                           "folds": [c.as_dict() for c in cps]}))
@@ -274,6 +297,7 @@ def cmd_folds(args) -> int:
 
 def cmd_verify(args) -> int:
     from . import stability
+    from .analyses import verify
     from .physics import deg_text
 
     beam = _beam(args)
@@ -282,9 +306,10 @@ def cmd_verify(args) -> int:
     from .dynamics import rehint
     from .integrate import IntegrationError
 
+    sc = _scenario("verify", beam, args.alpha, field={"pstar": args.pstar},
+                   numerics={"N": args.N}, verify={"amplitude": args.amplitude})
     try:
-        rows = stability.verify_field(beam, args.alpha, args.pstar, N=args.N or 16,
-                                      amplitude=args.amplitude)
+        rows = verify.at_field(sc)
     except IntegrationError as exc:  # hints in this command's flags
         raise rehint(exc, "change --N or --amplitude (the perturbation), or the field "
                      "(--alpha, --pstar)") from None

@@ -11,7 +11,7 @@ from ..physics import deg_text
 from ..scenario import Scenario, ScenarioError
 
 __all__ = ["N_of", "root_attrs", "fmt_cp", "static_failure", "guarded", "check_resolution",
-           "WALL_TIME"]
+           "with_N", "diagrams_tree", "WALL_TIME"]
 
 #: the root attribute that receives a static run's wall time (s)
 WALL_TIME = "wall_time"
@@ -68,7 +68,8 @@ def static_failure(msg: str, sc: Scenario | None = None, flags: dict | None = No
     return f"static continuation failed: {msg}. Try: {', '.join(tries[:-1])} or {tries[-1]}"
 
 
-def _with_N(sc: Scenario, N: int | None) -> Scenario:
+def with_N(sc: Scenario, N: int | None) -> Scenario:
+    """The scenario at Chebyshev degree ``N`` (None: automatic), for a recomputation."""
     data = copy.deepcopy(sc.data)
     data["numerics"]["N"] = N
     return dataclasses.replace(sc, data=data)
@@ -84,10 +85,10 @@ def check_resolution(sc: Scenario, tree: dict, compute, progress=None):
     from ..preflight import static_N, window_max
 
     def tree_at(n):
-        return guarded(compute, _with_N(sc, n), lambda msg: None)[0]
+        return guarded(compute, with_N(sc, n), lambda msg: None)[0]
 
     N = int(sc.get("numerics.N"))
-    auto = static_N(_with_N(sc, None), window_max(sc))
+    auto = static_N(with_N(sc, None), window_max(sc))
     why = unresolved(tree, N, auto, tree_at, "numerics.N", sep=": ", say=progress)
     if why:
         raise ScenarioError(f"{sc.source}: numerics.N: {why}")

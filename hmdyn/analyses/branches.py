@@ -24,7 +24,7 @@ from ..physics import deg_text, pstar_to_P
 from ..scenario import Scenario, ScenarioError
 from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, fmt_cp, guarded, root_attrs
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
+__all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "diagrams"]
 
 
 def validate(sc: Scenario) -> None:
@@ -33,10 +33,13 @@ def validate(sc: Scenario) -> None:
 
 def compute(sc: Scenario, say=None):
     """The branch diagrams' tree and summary lines."""
-    return guarded(_compute, sc, say or (lambda msg: None))
+    return guarded(diagrams, sc, say)
 
 
-def _compute(sc: Scenario, say):
+def diagrams(sc: Scenario, say=None):
+    """:func:`compute` without the failure hint in the scenario's keys (for callers that name
+    their own settings, as ``hmdyn branches`` its flags)."""
+    say = say or (lambda msg: None)
     beam = sc.beam
     summary: list[str] = []
     lo, hi = sc.pstar_window()
@@ -89,7 +92,7 @@ def _check_labels(sc: Scenario, labels, found, summary):
 
 def check(sc: Scenario, tree: dict, say=None) -> None:
     """An explicit ``numerics.N`` must resolve the diagram."""
-    check_resolution(sc, tree, _compute, say)
+    check_resolution(sc, tree, diagrams, say)
 
 
 def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:

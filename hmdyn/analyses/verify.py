@@ -16,7 +16,10 @@ from ..physics import deg_text, pstar_to_P
 from ..scenario import Scenario
 from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, guarded, root_attrs
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
+__all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "at_field", "FIELD_N"]
+
+#: Chebyshev degree of :func:`at_field` when ``numerics.N`` is not given
+FIELD_N = 16
 
 
 def validate(sc: Scenario) -> None:
@@ -60,6 +63,17 @@ def _compute(sc: Scenario, say):
     tree.setdefault("@attrs", {}).update(root_attrs(sc))
     tree["verify"] = io.verify_tree(rows, stability.MARGIN)
     return tree, summary
+
+
+def at_field(sc: Scenario):
+    """Every equilibrium at the scenario's one field (``field.alpha_deg``, the upper end of
+    ``field.pstar``) perturbed by ``verify.amplitude`` and integrated
+    (:func:`hmdyn.stability.verify_field`, at ``numerics.N`` or :data:`FIELD_N`): what
+    ``hmdyn verify`` prints. Integration failures keep the integrator's own hint."""
+    lo, hi = sc.pstar_window()
+    return stability.verify_field(sc.beam, sc.alphas_deg[0], hi,
+                                  N=int(sc.get("numerics.N") or FIELD_N),
+                                  amplitude=sc.data["verify"]["amplitude"])
 
 
 def check(sc: Scenario, tree: dict, say=None) -> None:
