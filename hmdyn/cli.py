@@ -188,7 +188,7 @@ def cmd_init(args) -> int:
 
 
 def _beam(args):
-    from .physics import Beam
+    from .physics import Beam, slenderness_to_S
 
     if args.slenderness is None and args.S is None:
         raise UserError("give --slenderness L/h or --S")
@@ -196,8 +196,8 @@ def _beam(args):
         raise UserError("give only one of --slenderness, --S")
     from .scenario import S_MAX
 
-    # a product, not ** 2: a huge slenderness gives inf (refused below), not OverflowError
-    S = 12.0 * args.slenderness * args.slenderness if args.slenderness is not None else args.S
+    # a huge slenderness gives S = inf (refused below), not OverflowError
+    S = slenderness_to_S(args.slenderness) if args.slenderness is not None else args.S
     if not S < S_MAX:
         flag = "--slenderness" if args.slenderness is not None else "--S"
         raise UserError(f"{flag} {getattr(args, flag[2:]):g} gives S = {S:g} (allowed: "
