@@ -335,8 +335,9 @@ def test_check_refuses_what_run_would_refuse(tmp_path, capsys, text, match):
     (DYN, "shapes"),
 ])
 def test_plot_names_are_checked_per_analysis(tmp_path, capsys, analysis_text, plot):
-    """The names each analysis draws are those hmdyn.plots draws for it (plots.DEFAULT_PLOTS
-    and the dynamic makers); ``plots: [tip]`` on a static run raised KeyError after writing."""
+    """The names each analysis draws are those of its registry line (hmdyn.analyses.REGISTRY,
+    drawn by its module's draw); ``plots: [tip]`` on a static run raised KeyError after
+    writing."""
     _check(tmp_path, capsys, analysis_text + f"output: {{plots: [{plot}]}}\n",
            match=rf"output\.plots\[0\]: '{plot}' is not drawn by analysis")
 
