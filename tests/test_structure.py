@@ -1,112 +1,134 @@
-"""The package's structure: no import cycle among hmdyn modules, rooms of a bounded size.
-
-The import graph is read from the source (``ast``), counting imports inside functions too: a
-deferred import hides a cycle from Python's import machinery but not from the reader.
-"""
+"""The package's structure: checks over hmdyn's own source (no computation)."""
 
 import ast
+import importlib
 from pathlib import Path
 
 import pytest
 
-PKG = Path(__file__).resolve().parents[1] / "hmdyn"
+PACKAGE = Path(__file__).resolve().parent.parent / "hmdyn"
 
-#: cycles that exist on main today, in modules being restructured under issue 11 item 1 (the
-#: orchestrator, the run's preflight and the typed scenario). A cycle not listed here fails the
-#: test; delete an entry (and this comment once empty) when its cycle is gone.
-KNOWN_CYCLES = {
-    ("dynamics", "orchestrator"),
-    ("dynamics", "orchestrator", "preflight"),
-    ("dynamics", "orchestrator", "stability"),
-    ("dynamics", "preflight"),
-    ("keypath", "scenario"),
-    ("outputs", "scenario"),
-}
 
-#: the statics and the numerical core it rests on: held to the size rules of issue 11
-#: (modules under about 600 lines, functions under about 80); other modules may join
+def _modules() -> dict[str, Path]:
+    """Dotted name -> file of every module of hmdyn (packages by their __init__)."""
+    out = {}
+    for p in PACKAGE.rglob("*.py"):
+        parts = list(p.relative_to(PACKAGE.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = p
+    return out
+
+
+def _imports(name: str, path: Path, known) -> set[str]:
+    """The hmdyn modules ``name`` imports anywhere in its file (top level or inside functions:
+    a cycle through a deferred import is still a cycle of the design), except the top-level
+    package itself (every module imports it implicitly; it is the public facade)."""
+    pkg = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            candidates = [mod] + [f"{mod}.{a.name}" for a in node.names]
+        elif isinstance(node, ast.Import):
+            candidates = [a.name for a in node.names]
+        else:
+            continue
+        out |= {c for c in candidates if c in known and c not in (name, "hmdyn")}
+    return out
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the hmdyn modules it imports; the orchestrator's edges to the analyses it
+    loads by name from the registry (importlib, hmdyn.orchestrator.analysis) are added, since
+    they are real dependencies."""
+    mods = _modules()
+    graph = {m: _imports(m, p, mods) for m, p in mods.items()}
+    from hmdyn.analyses import REGISTRY
+
+    graph["hmdyn.orchestrator"] |= {f"hmdyn.analyses.{a}" for a in REGISTRY}
+    return graph
+
+
+def _cycles(graph) -> list[list[str]]:
+    """The strongly connected components with more than one module (Tarjan)."""
+    index, low, stack, on, found = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_the_cycle_finder_finds_a_known_cycle():
+    """The checker itself: a three-module loop and a self-free chain, written by hand."""
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": set()}) == []
+
+
+def test_the_import_graph_sees_deferred_imports():
+    """The graph holds imports made inside functions (the one from preflight to dynamics is
+    deferred), so a cycle cannot hide behind one."""
+    g = import_graph()
+    assert "hmdyn.dynamics" in g["hmdyn.preflight"]
+
+
+def test_no_import_cycle_in_hmdyn():
+    """hmdyn's modules import each other without a cycle (issue 11: dynamics -> run ->
+    stability -> dynamics was one)."""
+    assert _cycles(import_graph()) == []
+
+
+def test_every_registered_analysis_supplies_the_interface():
+    """Each registry line names a module with validate, compute, check, draw and WALL_TIME,
+    and the module's docstring documents its file layout (names an HDF5 path)."""
+    from hmdyn.analyses import REGISTRY
+
+    for name in REGISTRY:
+        mod = importlib.import_module(f"hmdyn.analyses.{name}")
+        for attr in ("validate", "compute", "check", "draw"):
+            assert callable(getattr(mod, attr, None)), (name, attr)
+        assert isinstance(mod.WALL_TIME, str), name
+        assert "``/" in (mod.__doc__ or ""), name
+
+
+#: modules held to the size rules of issue 11 (modules under about 600 lines, functions under
+#: about 80); the rest of the package is to follow
 SIZED = ("statics", "collocation", "diagram", "tracing", "folds", "equilibria", "continuation",
-         "model", "cheb", "physics", "shooting", "geometry")
+         "model", "cheb", "physics", "shooting", "geometry", "orchestrator", "api", "keypath",
+         "sweep/__init__", "sweep/spec", "sweep/cell")
 MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 
 
-def _imports(path: Path, modules: set[str]) -> set[str]:
-    """hmdyn modules that ``path`` imports anywhere (top level or inside functions)."""
-    deps = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom):
-            if node.level == 1:  # from .x import y / from . import x
-                names = [node.module.split(".")[0]] if node.module else [a.name for a in node.names]
-            elif node.level == 0 and node.module and node.module.split(".")[0] == "hmdyn":
-                parts = node.module.split(".")
-                names = [parts[1]] if len(parts) > 1 else [a.name for a in node.names]
-            else:
-                names = []
-            deps.update(names)
-        elif isinstance(node, ast.Import):
-            deps.update(a.name.split(".")[1] for a in node.names if a.name.startswith("hmdyn."))
-    return {d for d in deps if d in modules and d != path.stem}
-
-
-def import_graph(pkg: Path = PKG) -> dict[str, set[str]]:
-    modules = {p.stem for p in pkg.glob("*.py")}
-    return {p.stem: _imports(p, modules) for p in pkg.glob("*.py")}
-
-
-def cycles(graph: dict[str, set[str]]) -> set[tuple[str, ...]]:
-    """Every elementary cycle of ``graph``, each rotated to start at its smallest name."""
-    found = set()
-
-    def walk(node, path):
-        for d in sorted(graph.get(node, ())):
-            if d in path:
-                c = path[path.index(d):]
-                k = c.index(min(c))
-                found.add(tuple(c[k:] + c[:k]))
-            else:
-                walk(d, path + [d])
-
-    for m in sorted(graph):
-        walk(m, [m])
-    return found
-
-
-def test_cycle_finder_finds_cycles():
-    """The checker itself: a toy graph with one 3-cycle and one 2-cycle, and an acyclic one."""
-    g = {"a": {"b"}, "b": {"c"}, "c": {"a", "d"}, "d": {"e"}, "e": {"d"}}
-    assert cycles(g) == {("a", "b", "c"), ("d", "e")}
-    assert cycles({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == set()
-
-
-def test_the_graph_sees_deferred_and_absolute_imports(tmp_path):
-    (tmp_path / "x.py").write_text("def f():\n    from .y import g\n")
-    (tmp_path / "y.py").write_text("import hmdyn.z\n")
-    (tmp_path / "z.py").write_text("from hmdyn import x\n")
-    assert cycles(import_graph(tmp_path)) == {("x", "y", "z")}
-
-
-def test_no_new_import_cycle():
-    new = cycles(import_graph()) - KNOWN_CYCLES
-    assert not new, f"import cycles among hmdyn modules: {sorted(new)}"
-
-
-def test_the_statics_and_the_model_import_no_cycle():
-    """The numerical core (what statics and model import, transitively) has no cycle at all."""
-    graph = import_graph()
-    core, todo = set(), ["statics", "model"]
-    while todo:
-        m = todo.pop()
-        if m not in core:
-            core.add(m)
-            todo.extend(graph[m])
-    assert not cycles({m: graph[m] & core for m in core})
-    assert "dynamics" not in core and "orchestrator" not in core
-
-
 @pytest.mark.parametrize("name", SIZED)
 def test_rooms_are_small(name):
-    path = PKG / f"{name}.py"
+    path = PACKAGE / f"{name}.py"
     text = path.read_text()
     assert text.count("\n") <= MAX_MODULE_LINES, f"{name}.py has {text.count(chr(10))} lines"
     long = [(n.name, n.end_lineno - n.lineno + 1) for n in ast.walk(ast.parse(text))
