@@ -106,9 +106,7 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
     raw = parse_yaml(text, source)
     if not isinstance(raw, dict):
         fail(source, "(top level)", "a sweep must be a mapping of keys")
-    for k in raw:
-        if k not in _TOP:
-            fail(source, str(k), f"unknown key{_closest(k, _TOP)} (allowed: {', '.join(_TOP)})")
+    _known(source, "", raw, _TOP)
     if raw.get("analysis") != "sweep":
         fail(source, "analysis", f"{short(raw.get('analysis'))} is not 'sweep'")
     if raw.get("schema", 1) != 1:
@@ -127,10 +125,7 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
     spec = raw.get("sweep")
     if not isinstance(spec, dict):
         fail(source, "sweep", f"{short(spec)} must be a mapping with grid and/or zip")
-    for k in spec:
-        if k not in _SWEEP_KEYS:
-            fail(source, f"sweep.{k}", f"unknown key{_closest(k, _SWEEP_KEYS)} "
-                 f"(allowed: {', '.join(_SWEEP_KEYS)})")
+    _known(source, "sweep.", spec, _SWEEP_KEYS)
     axes = _axes(spec, source)
     keys = [k for ax in axes for k, _ in ax]
     save_cells = spec.get("save_cells", False)
@@ -149,6 +144,14 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
                  axes=tuple(tuple(k for k, _ in ax) for ax in axes), cells=tuple(cells),
                  save_cells=save_cells, figures=figures, map=mp, beam_S=base_sc.beam.S,
                  extensible=base_sc.beam.extensible)
+
+
+def _known(source: str, prefix: str, mapping: dict, allowed: tuple):
+    """Refuse a key of ``mapping`` that is not in ``allowed`` (with a did-you-mean)."""
+    for k in mapping:
+        if k not in allowed:
+            fail(source, f"{prefix}{k}", f"unknown key{_closest(k, allowed)} "
+                 f"(allowed: {', '.join(allowed)})")
 
 
 def _base(base, source: str):
@@ -265,10 +268,7 @@ def _map_spec(source, mp, keys, numeric) -> dict:
     mp = {} if mp is None else mp
     if not isinstance(mp, dict):
         fail(source, "sweep.map", f"{short(mp)} must be a mapping ({', '.join(_MAP_KEYS)})")
-    for k in mp:
-        if k not in _MAP_KEYS:
-            fail(source, f"sweep.map.{k}", f"unknown key{_closest(k, _MAP_KEYS)} "
-                 f"(allowed: {', '.join(_MAP_KEYS)})")
+    _known(source, "sweep.map.", mp, _MAP_KEYS)
     out = {"x": mp.get("x", (numeric or keys)[0]), "value": mp.get("value", "snap_alpha_deg"),
            "kind": mp.get("kind", "lines"), "overlay": mp.get("overlay", "none")}
     second = mp.get("lines", mp.get("y"))
