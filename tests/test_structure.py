@@ -121,7 +121,8 @@ def test_every_registered_analysis_supplies_the_interface():
 #: about 80); the rest of the package is to follow
 SIZED = ("statics", "collocation", "diagram", "tracing", "folds", "equilibria", "continuation",
          "model", "cheb", "physics", "shooting", "geometry", "orchestrator", "api", "keypath",
-         "sweep/__init__", "sweep/spec", "sweep/cell")
+         "sweep/__init__", "sweep/spec", "sweep/cell", "integrate", "solver_options",
+         "step_policy", "step_budget", "dense")
 MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 
