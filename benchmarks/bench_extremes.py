@@ -2,7 +2,7 @@
 kernel speed.
 
 The tests (tests/test_extremes.py, tests/test_accuracy.py) assert bounds; this prints the
-numbers they bound, from the same scenes (their scenario builders are reused, not copied).
+numbers they bound, from the same scenes (written out here: benchmarks import no test code).
 Run ``python benchmarks/bench_extremes.py`` (about a minute).
 """
 
@@ -11,27 +11,52 @@ import os
 os.environ["OMP_NUM_THREADS"] = "1"  # before numpy: small dense solves are slower threaded
 os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
-import sys  # noqa: E402
 import time  # noqa: E402
 import timeit  # noqa: E402
-from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-
-from test_accuracy import _nosnap  # noqa: E402
-from test_extremes import _run  # noqa: E402
 
 from hmdyn import dynamics, statics  # noqa: E402
 from hmdyn.integrate import IntegrationError, SolverOptions, integrate  # noqa: E402
 from hmdyn.model import BeamModel  # noqa: E402
 from hmdyn.physics import Beam, slenderness_to_S  # noqa: E402
+from hmdyn.scenario import loads  # noqa: E402
 from hmdyn.schedule import FieldProgram  # noqa: E402
 
 S = slenderness_to_S(20.5)
 UNDAMPED = "model: {damping: {viscous: 0.0, kelvin_voigt: 0.0}}"
 B3_180 = "{branch: B3, alpha_deg: 180, pstar: 0.002}"
+
+
+def nosnap(numerics):
+    """B2 under a turning field without a snap (tests/test_accuracy.py's scene)."""
+    return loads(f"""
+analysis: dynamics
+beam: {{slenderness: 20.5}}
+field:
+  program:
+    - {{tau: 0, alpha_deg: 90, pstar: 0.004}}
+    - {{tau: 40, alpha_deg: 150, pstar: 0.004}}
+    - {{tau: 70, alpha_deg: 100, pstar: 0.004}}
+initial: {{branch: B2}}
+numerics: {{{numerics}}}
+output: {{every: 0.25}}
+""", "nosnap.yaml")
+
+
+def run_program(program, N=12, rtol=1e-6, initial="{imperfection: 0.01}", model="", every=0.5):
+    """A dynamic run of ``program`` ((tau, alpha_deg, pstar) points; tests/test_extremes.py's
+    scenes)."""
+    pts = ", ".join(f"{{tau: {t}, alpha_deg: {a}, pstar: {p}}}" for t, a, p in program)
+    return dynamics.simulate(loads(f"""
+analysis: dynamics
+beam: {{slenderness: 20.5}}
+field: {{program: [{pts}]}}
+initial: {initial}
+{model}
+numerics: {{N: {N}, rtol: {rtol}, atol: {rtol / 100}, error_estimate: false}}
+output: {{every: {every}}}
+""", "x.yaml"))
 
 
 def kernel_speed():
@@ -51,23 +76,23 @@ def main():
     print(__doc__.splitlines()[0])
     kernel_speed()
 
-    s = _run([(0, 170, 0.002), (2, 170, 0.002)], N=8, initial=B3_180, model=UNDAMPED,
-             every=0.05)
+    s = run_program([(0, 170, 0.002), (2, 170, 0.002)], N=8, initial=B3_180, model=UNDAMPED,
+                    every=0.05)
     E = s.result.kinetic + s.result.potential
     print(f"undamped, N = 8, 2 tau: energy drift {np.abs(E - E[0]).max() / abs(E[0]):.1e}")
 
     tic = time.perf_counter()
     try:
-        _run([(0, 170, 0.002), (2000, 170, 0.002)], N=32, initial=B3_180, model=UNDAMPED,
-             every=5.0)
+        run_program([(0, 170, 0.002), (2000, 170, 0.002)], N=32, initial=B3_180, model=UNDAMPED,
+                    every=5.0)
         print("undamped, N = 32, 2000 tau: NOT refused")
     except IntegrationError as exc:
         print(f"undamped, N = 32, 2000 tau: refused at tau = {exc.tau:.2f} "
               f"({100 * exc.tau / 2000:.2f} % of the run, {time.perf_counter() - tic:.1f} s)")
 
     tic = time.perf_counter()
-    s = _run([(0, 180, 0.004), (1e5, 110, 0.004), (1e5 + 50, 110, 0.004)],
-             initial="{branch: B3}", every=2.0)
+    s = run_program([(0, 180, 0.004), (1e5, 110, 0.004), (1e5 + 50, 110, 0.004)],
+                    initial="{branch: B3}", every=2.0)
     lag = s.tracks["B3"].fold["alpha_deg"] - s.snaps[0]["alpha_deg"]
     print(f"1e5-tau ramp: snap {lag:.3f} deg past the fold, {s.result.n_steps} steps, "
           f"{time.perf_counter() - tic:.1f} s")
@@ -96,9 +121,9 @@ def main():
         except statics.ContinuationError:
             print(f"1e-8 rad from 180 deg, P* <= {pmax}: refused")
 
-    ref = dynamics.simulate(_nosnap("N: 32, rtol: 1.0e-11, atol: 1.0e-13, error_estimate: false"))
+    ref = dynamics.simulate(nosnap("N: 32, rtol: 1.0e-11, atol: 1.0e-13, error_estimate: false"))
     for target in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8):
-        sim = dynamics.simulate(_nosnap(f"accuracy: {target}"))
+        sim = dynamics.simulate(nosnap(f"accuracy: {target}"))
         true = np.max(np.abs(sim.result.theta_L - ref.result.theta_L))
         est = sim.estimates["accuracy"]
         print(f"no-snap scene, accuracy {target:.0e}: true error {true:.2e}, estimate "

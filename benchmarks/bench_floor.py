@@ -1,10 +1,11 @@
 """Performance floor of issue 5: the flagship ramp at 1e-3 and 1e-6 accuracy, on one core.
 
 For each target, the settings ``numerics: {accuracy: X}`` chooses (hmdyn.accuracy, from the
-committed study bench/workprecision.json) are run on scenarios/ramp_alpha.yaml, best of three;
-the accuracy actually reached (max of the tip-angle error away from the snap, the snap angle
-in rad, the final state; hmdyn.bench.errors) is measured against a converged reference (N = 40,
-rtol = 1e-12, BDF 5) computed in the same run. Prints the wall time, the floor and their ratio.
+committed study benchmarks/results/workprecision.json) are run on scenarios/ramp_alpha.yaml,
+best of three; the accuracy actually reached (max of the tip-angle error away from the snap, the
+snap angle in rad, the final state; hmdyn.workprecision.errors) is measured against a converged
+reference (N = 40, rtol = 1e-12, BDF 5) computed in the same run. Prints the wall time, the
+floor and their ratio.
 Run ``python benchmarks/bench_floor.py``.
 """
 
@@ -15,7 +16,8 @@ os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
 from pathlib import Path  # noqa: E402
 
-from hmdyn import accuracy, bench  # noqa: E402
+from hmdyn import accuracy  # noqa: E402
+from hmdyn import workprecision as wp  # noqa: E402
 from hmdyn.scenario import load  # noqa: E402
 
 FLOORS = {1e-3: 0.15, 1e-6: 0.5}  # target accuracy (rad) -> wall-time floor (s)
@@ -23,11 +25,11 @@ FLOORS = {1e-3: 0.15, 1e-6: 0.5}  # target accuracy (rad) -> wall-time floor (s)
 
 def main():
     sc = load(Path(__file__).resolve().parent.parent / "scenarios" / "ramp_alpha.yaml")
-    prog = bench._scene(sc)[0]
-    starts = bench.Starts(sc)  # the initial states exactly as hmdyn run builds them
-    full = bench.Config("cvode", 40, 1e-12)
-    ref = bench._reference(sc, starts, full, 40, 1e-12, 5, 0.1)
-    windows = bench.reference_windows(ref)
+    prog = wp.scene(sc)[0]
+    starts = wp.Starts(sc)  # the initial states exactly as hmdyn run builds them
+    full = wp.Config("cvode", 40, 1e-12)
+    ref = wp.reference_run(sc, starts, full, 40, 1e-12, 5, 0.1)
+    snaps = wp.reference_snaps(ref)
     print(__doc__.splitlines()[0])
     print(f"reference: CVODE, N = 40, rtol = 1e-12, BDF 5: {ref.n_steps} steps\n")
     print(f"{'target':>7s} {'integrator':>10s} {'N':>3s} {'rtol':>6s} {'relax':>5s} "
@@ -37,11 +39,11 @@ def main():
         for integ in ("cvode", "ida"):
             N, rtol, atol = accuracy.choose(target, integ)
             # its options: atol = rtol / 100 and the ring-down schedule, as chosen
-            cfg = bench.Config(integ, N, rtol, relax=accuracy.relax_for(target, integ))
+            cfg = wp.Config(integ, N, rtol, relax=accuracy.relax_for(target, integ))
             assert cfg.options().atol == atol
-            runs = [bench._run(sc, starts, cfg, 0.1) for _ in range(3)]
+            runs = [wp.run_cell(sc, starts, cfg, 0.1) for _ in range(3)]
             best = min(runs, key=lambda r: r.wall_time)
-            reached = bench.errors(best, ref, prog, windows)["accuracy"]
+            reached = wp.errors(best, ref, prog, snaps)["accuracy"]
             print(f"{target:7.0e} {integ:>10s} {N:3d} {rtol:6.0e} {cfg.relax:5g} "
                   f"{best.wall_time:8.3f} "
                   f"{floor:9.2f} {best.wall_time / floor:6.2f} {reached:8.1e} "

@@ -8,7 +8,7 @@ steps at an accuracy of at most 1e-6, the onset moved by less than 1e-4 deg by t
 the final state on the static B2 to 1e-8:
 
 - internal steps, in all and through the snap and its ring-down (tau 440..470);
-- the accuracy of hmdyn.bench.errors (max of the tip-angle error away from the snap window,
+- the accuracy of hmdyn.workprecision.errors (max of the tip-angle error away from the snap window,
   the snap angle in rad of alpha, the final state) and its parts;
 - the snap onset (hmdyn.dynamics.locate_snaps) in deg of alpha, against the reference's and
   against the same integrator without the schedule;
@@ -28,7 +28,8 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from hmdyn import bench, dynamics, statics  # noqa: E402
+from hmdyn import dynamics, statics  # noqa: E402
+from hmdyn import workprecision as wp  # noqa: E402
 from hmdyn.cheb import BeamGrid  # noqa: E402
 from hmdyn.model import BeamModel  # noqa: E402
 from hmdyn.physics import pstar_to_P  # noqa: E402
@@ -49,11 +50,11 @@ def final_error(sc, res) -> float:
 
 def main():
     prog = dynamics.field_program(SC)
-    starts = bench.Starts(SC)
-    cfg0 = bench.Config("cvode", N, RTOLS[0])
-    bench._run(SC, starts, replace(cfg0, rtol=1e-3), EVERY)  # load the compiled kernels
-    ref = bench._reference(SC, starts, bench.Config("cvode", 40, 1e-12), 40, 1e-12, 5, EVERY)
-    wins = bench.reference_windows(ref)
+    starts = wp.Starts(SC)
+    cfg0 = wp.Config("cvode", N, RTOLS[0])
+    wp.run_cell(SC, starts, replace(cfg0, rtol=1e-3), EVERY)  # load the compiled kernels
+    ref = wp.reference_run(SC, starts, wp.Config("cvode", 40, 1e-12), 40, 1e-12, 5, EVERY)
+    snaps = wp.reference_snaps(ref)
     ref_model = BeamModel(SC.beam, BeamGrid(40))
     a_ref = dynamics.locate_snaps(ref_model, prog, ref)[0]["alpha_deg"]
     model = BeamModel(SC.beam, BeamGrid(N))
@@ -64,11 +65,11 @@ def main():
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for integ, rtol in ((i, r) for r in RTOLS for i in ("cvode", "ida")):
         a_plain = None
-        for relax in (1.0, bench.RELAX):
-            cfg = bench.Config(integ, N, rtol, relax=relax)
-            res = min((bench._run(SC, starts, cfg, EVERY) for _ in range(3)),
+        for relax in (1.0, wp.RELAX):
+            cfg = wp.Config(integ, N, rtol, relax=relax)
+            res = min((wp.run_cell(SC, starts, cfg, EVERY) for _ in range(3)),
                       key=lambda r: r.wall_time)
-            e = bench.errors(res, ref, prog, wins)
+            e = wp.errors(res, ref, prog, snaps)
             ts = res.steps.tau
             a_on = dynamics.locate_snaps(model, prog, res)[0]["alpha_deg"]
             a_plain = a_on if a_plain is None else a_plain

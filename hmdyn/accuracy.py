@@ -1,10 +1,11 @@
 """Numerics for an accuracy target: ``numerics: {accuracy: 1e-6}`` -> Chebyshev N and tolerances.
 
 The table is the recommendation of the committed work-precision study (``hmdyn bench``,
-bench/workprecision.json; tests/test_accuracy.py holds the two equal): for each target, per
-integrator, the cheapest (N, rtol) whose accuracy on the flagship ramp (max of the tip-angle
-error away from the snap window, the snap angle in rad of alpha, and the final state) beat the
-target twice over, with the next tighter rtol meeting it too (hmdyn.bench.recommend). atol is
+benchmarks/results/workprecision.json; tests/test_accuracy.py holds the two equal): for each
+target, per integrator, the cheapest (N, rtol) whose accuracy on the flagship ramp (max of the
+tip-angle error away from the snap window, the snap angle in rad of alpha, and the final state)
+beat the target twice over, with the next tighter rtol meeting it too
+(hmdyn.workprecision.recommend). atol is
 rtol / 100 there, as in the study. Below 1e-8 the study's reference cannot verify a claim.
 
 Other scenes can need a larger N (boundary layers at larger P*): :func:`choose` only gives the
@@ -19,7 +20,7 @@ import numpy as np
 
 __all__ = ["PRESETS", "RELAX", "choose", "relax_for", "shapes_tail", "tree_tail", "unresolved"]
 
-#: target (rad) -> (N, rtol), per integrator (bench/workprecision.json "recommend")
+#: target (rad) -> (N, rtol), per integrator (benchmarks/results/workprecision.json "recommend")
 PRESETS: dict[str, dict[float, tuple[int, float]]] = {
     "cvode": {
         1e-02: (8, 1e-03), 1e-03: (12, 1e-04), 1e-04: (12, 1e-05), 1e-05: (16, 1e-07),
@@ -64,7 +65,8 @@ def choose(target: float, integrator: str = "cvode") -> tuple[int, float, float]
     ok = [t for t in table if t <= target * (1 + 1e-12)]
     if not ok:
         raise ValueError(f"{target:g} is tighter than the study validated for "
-                         f"{integrator} ({min(table):g} rad; bench/workprecision.json): give "
+                         f"{integrator} ({min(table):g} rad; "
+                         "benchmarks/results/workprecision.json): give "
                          "numerics N, rtol and atol yourself, and check the error estimate")
     N, rtol = table[max(ok)]
     return N, rtol, rtol / 100.0

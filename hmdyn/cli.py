@@ -365,9 +365,9 @@ def cmd_animate(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import check_scene, study, write
     from .outputs import ResultSet
     from .scenario import load
+    from .workprecision import check_scene, study, write
 
     sc = load(args.scenario)
     say = None if args.quiet else _say
@@ -521,7 +521,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="work-precision study of a dynamic scenario: N, tolerances, "
                        "integrators, model levels (writes workprecision.json/.csv/.png)")
     p.add_argument("scenario", nargs="?", default="scenarios/ramp_alpha.yaml")
-    p.add_argument("-o", "--outdir", default="bench", help="output folder (default: bench)")
+    p.add_argument("-o", "--outdir", default="benchmarks/results",
+                   help="output folder (default: benchmarks/results)")
     p.add_argument("--grid", choices=("full", "quick"), default="full",
                    help="full: the committed study (minutes); quick: a smoke test")
     p.add_argument("--every", type=_positive("--every"), default=0.1,

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import statics
 from .cheb import BeamGrid, interp
-from .dynamics import running_max
+from .events import running_max
 from .physics import Beam, deg_text, pstar_to_P
 
 __all__ = ["MARGIN", "Verdict", "predicted_rate", "perturbation_shapes", "verify_equilibrium",

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from hmdyn import accuracy, dynamics
-from hmdyn.bench import TARGETS, crossing_alpha
 from hmdyn.scenario import ScenarioError, loads
+from hmdyn.workprecision import TARGETS, crossing_alpha
 
-STUDY = Path(__file__).resolve().parent.parent / "bench" / "workprecision.json"
+STUDY = (Path(__file__).resolve().parent.parent / "benchmarks" / "results"
+         / "workprecision.json")
 
 
 def test_presets_are_the_committed_study_recommendation():

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from hmdyn import bench
+from hmdyn import workprecision as bench
 from hmdyn.cli import main
 from hmdyn.scenario import loads
 

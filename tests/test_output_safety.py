@@ -551,7 +551,7 @@ def test_handlers_are_restored_after_main(tmp_path):
 
 def test_bench_output_folder_is_checked_before_the_study(tmp_path, capsys, monkeypatch):
     """``hmdyn bench`` studies for minutes: a file given as -o is refused before that."""
-    from hmdyn import bench
+    from hmdyn import workprecision as bench
 
     def study(*a, **k):
         raise AssertionError("the study started")

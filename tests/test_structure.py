@@ -122,7 +122,7 @@ def test_every_registered_analysis_supplies_the_interface():
 SIZED = ("statics", "collocation", "diagram", "tracing", "folds", "equilibria", "continuation",
          "model", "cheb", "physics", "shooting", "geometry", "orchestrator", "api", "keypath",
          "sweep/__init__", "sweep/spec", "sweep/cell", "integrate", "solver_options",
-         "step_policy", "step_budget", "dense")
+         "step_policy", "step_budget", "dense", "events", "workprecision", "dynamics")
 MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 
@@ -149,3 +149,52 @@ def test_the_statics_facade_exports_what_it_lists():
     assert statics.fold_locus is folds.fold_locus
     assert statics.equilibria is equilibria.equilibria
     assert statics.Collocation is collocation.Collocation
+
+
+BENCHMARKS = PACKAGE.parent / "benchmarks"
+
+
+def _benchmark_violations(text: str) -> list[str]:
+    """What a benchmark script must not do: import test code (a ``test_*``/``tests`` module or
+    ``conftest``, or put tests/ on sys.path) or reach a private (underscore) name of hmdyn,
+    by ``from hmdyn... import _x`` or by ``module._x`` on a name imported from hmdyn."""
+    tree = ast.parse(text)
+    bad, hmdyn_names = [], set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            mod = node.module or ""
+            if mod.split(".")[0] in ("tests", "conftest") or mod.split(".")[-1].startswith("test_"):
+                bad.append(f"imports {mod}")
+            if mod.split(".")[0] == "hmdyn":
+                hmdyn_names |= {a.asname or a.name for a in node.names}
+                bad += [f"imports {mod}.{a.name}" for a in node.names if a.name.startswith("_")]
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.split(".")[0] in ("tests", "conftest") or a.name.startswith("test_"):
+                    bad.append(f"imports {a.name}")
+                if a.name.split(".")[0] == "hmdyn":
+                    hmdyn_names.add(a.asname or a.name.split(".")[0])
+        elif isinstance(node, ast.Constant) and node.value == "tests":
+            bad.append("names the tests folder (sys.path)")
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and node.attr.startswith("_")
+                and not node.attr.startswith("__") and isinstance(node.value, ast.Name)
+                and node.value.id in hmdyn_names):
+            bad.append(f"uses {node.value.id}.{node.attr}")
+    return bad
+
+
+def test_the_benchmark_checker_finds_what_it_forbids():
+    """The checker itself, on hand-written lines: each forbidden form is found, a clean script
+    passes."""
+    assert _benchmark_violations("from test_accuracy import _nosnap")
+    assert _benchmark_violations("import sys\nsys.path.insert(0, str(ROOT / 'tests'))")
+    assert _benchmark_violations("from hmdyn.integrate import _spectrum")
+    assert _benchmark_violations("from hmdyn import workprecision as wp\nwp._run(1)")
+    assert _benchmark_violations("from hmdyn import workprecision as wp\nwp.run_cell(1)") == []
+
+
+@pytest.mark.parametrize("path", sorted(BENCHMARKS.glob("*.py")), ids=lambda p: p.name)
+def test_benchmarks_import_no_tests_and_no_private_names(path):
+    """Benchmarks (issue 11) use hmdyn's public functions only and no test code."""
+    assert _benchmark_violations(path.read_text()) == []

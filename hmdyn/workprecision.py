@@ -8,14 +8,16 @@ The errors, all of the tip angle theta_L in radians:
 ``err_pre``
     max over the history before the snap window (the slow ramp along B3);
 ``err_snap_alpha``
-    field angle at the snap (the first upward zero of theta_L, from the cubic Hermite
-    interpolant of theta_L and its rate between outputs), in rad of alpha;
+    field angle at the snap, in rad of alpha: the difference of the angles at which theta_L
+    crosses halfway between its levels before and after the snap, inside the reference's snap
+    window (cubic Hermite interpolant of theta_L and its rate between outputs); the same
+    measure as the ``snap`` part of a run's own estimate (:func:`hmdyn.events.snap_error`);
 ``err_final``
     the final state;
 ``err_smooth``
     max over the history outside the snap window (before the snap, and after its ring-down);
 ``err_window``
-    max inside the snap window (:func:`hmdyn.dynamics.snap_windows` of the reference: from
+    max inside the snap window (:func:`hmdyn.events.snap_windows` of the reference: from
     10 tau before the snap to where its kinetic energy has decayed to 1e-12 of its peak). The
     beam crosses ~3 rad in a few tau there, so this pointwise error is the timing error times
     the tip speed: 10-1000x the others at the same settings, and measured well by
@@ -48,11 +50,20 @@ import numpy as np
 
 from . import __version__, io
 from .cheb import BeamGrid
+from .events import (
+    WINDOW_BEFORE,
+    accuracy_parts,
+    crossing,
+    detect_snaps,
+    motion,
+    snap_windows,
+)
 from .integrate import IntegrationError, SolverOptions, integrate
 from .model import BeamModel
 
 __all__ = ["Config", "GRIDS", "TARGETS", "study", "recommend", "write", "snap_crossing",
-           "crossing_alpha"]
+           "crossing_alpha", "errors", "reference_snaps", "reference_windows", "scene",
+           "run_cell", "reference_run", "Starts", "check_scene"]
 
 #: a recommended cell beats its target by this factor (the tightest rtol of a family, with no
 #: tighter neighbour to confirm it, by its square)
@@ -141,8 +152,6 @@ def configs(grid: dict) -> list[Config]:
 def snap_crossing(res) -> float:
     """First zero crossing of theta_L (B3 < 0 -> B2 > 0) in tau, from the cubic Hermite
     interpolant between outputs; nan when theta_L keeps its sign."""
-    from .dynamics import crossing
-
     return crossing(res.tau, res.theta_L, res.theta_tau[:, -1], 0.0, res.tau[0], res.tau[-1])
 
 
@@ -152,7 +161,9 @@ def crossing_alpha(res) -> tuple[float, float]:
     return t, float(np.interp(t, res.tau, res.alpha_deg)) if math.isfinite(t) else math.nan
 
 
-def _scene(sc):
+def scene(sc):
+    """``(program, tau_end, alpha0_deg, pstar0)`` of a dynamic scenario: its field program,
+    its end and the field at its start."""
     from .dynamics import field_program
 
     prog = field_program(sc)
@@ -201,20 +212,22 @@ def _branch_state(sc) -> np.ndarray:
     return initial_state(sc, 48)[0]
 
 
-def _run(sc, starts: Starts, cfg: Config, every: float, N: int | None = None,
-         options: SolverOptions | None = None):
-    prog, tau_end, _, _ = _scene(sc)
+def run_cell(sc, starts: Starts, cfg: Config, every: float, N: int | None = None,
+             options: SolverOptions | None = None):
+    """One cell of the study: cfg's model and options (``options`` replace them, ``N`` its
+    degree) integrated over the scenario's program from ``starts``."""
+    prog, tau_end, _, _ = scene(sc)
     N = N or cfg.N
     model = BeamModel(sc.beam, BeamGrid(N), cfg.inertia, cfg.c_visc, cfg.eta)
     return integrate(model, prog, starts[N], tau_end=tau_end, every=every,
                      options=options or cfg.options())
 
 
-def _reference(sc, starts, cfg: Config, N: int, rtol: float, max_order, every: float):
+def reference_run(sc, starts, cfg: Config, N: int, rtol: float, max_order, every: float):
     """A converged run of cfg's model (a step cap so that the long holds stay resolved)."""
     opts = SolverOptions(rtol=rtol, atol=rtol / 100, atol_omega=rtol, max_order=max_order,
                          max_step=0.5, max_num_steps=100_000)
-    return _run(sc, starts, cfg, every, N=N, options=opts)
+    return run_cell(sc, starts, cfg, every, N=N, options=opts)
 
 
 def _reference_spec(cfg: Config, grid: dict) -> dict:
@@ -226,37 +239,37 @@ def _reference_spec(cfg: Config, grid: dict) -> dict:
     return dict(grid["reference"])
 
 
+def reference_snaps(ref) -> list[dict]:
+    """The transitions of a reference run (:func:`hmdyn.events.detect_snaps` on its outputs)
+    that contain the zero crossing of theta_L, as dicts with ``tau`` (onset) and ``tau_peak``."""
+    ts = snap_crossing(ref)
+    return [{"tau": float(ref.tau[k0]), "tau_peak": float(ref.tau[kp])}
+            for k0, kp, k1 in detect_snaps(ref.tau, motion(ref))
+            if math.isfinite(ts) and ref.tau[k0] - WINDOW_BEFORE <= ts <= ref.tau[k1]]
+
+
 def reference_windows(ref) -> list[tuple[float, float]]:
-    """Snap windows of a reference run (:func:`hmdyn.dynamics.snap_windows`): its transitions
-    that contain the zero crossing of theta_L."""
-    from .dynamics import WINDOW_BEFORE, detect_snaps, motion, snap_windows
-
-    ts = snap_crossing(ref)
-    snaps = [{"tau": float(ref.tau[k0]), "tau_peak": float(ref.tau[kp])}
-             for k0, kp, k1 in detect_snaps(ref.tau, motion(ref))
-             if math.isfinite(ts) and ref.tau[k0] - WINDOW_BEFORE <= ts <= ref.tau[k1]]
-    return snap_windows(ref, snaps)
+    """Snap windows of a reference run (:func:`hmdyn.events.snap_windows` around
+    :func:`reference_snaps`)."""
+    return snap_windows(ref, reference_snaps(ref))
 
 
-def errors(res, ref, prog, windows=None) -> dict:
-    """The error measures of the module docstring, of run ``res`` against ``ref``
-    (``windows``: :func:`reference_windows` of ref, computed when not given)."""
-    d = np.abs(res.theta_L - ref.theta_L)
-    ts = snap_crossing(ref)
+def errors(res, ref, prog, snaps=None) -> dict:
+    """The error measures of the module docstring, of run ``res`` against ``ref`` (same output
+    times; ``snaps``: :func:`reference_snaps` of ref, computed when not given). The accuracy
+    measure is the run's own (:func:`hmdyn.events.accuracy_parts`), in the reference's snap
+    windows."""
+    snaps = reference_snaps(ref) if snaps is None else snaps
+    wins = snap_windows(ref, snaps)
+    parts = accuracy_parts(res, ref, snaps, wins)
+    d, win = parts["d"], ~parts["off"]
     tr = snap_crossing(res)
-    wins = reference_windows(ref) if windows is None else windows
-    win = np.zeros(ref.tau.shape, bool)
-    for t0, t1 in wins:
-        win |= (ref.tau >= t0) & (ref.tau <= t1)
     pre = ref.tau < (wins[0][0] if wins else math.inf)
-    e_alpha = (abs(math.radians(float(prog.alpha_deg(tr)) - float(prog.alpha_deg(ts))))
-               if math.isfinite(ts) and math.isfinite(tr) else
-               (0.0 if not math.isfinite(ts) and not math.isfinite(tr) else math.inf))
     out = {
         "err_pre": float(d[pre].max()) if pre.any() else 0.0,
-        "err_snap_alpha": e_alpha,
-        "err_final": float(d[-1]),
-        "err_smooth": float(d[~win].max()),
+        "err_snap_alpha": parts["snap"],
+        "err_final": parts["final"],
+        "err_smooth": parts["smooth"],
         "err_window": float(d[win].max()) if win.any() else 0.0,
         "err_max": float(d.max()),
         "snap_tau": tr,
@@ -272,7 +285,7 @@ def static_convergence(sc, Ns: Iterable[int], repeat: int = 5) -> list[dict]:
     from .cheb import interp
 
     ini = sc.data["initial"]
-    _, _, a0, p0 = _scene(sc)
+    _, _, a0, p0 = scene(sc)
     a0 = ini["alpha_deg"] if ini.get("alpha_deg") is not None else a0
     p0 = ini["pstar"] if ini.get("pstar") is not None else p0
     th48 = _branch_state(sc)
@@ -308,14 +321,14 @@ def study(sc, grid: str | dict = "full", *, every: float = 0.1,
     """
     g = GRIDS[grid] if isinstance(grid, str) else grid
     say = progress or (lambda m: None)
-    prog, _, _, _ = _scene(sc)
+    prog, _, _, _ = scene(sc)
     check_scene(sc)
     cells = configs(g)
     starts = Starts(sc)
     # warm the compiled kernels up (first call loads them from numba's cache) so that no cell
     # pays for it
-    _run(sc, starts, replace(cells[0], rtol=1e-3), every)
-    _run(sc, starts, Config("ida", cells[0].N, 1e-3), every)
+    run_cell(sc, starts, replace(cells[0], rtol=1e-3), every)
+    run_cell(sc, starts, Config("ida", cells[0].N, 1e-3), every)
 
     refs, wins, ref_info = {}, {}, []
     for model_key in sorted({(c.inertia, c.c_visc, c.eta) for c in cells}):
@@ -324,10 +337,10 @@ def study(sc, grid: str | dict = "full", *, every: float = 0.1,
         say(f"reference for inertia {model_key[0]}, c {model_key[1]:g}, eta {model_key[2]:g}: "
             f"N = {spec['N']}, rtol = {spec['rtol']:g}")
         tic = time.perf_counter()
-        ref = _reference(sc, starts, cfg, spec["N"], spec["rtol"], spec["max_order"], every)
-        chk = _reference(sc, starts, cfg, spec["check_N"], spec["check_rtol"], spec["max_order"],
+        ref = reference_run(sc, starts, cfg, spec["N"], spec["rtol"], spec["max_order"], every)
+        chk = reference_run(sc, starts, cfg, spec["check_N"], spec["check_rtol"], spec["max_order"],
                          every)
-        wins[model_key] = reference_windows(ref)
+        wins[model_key] = reference_snaps(ref)
         if not wins[model_key]:
             raise ValueError(f"{sc.source}: field.program: hmdyn bench measures a snap where "
                              "theta_L changes sign, and this scenario's reference has none")
@@ -344,7 +357,7 @@ def study(sc, grid: str | dict = "full", *, every: float = 0.1,
         say(f"[{k + 1}/{len(cells)}] {cfg.family}, rtol {cfg.rtol:g}")
         row = asdict(cfg) | {"family": cfg.family}
         try:
-            res = _run(sc, starts, cfg, every)
+            res = run_cell(sc, starts, cfg, every)
         except IntegrationError as exc:
             row |= {"status": "failed", "reason": str(exc)}
             rows.append(row)
@@ -366,7 +379,7 @@ def study(sc, grid: str | dict = "full", *, every: float = 0.1,
     for rnd in range(1, g.get("repeat", 1)):
         say(f"timing round {rnd + 1} of {g['repeat']}")
         for k, r in ok:
-            r["wall_s"] = min(r["wall_s"], _run(sc, starts, cells[k], every).wall_time)
+            r["wall_s"] = min(r["wall_s"], run_cell(sc, starts, cells[k], every).wall_time)
     say("static convergence in N")
     static = static_convergence(sc, g["static_N"])
     out = {"scenario": str(sc.source), "hmdyn_version": __version__, "every": every,
