@@ -205,11 +205,21 @@ def animate(h5_path, out_gif, *, frames: int = 150, fps: float = 20,
     """
     w, h = _check_options(frames, fps, size, dpi)
     frames = int(frames)
-    path = Path(h5_path)
     out = Path(out_gif)
-    d = _load(path)
-    tau = d["tau"]
+    d = _load(Path(h5_path))
+    f = _frame_data(d, frames, warp)
+    stage = _Stage(d, f, w, h, dpi, inset, warp)
+    images = stage.render(frames, progress)
+    with io.atomic_path(out) as tmp:
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=max(10, round(1000.0 / fps)), loop=0, optimize=True,
+                       disposal=1)
+    return out
 
+
+def _frame_data(d: dict, frames: int, warp: bool) -> dict:
+    """Everything each frame shows, interpolated to the frame times."""
+    tau = d["tau"]
     tf = frame_times(tau, d["theta_L"], d["dx"], d["dy"], frames=frames, warp=warp)
     hi = np.clip(np.searchsorted(tau, tf, side="right"), 1, tau.size - 1)
     lo = hi - 1
@@ -217,56 +227,80 @@ def animate(h5_path, out_gif, *, frames: int = 150, fps: float = 20,
     d["alpha_f"] = np.interp(tf, tau, d["alpha"])
     d["pstar_f"] = np.interp(tf, tau, d["pstar"])
     xs, ys = _shapes(d, lo, hi, wt)
-    thL_f = np.interp(tf, tau, d["theta_L"])
     # Playback speed relative to uniform frames: local dtau per frame over the mean one.
     dtau_mean = (tau[-1] - tau[0]) / (frames - 1)
     speed = np.gradient(tf) / dtau_mean if dtau_mean > 0 else np.ones(frames)
+    return {"tf": tf, "xs": xs, "ys": ys, "thL_f": np.interp(tf, tau, d["theta_L"]),
+            "speed": speed, "k_tip": np.searchsorted(tau, tf, side="right")}
 
-    fig = Figure(figsize=(w, h), dpi=dpi)
-    canvas = FigureCanvasAgg(fig)
-    fs = max(5.0, 7.0 * min(w / 6.0, h / 4.5) ** 0.5)  # text shrinks gently with small GIFs
 
-    right = 0.62 if inset else 0.74
-    ax = fig.add_axes((0.02, 0.02, right - 0.04, 0.96))
-    ax.set_aspect("equal", adjustable="box")
-    xlim, ylim = _limits(xs, ys)
-    ax.set_xlim(*xlim)
-    ax.set_ylim(*ylim)
-    ax.set_xticks([])
-    ax.set_yticks([])
-    ax.axhline(0, color="0.85", lw=0.6, zorder=0)
-    # Clamp: a hatched wall behind the origin with a thick face at x = 0.
-    ax.add_patch(Rectangle((-0.06, -0.12), 0.06, 0.24, facecolor="0.9", edgecolor="0.3",
-                           hatch="///", lw=0.5, zorder=2))
-    ax.plot([0, 0], [-0.12, 0.12], color="k", lw=3, solid_capstyle="butt", zorder=3)
-    trail = LineCollection([], linewidths=1.2, zorder=4)
-    ax.add_collection(trail)
-    (beam,) = ax.plot([], [], color="tab:blue", lw=3, solid_capstyle="round", zorder=5)
-    (tipdot,) = ax.plot([], [], "o", color="tab:red", ms=4, zorder=6)
-    info = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left", fontsize=fs,
-                   family="monospace", zorder=7)
-    warp_txt = ax.text(0.02, 0.02, "", transform=ax.transAxes, va="bottom", ha="left",
-                       fontsize=fs, color="tab:purple", zorder=7)
+class _Stage:
+    """The figure of the animation: the beam, the field indicator and the inset, drawn once;
+    :meth:`render` then repaints only what moves, frame by frame."""
 
-    # Field indicator: its own small square axes in the top-right corner, so it never hides the
-    # beam; the arrow points along alpha with length proportional to P* / max P*.
-    fax = fig.add_axes((right + 0.02, 0.64, 0.96 - right - 0.02, 0.30))
-    fax.set_aspect("equal", adjustable="box")
-    fax.set_xlim(-1.15, 1.15)
-    fax.set_ylim(-1.15, 1.15)
-    fax.axis("off")
-    fax.add_patch(Circle((0, 0), 1.0, fill=False, ls=":", lw=0.6, color="0.6"))
-    fax.set_title("field", fontsize=fs)
-    arrow = FancyArrowPatch((0, 0), (1, 0), arrowstyle="-|>", mutation_scale=10 * fs / 7,
-                            lw=1.5, color="tab:green")
-    fax.add_patch(arrow)
-    pmax = float(np.max(np.abs(d["pstar"]))) or 1.0
+    def __init__(self, d: dict, f: dict, w: float, h: float, dpi: float, inset: bool,
+                 warp: bool):
+        self.d, self.f, self.inset, self.warp = d, f, inset, warp
+        self.fig = Figure(figsize=(w, h), dpi=dpi)
+        self.canvas = FigureCanvasAgg(self.fig)
+        self.fs = max(5.0, 7.0 * min(w / 6.0, h / 4.5) ** 0.5)  # text shrinks with small GIFs
+        self.right = 0.62 if inset else 0.74
+        self._beam_axes()
+        self._field_axes()
+        if inset:
+            self._inset_axes()
+        self.moving = [self.trail, self.beam, self.tipdot, self.info, self.warp_txt,
+                       self.arrow] + ([self.done, self.cur] if inset else [])
+        for art in self.moving:
+            art.set_animated(True)  # left out of canvas.draw(): drawn per frame over the rest
+        self.canvas.draw()
+        self.background = self.canvas.copy_from_bbox(self.fig.bbox)
 
-    if inset:
-        iax = fig.add_axes((right + 0.09, 0.12, 0.96 - right - 0.09, 0.40))
-        sweep_alpha = np.ptp(d["alpha"]) / 360.0 >= np.ptp(d["pstar"]) / pmax
+    def _beam_axes(self):
+        fs, f = self.fs, self.f
+        ax = self.fig.add_axes((0.02, 0.02, self.right - 0.04, 0.96))
+        ax.set_aspect("equal", adjustable="box")
+        xlim, ylim = _limits(f["xs"], f["ys"])
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.axhline(0, color="0.85", lw=0.6, zorder=0)
+        # Clamp: a hatched wall behind the origin with a thick face at x = 0.
+        ax.add_patch(Rectangle((-0.06, -0.12), 0.06, 0.24, facecolor="0.9", edgecolor="0.3",
+                               hatch="///", lw=0.5, zorder=2))
+        ax.plot([0, 0], [-0.12, 0.12], color="k", lw=3, solid_capstyle="butt", zorder=3)
+        self.trail = LineCollection([], linewidths=1.2, zorder=4)
+        ax.add_collection(self.trail)
+        (self.beam,) = ax.plot([], [], color="tab:blue", lw=3, solid_capstyle="round", zorder=5)
+        (self.tipdot,) = ax.plot([], [], "o", color="tab:red", ms=4, zorder=6)
+        self.info = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left",
+                            fontsize=fs, family="monospace", zorder=7)
+        self.warp_txt = ax.text(0.02, 0.02, "", transform=ax.transAxes, va="bottom", ha="left",
+                                fontsize=fs, color="tab:purple", zorder=7)
+
+    def _field_axes(self):
+        # Field indicator: its own small square axes in the top-right corner, so it never
+        # hides the beam; the arrow points along alpha with length proportional to P* / max P*.
+        fs, right = self.fs, self.right
+        fax = self.fig.add_axes((right + 0.02, 0.64, 0.96 - right - 0.02, 0.30))
+        fax.set_aspect("equal", adjustable="box")
+        fax.set_xlim(-1.15, 1.15)
+        fax.set_ylim(-1.15, 1.15)
+        fax.axis("off")
+        fax.add_patch(Circle((0, 0), 1.0, fill=False, ls=":", lw=0.6, color="0.6"))
+        fax.set_title("field", fontsize=fs)
+        self.arrow = FancyArrowPatch((0, 0), (1, 0), arrowstyle="-|>",
+                                     mutation_scale=10 * fs / 7, lw=1.5, color="tab:green")
+        fax.add_patch(self.arrow)
+        self.pmax = float(np.max(np.abs(self.d["pstar"]))) or 1.0
+
+    def _inset_axes(self):
+        d, fs, right = self.d, self.fs, self.right
+        iax = self.fig.add_axes((right + 0.09, 0.12, 0.96 - right - 0.09, 0.40))
+        sweep_alpha = np.ptp(d["alpha"]) / 360.0 >= np.ptp(d["pstar"]) / self.pmax
         key, label = ("alpha_deg", r"$\alpha$ (deg)") if sweep_alpha else ("pstar", "P*")
-        hist_x = d["alpha"] if sweep_alpha else d["pstar"]
+        self.hist_x = d["alpha"] if sweep_alpha else d["pstar"]
         for name, br in d["static"].items():
             if name == "@attrs" or not isinstance(br, dict) or key not in br:
                 continue
@@ -274,75 +308,72 @@ def animate(h5_path, out_gif, *, frames: int = 150, fps: float = 20,
             fold = br.get("@attrs", {}).get(f"fold_{key}")
             if fold is not None and "fold_theta_L" in br.get("@attrs", {}):
                 iax.plot(fold, br["@attrs"]["fold_theta_L"], "x", color=ln.get_color(), ms=4)
-        iax.plot(hist_x, d["theta_L"], color="0.75", lw=0.8)
-        (done,) = iax.plot([], [], color="k", lw=1.0)
-        (cur,) = iax.plot([], [], "o", color="tab:red", ms=4)
+        iax.plot(self.hist_x, d["theta_L"], color="0.75", lw=0.8)
+        (self.done,) = iax.plot([], [], color="k", lw=1.0)
+        (self.cur,) = iax.plot([], [], "o", color="tab:red", ms=4)
         iax.set_xlabel(label, fontsize=fs, labelpad=1)
         iax.set_ylabel(r"$\theta_L$", fontsize=fs, labelpad=1)
         iax.tick_params(labelsize=fs - 1, length=2, pad=1)
         if iax.get_legend_handles_labels()[0]:
             iax.legend(fontsize=fs - 1.5, frameon=False, handlelength=1.5, loc="best")
-        cur_x = np.interp(tf, tau, hist_x)
+        self.cur_x = np.interp(self.f["tf"], d["tau"], self.hist_x)
 
-    tipx, tipy = xs[:, -1], ys[:, -1]
-    fade = np.linspace(0.05, 1.0, _TRAIL)
-    k_tip = np.searchsorted(tau, tf, side="right")  # first stored sample after each frame
-
-    def draw(i: int) -> Image.Image:
-        beam.set_data(xs[i], ys[i])
-        tipdot.set_data([tipx[i]], [tipy[i]])
+    def _trail_at(self, i: int):
+        """The tip trail of frame ``i`` through the stored samples between the frames (dense
+        through a snap: a smooth curve, not a polygon of frame-to-frame chords)."""
+        d, f = self.d, self.f
+        tf, tipx, tipy = f["tf"], f["xs"][:, -1], f["ys"][:, -1]
         j0 = max(0, i - _TRAIL)
-        # the trail through the stored samples between the frames (dense through a snap: a
-        # smooth curve, not a polygon of frame-to-frame chords)
-        k = np.arange(k_tip[j0], k_tip[i])
+        k = np.arange(f["k_tip"][j0], f["k_tip"][i])
         px = np.concatenate([[tipx[j0]], d["dx"][k], [tipx[i]]])
         py = np.concatenate([[tipy[j0]], d["dy"][k], [tipy[i]]])
-        pt = np.concatenate([[tf[j0]], tau[k], [tf[i]]])
+        pt = np.concatenate([[tf[j0]], d["tau"][k], [tf[i]]])
         pts = np.column_stack([px, py])
         segs = np.stack([pts[:-1], pts[1:]], axis=1) if len(pts) > 1 else np.empty((0, 2, 2))
-        trail.set_segments(segs)
+        self.trail.set_segments(segs)
         age = (tf[i] - 0.5 * (pt[:-1] + pt[1:])) / max(tf[i] - tf[j0], 1e-300)
-        trail.set_color([(0.84, 0.15, 0.16, a)
-                         for a in np.interp(1.0 - age, np.linspace(0, 1, _TRAIL), fade)])
+        fade = np.linspace(0.05, 1.0, _TRAIL)
+        self.trail.set_color([(0.84, 0.15, 0.16, a)
+                              for a in np.interp(1.0 - age, np.linspace(0, 1, _TRAIL), fade)])
+
+    def draw(self, i: int) -> Image.Image:
+        """Frame ``i`` as an RGB image."""
+        d, f = self.d, self.f
+        tf = f["tf"]
+        self.beam.set_data(f["xs"][i], f["ys"][i])
+        self.tipdot.set_data([f["xs"][i, -1]], [f["ys"][i, -1]])
+        self._trail_at(i)
         a = np.radians(d["alpha_f"][i])
-        r = d["pstar_f"][i] / pmax
+        r = d["pstar_f"][i] / self.pmax
         u = 0.5 * r * np.array([np.cos(a), np.sin(a)])  # centred on the indicator's origin
-        arrow.set_positions(tuple(-u), tuple(u))
-        arrow.set_visible(r > 1e-12)
-        info.set_text(f"{d['name']}\ntau   = {tf[i]:7.2f}\nalpha = {d['alpha_f'][i]:7.2f} deg\n"
-                      f"P*    = {d['pstar_f'][i]:.4g}")
-        if warp:
-            warp_txt.set_text(f"time warped: x{speed[i]:.2g} speed"
-                              + ("  (slow motion)" if speed[i] < 0.5 else ""))
-        if inset:
-            k = np.searchsorted(tau, tf[i], side="right")
-            done.set_data(np.append(hist_x[:k], cur_x[i]), np.append(d["theta_L"][:k], thL_f[i]))
-            cur.set_data([cur_x[i]], [thL_f[i]])
+        self.arrow.set_positions(tuple(-u), tuple(u))
+        self.arrow.set_visible(r > 1e-12)
+        self.info.set_text(f"{d['name']}\ntau   = {tf[i]:7.2f}\nalpha = {d['alpha_f'][i]:7.2f} "
+                           f"deg\nP*    = {d['pstar_f'][i]:.4g}")
+        if self.warp:
+            sp = f["speed"][i]
+            self.warp_txt.set_text(f"time warped: x{sp:.2g} speed"
+                                   + ("  (slow motion)" if sp < 0.5 else ""))
+        if self.inset:
+            k = np.searchsorted(d["tau"], tf[i], side="right")
+            self.done.set_data(np.append(self.hist_x[:k], self.cur_x[i]),
+                               np.append(d["theta_L"][:k], f["thL_f"][i]))
+            self.cur.set_data([self.cur_x[i]], [f["thL_f"][i]])
         # Blit: repaint the static background, then only the artists that change.
-        canvas.restore_region(background)
-        for art in moving:
-            fig.draw_artist(art)
-        return Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3])
+        self.canvas.restore_region(self.background)
+        for art in self.moving:
+            self.fig.draw_artist(art)
+        return Image.fromarray(np.asarray(self.canvas.buffer_rgba())[..., :3])
 
-    moving = [trail, beam, tipdot, info, warp_txt, arrow] + ([done, cur] if inset else [])
-    for art in moving:
-        art.set_animated(True)  # left out of canvas.draw(): drawn per frame over the background
-    canvas.draw()
-    background = canvas.copy_from_bbox(fig.bbox)
-
-    images = []
-    palette = None
-    for i in range(frames):
-        rgb = draw(i)
-        if palette is None:
-            # One palette for all frames (from the first): no colour flicker, smaller file.
-            palette = rgb.quantize(colors=64, method=Image.Quantize.MEDIANCUT)
-        images.append(rgb.quantize(palette=palette, dither=Image.Dither.NONE))
-        if progress is not None:
-            progress(i + 1, frames)
-
-    with io.atomic_path(out) as tmp:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=max(10, round(1000.0 / fps)), loop=0, optimize=True,
-                       disposal=1)
-    return out
+    def render(self, frames: int, progress=None) -> list:
+        """Every frame, quantised to one palette (from the first: no colour flicker)."""
+        images = []
+        palette = None
+        for i in range(frames):
+            rgb = self.draw(i)
+            if palette is None:
+                palette = rgb.quantize(colors=64, method=Image.Quantize.MEDIANCUT)
+            images.append(rgb.quantize(palette=palette, dither=Image.Dither.NONE))
+            if progress is not None:
+                progress(i + 1, frames)
+        return images

@@ -122,7 +122,8 @@ def test_every_registered_analysis_supplies_the_interface():
 SIZED = ("statics", "collocation", "diagram", "tracing", "folds", "equilibria", "continuation",
          "model", "cheb", "physics", "shooting", "geometry", "orchestrator", "api", "keypath",
          "sweep/__init__", "sweep/spec", "sweep/cell", "integrate", "solver_options",
-         "step_policy", "step_budget", "dense", "events", "workprecision", "dynamics")
+         "step_policy", "step_budget", "dense", "events", "workprecision", "dynamics",
+         "animate")
 MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 
