@@ -442,14 +442,19 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .scenario import Key
-
-    count = Key("int", "critical points", lo=1, hi=50)
     ap = _Parser(prog="hmdyn", description="Statics and dynamics of "
                  "hard-magnetic soft cantilevers.")
     ap.add_argument("--version", action="version", version=f"hmdyn {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
+    _add_file_commands(sub)
+    _add_static_commands(sub)
+    _add_tool_commands(sub)
+    return ap
+
+
+def _add_file_commands(sub):
+    """run, scenarios, init, check: the commands about scenario files."""
     p = sub.add_parser("run", help="run a scenario file")
     p.add_argument("scenario")
     p.add_argument("-o", "--outdir", default="out", help="output folder (default: out)")
@@ -476,6 +481,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="+")
     p.set_defaults(func=cmd_check)
 
+
+def _add_static_commands(sub):
+    """branches, folds, verify: one static computation at one angle, from flags."""
+    from .scenario import Key
+
+    count = Key("int", "critical points", lo=1, hi=50)
     p = sub.add_parser("branches", help="static branch diagram at one angle")
     p.add_argument("--alpha", type=_number("--alpha"), required=True, help="field angle, deg")
     p.add_argument("--pstar-max", type=_positive("--pstar-max"), default=0.02)
@@ -504,6 +515,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_beam_args(p)
     p.set_defaults(func=cmd_verify)
 
+
+def _add_tool_commands(sub):
+    """animate, bench, keys: pictures of a result, the work-precision study, the key table."""
     p = sub.add_parser("animate", help="animated GIF of a dynamic result file")
     p.add_argument("result", help="a result file of an 'analysis: dynamics' run")
     p.add_argument("-o", "--output", type=_suffix(".gif"), default="beam.gif",
@@ -533,7 +547,6 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("keys", help="list every scenario key with its default and meaning")
     p.add_argument("--markdown", action="store_true")
     p.set_defaults(func=cmd_keys)
-    return ap
 
 
 #: exit codes (docs/output.md lists them)
