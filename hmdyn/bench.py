@@ -50,6 +50,10 @@ from . import __version__, io
 from .cheb import BeamGrid
 from .integrate import IntegrationError, SolverOptions, integrate
 from .model import BeamModel
+from .scenario import DEFAULT_DAMPING
+
+#: the model the study measures against and varies: full inertia, the schema's damping
+DEFAULT_MODEL = ("full", *DEFAULT_DAMPING)
 
 __all__ = ["Config", "GRIDS", "TARGETS", "study", "recommend", "write", "snap_crossing",
            "crossing_alpha"]
@@ -76,16 +80,16 @@ class Config:
     integrator: str
     N: int
     rtol: float
-    inertia: str = "full"
-    c_visc: float = 0.3
-    eta: float = 0.01
+    inertia: str = DEFAULT_MODEL[0]
+    c_visc: float = DEFAULT_MODEL[1]
+    eta: float = DEFAULT_MODEL[2]
     relax: float = 1.0
 
     @property
     def family(self) -> str:
         """The curve this cell belongs to (all but rtol)."""
         lvl = "" if self.inertia == "full" else f", inertia {self.inertia}"
-        dmp = ("" if (self.c_visc, self.eta) == (0.3, 0.01)
+        dmp = ("" if (self.c_visc, self.eta) == DEFAULT_DAMPING
                else f", c {self.c_visc:g} eta {self.eta:g}")
         rlx = "" if self.relax == 1.0 else f", ring-down relax {self.relax:g}"
         return f"{self.integrator.upper()} N={self.N}{lvl}{dmp}{rlx}"
@@ -156,8 +160,8 @@ def _scene(sc):
     from .dynamics import field_program
 
     prog = field_program(sc)
-    pts = sc.program()
-    return prog, float(prog.breakpoints[-1]), pts[0]["alpha_deg"], pts[0]["pstar"]
+    first = sc.field.program[0]
+    return prog, float(prog.breakpoints[-1]), first.alpha_deg, first.pstar
 
 
 def check_scene(sc) -> None:
@@ -167,15 +171,15 @@ def check_scene(sc) -> None:
     if sc.analysis != "dynamics":
         raise ValueError(f"{sc.source}: analysis: hmdyn bench needs a dynamics scenario, got "
                          f"{sc.analysis!r}")
-    if not sc.data["initial"].get("branch"):
+    if not sc.initial.branch:
         raise ValueError(f"{sc.source}: initial: hmdyn bench needs a start on a branch "
                          "(initial.branch)")
-    m = sc.data["model"]
-    got = (m["inertia"], m["damping"]["viscous"], m["damping"]["kelvin_voigt"])
-    if got != ("full", 0.3, 0.01):
+    m = sc.model
+    got = (m.inertia, m.damping.viscous, m.damping.kelvin_voigt)
+    if got != DEFAULT_MODEL:
         raise ValueError(f"{sc.source}: model: hmdyn bench varies the model itself and needs "
-                         f"the default model (inertia full, damping viscous 0.3, kelvin_voigt "
-                         f"0.01), got {got}")
+                         f"the default model (inertia {DEFAULT_MODEL[0]}, damping viscous "
+                         f"{DEFAULT_MODEL[1]:g}, kelvin_voigt {DEFAULT_MODEL[2]:g}), got {got}")
 
 
 class Starts(dict):
@@ -271,10 +275,7 @@ def static_convergence(sc, Ns: Iterable[int], repeat: int = 5) -> list[dict]:
     (best of ``repeat``); the RK4 shooting reference is reported alongside."""
     from .cheb import interp
 
-    ini = sc.data["initial"]
-    _, _, a0, p0 = _scene(sc)
-    a0 = ini["alpha_deg"] if ini.get("alpha_deg") is not None else a0
-    p0 = ini["pstar"] if ini.get("pstar") is not None else p0
+    a0, p0 = sc.initial.alpha_deg, sc.initial.pstar  # as given, else the program's first
     th48 = _branch_state(sc)
     P, alpha = sc.beam.P(p0), math.radians(a0)
 
@@ -338,7 +339,7 @@ def study(sc, grid: str | dict = "full", *, every: float = 0.1,
                          "floor": {k: floor[k] for k in floor if k.startswith("err") or
                                    k == "accuracy"},
                          "snap_alpha_deg": crossing_alpha(ref)[1]})
-    full_ref = refs[("full", 0.3, 0.01)]
+    full_ref = refs[DEFAULT_MODEL]
     rows = []
     for k, cfg in enumerate(cells):
         say(f"[{k + 1}/{len(cells)}] {cfg.family}, rtol {cfg.rtol:g}")
@@ -353,9 +354,9 @@ def study(sc, grid: str | dict = "full", *, every: float = 0.1,
                 "rhs": res.n_rhs, "jac": res.n_jac, "max_order": res.max_order}
         key = (cfg.inertia, cfg.c_visc, cfg.eta)
         row |= errors(res, refs[key], prog, wins[key])
-        if (cfg.inertia, cfg.c_visc, cfg.eta) != ("full", 0.3, 0.01):
+        if (cfg.inertia, cfg.c_visc, cfg.eta) != DEFAULT_MODEL:
             # what the cheaper model changes, against the converged full model
-            m = errors(res, full_ref, prog, wins[("full", 0.3, 0.01)])
+            m = errors(res, full_ref, prog, wins[DEFAULT_MODEL])
             row |= {"model_" + key: m[key] for key in ("accuracy", "err_snap_alpha",
                                                         "err_smooth", "err_max")}
         rows.append(row)
@@ -390,7 +391,7 @@ def recommend(rows: list[dict], targets: Iterable[float],
     None when nothing met it).
     """
     ok = [r for r in rows if r["status"] == "ok" and r["inertia"] == "full"
-          and (r["c_visc"], r["eta"]) == (0.3, 0.01)
+          and (r["c_visc"], r["eta"]) == DEFAULT_DAMPING
           and integrator in (None, r["integrator"])]
     by_family: dict[str, list[dict]] = {}
     for r in ok:

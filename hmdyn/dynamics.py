@@ -57,21 +57,21 @@ def numerics(sc: Scenario) -> tuple[int, float, float]:
     (hmdyn.accuracy, the work-precision study), or the defaults."""
     from . import accuracy
 
-    num = sc.data["numerics"]
-    if num.get("accuracy") is not None:
+    num = sc.numerics
+    if num.accuracy is not None:
         try:
-            return accuracy.choose(float(num["accuracy"]), num["integrator"])
+            return accuracy.choose(float(num.accuracy), num.integrator)
         except ValueError as exc:
             raise ScenarioError(f"{sc.source}: numerics.accuracy: {exc}") from None
-    return (int(num["N"] or DEFAULTS["N"]), float(num["rtol"] or DEFAULTS["rtol"]),
-            float(num["atol"] or DEFAULTS["atol"]))
+    return (int(num.N or DEFAULTS["N"]), float(num.rtol or DEFAULTS["rtol"]),
+            float(num.atol or DEFAULTS["atol"]))
 
 
 def field_program(sc: Scenario):
     """The scenario's ``field.program`` as a :class:`hmdyn.schedule.FieldProgram`."""
     from .schedule import FieldProgram
 
-    return FieldProgram(tuple((b["tau"], b["alpha_deg"], b["pstar"]) for b in sc.program()))
+    return FieldProgram(tuple((b.tau, b.alpha_deg, b.pstar) for b in sc.field.program))
 
 
 def build(sc: Scenario, N: int | None = None):
@@ -79,20 +79,20 @@ def build(sc: Scenario, N: int | None = None):
     from .integrate import SolverOptions
     from .model import BeamModel
 
-    num = sc.data["numerics"]
+    num = sc.numerics
     N0, rtol, atol = numerics(sc)
     N = int(N or N0)  # default = hmdyn.model.DEFAULT_N (tests check they agree)
-    dmp = sc.data["model"]["damping"]
-    model = BeamModel(sc.beam, BeamGrid(N), inertia=sc.data["model"]["inertia"],
-                      c_visc=float(dmp["viscous"]), eta=float(dmp["kelvin_voigt"]))
+    dmp = sc.model.damping
+    model = BeamModel(sc.beam, BeamGrid(N), inertia=sc.model.inertia,
+                      c_visc=float(dmp.viscous), eta=float(dmp.kelvin_voigt))
     prog = field_program(sc)
     relax = 1.0
-    if num.get("accuracy") is not None:  # the study's ring-down schedule, where it chose one
+    if num.accuracy is not None:  # the study's ring-down schedule, where it chose one
         from . import accuracy
 
-        relax = accuracy.relax_for(float(num["accuracy"]), num["integrator"])
-    opts = SolverOptions(integrator=num["integrator"], rtol=rtol, atol=atol,
-                         max_order=num["max_order"] or DEFAULTS["max_order"], relax=relax)
+        relax = accuracy.relax_for(float(num.accuracy), num.integrator)
+    opts = SolverOptions(integrator=num.integrator, rtol=rtol, atol=atol,
+                         max_order=num.max_order or DEFAULTS["max_order"], relax=relax)
     return model, prog, opts, N
 
 
@@ -111,25 +111,23 @@ def space_error(theta, grid) -> float:
 
 def initial_state(sc: Scenario, N: int):
     """``(theta_full, omega_full, description)`` on the grid of degree N."""
-    ini = sc.data["initial"]
+    ini = sc.initial
     z = BeamGrid(N).zeta
-    prog = sc.program()
-    if ini.get("branch"):
-        a = ini["alpha_deg"] if ini["alpha_deg"] is not None else prog[0]["alpha_deg"]
-        p = ini["pstar"] if ini["pstar"] is not None else prog[0]["pstar"]
+    if ini.branch:
+        a, p = ini.alpha_deg, ini.pstar  # as given, else the program's first breakpoint's
         try:
-            th = statics.equilibrium(sc.beam, a, p, ini["branch"], N=N)
+            th = statics.equilibrium(sc.beam, a, p, ini.branch, N=N)
         except ValueError as exc:
             raise ScenarioError(f"{sc.source}: initial.branch: {exc}") from None
-        return th, np.zeros(N + 1), (f"static {ini['branch']} at alpha = {deg_text(a)} deg, "
+        return th, np.zeros(N + 1), (f"static {ini.branch} at alpha = {deg_text(a)} deg, "
                                      f"P* = {p:g}")
-    if ini.get("imperfection") is not None:
-        amp = float(ini["imperfection"])
+    if ini.imperfection is not None:
+        amp = float(ini.imperfection)
         # first clamped-free mode shape of the rotation: theta(0) = 0, theta'(1) = 0
         return amp * np.sin(0.5 * np.pi * z), np.zeros(N + 1), f"straight, tip imperfection {amp:g}"
     from .restart import restart_state
 
-    src = Path(ini["from"])
+    src = Path(ini.from_path)
     th, om, zeta, tau = restart_state(sc)  # each kind of bad file is its own one-line error
     if len(zeta) != N + 1:  # another resolution: interpolate the Chebyshev data
         th, om = interp(th, z), interp(om, z)
@@ -151,7 +149,7 @@ def scenario_hint(status, sc: Scenario, max_order: int | None = None) -> str:
     if sc.analysis != "dynamics":
         return ("raise numerics.N, or change verify.amplitude (the perturbation) or the field "
                 "(field.alpha_deg, field.pstar)")
-    acc = sc.get("numerics.accuracy") is not None
+    acc = sc.numerics.accuracy is not None
     tol = "numerics.accuracy" if acc else "numerics.rtol and numerics.atol"
     N = "numerics.accuracy (it sets N)" if acc else "numerics.N"
     damp = "model.damping.viscous, or model.damping.kelvin_voigt for the stiff high modes"
@@ -303,7 +301,7 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     say = say or (lambda m: None)
     model, prog, opts, N = build(sc)
     th0, om0, desc = initial_state(sc, N)
-    target = sc.get("numerics.accuracy")
+    target = sc.numerics.accuracy
     if target is not None:
         # the presets come from the flagship; a scene with sharper shapes needs a larger N
         while space_error(th0, model.grid) > TAIL_FRACTION * target and N < N_MAX:
@@ -320,7 +318,7 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
         try:
             return integrate(model, prog, th0[1:-1],
                              omega0=None if model.inertia == "none" else om0[1:-1],
-                             tau_end=tau_end, every=float(sc.get("output.every", 1.0)),
+                             tau_end=tau_end, every=float(sc.output.every),
                              options=options, progress=progress)
         except IntegrationError as exc:  # hints in the scenario's own keys
             raise rehint(exc, scenario_hint(exc.status, sc, options.max_order)) from None
@@ -336,7 +334,7 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     say("identifying events against the static branches")
     _events(sim, sc, prog, N, model)
     sim.windows = dense_windows(model, prog, res, sim.snaps, sim.final_static)
-    if sc.get("numerics.error_estimate", True):
+    if sc.numerics.error_estimate:
         say("estimating the error (rerun at rtol / 10)")
         tight = replace(opts, rtol=max(opts.rtol / 10.0, 1e-14), atol=opts.atol / 10.0,
                         atol_omega=None if opts.atol_omega is None else opts.atol_omega / 10.0)
@@ -684,7 +682,7 @@ def _progress_bar(sc: Scenario, enabled: bool):
         return None, lambda: None
     from tqdm import tqdm
 
-    tau_end = sc.program()[-1]["tau"]
+    tau_end = sc.field.program[-1].tau
     # leave=True: closing the bar ends its line, so the next message starts on a line of its
     # own (a cleared bar left the cursor inside a line that a wrapped bar had overrun)
     bar = tqdm(total=tau_end, unit="tau", delay=2.0, leave=True, dynamic_ncols=True,

@@ -109,5 +109,5 @@ def _run_into(sc: Scenario, outdir: Path, progress, figures: bool) -> RunOutput:
 
 def draw(h5: Path, outdir: Path, sc: Scenario, progress=None) -> list[Path]:
     """The figures of a written result file: ``output.plots``, else the analysis's defaults."""
-    which = tuple(sc.get("output.plots") or analyses.REGISTRY[sc.analysis].default_plots)
+    which = tuple(sc.output.plots or analyses.REGISTRY[sc.analysis].default_plots)
     return analysis(sc.analysis).draw(h5, outdir, sc.name, which, sc, progress)

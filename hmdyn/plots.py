@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 from .analyses import REGISTRY  # noqa: E402
 from .io import atomic_path, read_tree  # noqa: E402
 from .physics import deg_text  # noqa: E402
+from .scenario import DEFAULT_DAMPING  # noqa: E402
 
 __all__ = ["save", "png_path", "plot_branches", "plot_shapes", "plot_family", "plot_locus",
            "plot_branch_tip_path", "plot_tip_path", "plot_verify", "draw_dynamic"]
@@ -424,7 +425,7 @@ def plot_workprecision(result: dict, path: str | Path, dpi: int = 130) -> Path:
     for fam, rs in fams.items():
         rs = sorted(rs, key=lambda r: -r["rtol"])
         r0 = rs[0]
-        default_model = r0["inertia"] == "full" and (r0["c_visc"], r0["eta"]) == (0.3, 0.01)
+        default_model = r0["inertia"] == "full" and (r0["c_visc"], r0["eta"]) == DEFAULT_DAMPING
         if default_model:
             color = cmap(Ns.index(r0["N"]) / max(len(Ns) - 1, 1))
             style = "-o" if r0["integrator"] == "cvode" else "--s"
@@ -439,7 +440,7 @@ def plot_workprecision(result: dict, path: str | Path, dpi: int = 130) -> Path:
             e = [max(r[key], 1e-16) for r in rs]
             ax.loglog(t, e, style, color=color, ms=3, lw=1, label=fam)
     floor = next((r["floor"] for r in result.get("references", ())
-                  if r["inertia"] == "full" and (r["c_visc"], r["eta"]) == (0.3, 0.01)), {})
+                  if r["inertia"] == "full" and (r["c_visc"], r["eta"]) == DEFAULT_DAMPING), {})
     for ax, key, title in ((axes[0], "accuracy", "accuracy: max(history before the snap, "
                             "snap angle, final state)"),
                            (axes[1], "err_window", "pointwise theta_L error in the snap window")):

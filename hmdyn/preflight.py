@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from .outputs import one_line
-from .physics import pstar_to_P
+from .physics import pstar_to_P, slenderness_to_S
 from .restart import restart_state
 from .scenario import Scenario, ScenarioError, excerpt
 
@@ -55,8 +55,8 @@ def static_N(sc: Scenario, pstar_max: float | None = None) -> int:
     """Chebyshev degree a static analysis uses: numerics.N, else the automatic one."""
     from . import statics
 
-    if sc.get("numerics.N"):
-        return int(sc.get("numerics.N"))
+    if sc.numerics.N:
+        return int(sc.numerics.N)
     if sc.analysis == "fold_locus" or pstar_max is None:
         return statics.DEFAULT_N
     P = float(pstar_to_P(pstar_max, sc.beam.S))
@@ -90,20 +90,20 @@ def _static(sc: Scenario) -> Estimate:
     f = sc.data.get("field", {})
     pmax = window_max(sc)
     N = static_N(sc, pmax)
-    if sc.analysis == "family" and (sc.get("family.slenderness") or pmax is None):
+    sl = sc.family.slenderness if sc.family is not None else None
+    if sc.analysis == "family" and (sl or pmax is None):
         # each curve takes its own N (from its slenderness), 80 without a window (run.py)
-        sl = sc.get("family.slenderness")
-        S_max = max(12.0 * s * s for s in sl["values"]) if sl else sc.beam.S
-        if not sc.get("numerics.N"):
+        S_max = max(slenderness_to_S(s) for s in sl) if sl else sc.beam.S
+        if not sc.numerics.N:
             from . import statics
 
             P = 80.0 if pmax is None else float(pstar_to_P(pmax, S_max))
             N = statics.auto_N(P) if math.isfinite(P) else 2**62
     n_curves = max(1, len(sc.alphas_deg))
-    if sc.get("family.slenderness"):
-        n_curves = len(sc.get("family.slenderness")["values"])
+    if sl:
+        n_curves = len(sl)
     memory, output = static_memory(N, n_curves), static_output(N, n_curves)
-    if sc.get("numerics.N"):
+    if sc.numerics.N:
         key = "numerics.N"
     elif f.get("P"):
         key = "field.P"
@@ -120,23 +120,23 @@ def _dynamic(sc: Scenario) -> Estimate:
     from .dynamics import N_MAX, numerics
 
     N, _, _ = numerics(sc)
-    if sc.get("numerics.accuracy") is not None:
+    if sc.numerics.accuracy is not None:
         N = max(N, N_MAX)  # an accuracy target may raise N up to N_MAX (hmdyn.dynamics)
-    tau_end = sc.program()[-1]["tau"]
-    every = float(sc.get("output.every", 1.0))
+    tau_end = sc.field.program[-1].tau
+    every = float(sc.output.every)
     n_out = math.floor(tau_end / every * (1 + 1e-12)) + 2.0
     state = n_out * (N + 1) * 8.0
     memory = BASE + DYNAMIC_COPIES * state + DYNAMIC_SERIES * n_out * 8.0
     output = 2 * state + 16 * n_out * 8.0  # theta, theta_tau; the per-time series
     key = "numerics.N" if N + 1 > n_out else "output.every"
     what = f"{n_out:.6g} output times of {N + 1} nodes"
-    gif = sc.data["output"]["gif"]
-    if gif["enabled"]:
-        px = (6.0 * gif["dpi"]) * (4.5 * gif["dpi"])
-        frames = gif["frames"] * px  # one byte per pixel, before compression
+    gif = sc.output.gif
+    if gif.enabled:
+        px = (6.0 * gif.dpi) * (4.5 * gif.dpi)
+        frames = gif.frames * px  # one byte per pixel, before compression
         memory += 4 * px * 8  # a few RGBA frames at a time
         if frames > output:
-            key, what = "output.gif.frames", (f"{gif['frames']} GIF frames of "
+            key, what = "output.gif.frames", (f"{gif.frames} GIF frames of "
                                               f"{px / 1e6:.3g} Mpixel")
         output += frames
     return Estimate(memory, output, N, what, key)
@@ -152,9 +152,9 @@ def _gib(b: float) -> str:
 
 
 def _check_limits(sc: Scenario, est: Estimate):
-    lim = sc.data["limits"]
-    for kind, need, limit in (("memory", est.memory, lim["memory_gib"]),
-                              ("output", est.output, lim["output_gib"])):
+    lim = sc.limits
+    for kind, need, limit in (("memory", est.memory, lim.memory_gib),
+                              ("output", est.output, lim.output_gib)):
         if need > limit * GIB:
             value = sc.get(est.key)
             shown = f" = {excerpt(value)}" if isinstance(value, int | float) else ""
@@ -174,6 +174,6 @@ def preflight(sc: Scenario) -> Estimate:
     or return the :class:`Estimate` of the run."""
     est = estimate(sc)
     _check_limits(sc, est)
-    if sc.analysis == "dynamics" and sc.data["initial"].get("from") is not None:
+    if sc.analysis == "dynamics" and sc.initial.from_path is not None:
         restart_state(sc)
     return est

@@ -17,7 +17,7 @@ from typing import Any
 
 import yaml
 
-from . import analyses
+from . import analyses, sections
 from .errors import ScenarioError
 from .errors import closest as _closest
 from .outputs import one_line
@@ -458,6 +458,12 @@ def check_value(v, spec: Key | str, analysis: str | None = None):
     return _value(_ValueCtx("", analysis), "", v, spec)
 
 
+#: the schema's default damping ``(viscous, kelvin_voigt)``: the model the work-precision study
+#: measures against (hmdyn bench) and the figures call "default"
+DEFAULT_DAMPING = (key("model.damping.viscous").default,
+                   key("model.damping.kelvin_voigt").default)
+
+
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Scenario:
@@ -471,6 +477,20 @@ class Scenario:
     text: str
     source: str
     base_dir: str
+    # the typed sections (hmdyn.sections), built from ``data``: None where the analysis has none
+    field: sections.Field = dataclasses.field(init=False, repr=False, compare=False)
+    initial: sections.Initial | None = dataclasses.field(init=False, repr=False, compare=False)
+    model: sections.Model | None = dataclasses.field(init=False, repr=False, compare=False)
+    numerics: sections.Numerics | None = dataclasses.field(init=False, repr=False,
+                                                           compare=False)
+    output: sections.Output | None = dataclasses.field(init=False, repr=False, compare=False)
+    limits: sections.Limits | None = dataclasses.field(init=False, repr=False, compare=False)
+    family: sections.Family | None = dataclasses.field(init=False, repr=False, compare=False)
+    verify: sections.Verify | None = dataclasses.field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        for k, v in sections.build(self.data, self.beam).items():
+            object.__setattr__(self, k, v)
 
     def get(self, dotted: str, default=None):
         cur: Any = self.data
@@ -518,12 +538,10 @@ class Scenario:
         return dataclasses.replace(sc, base_dir=self.base_dir)
 
     def program(self) -> tuple[dict, ...]:
-        """Field breakpoints with P converted to P*."""
-        out = []
-        for bp in self.get("field.program", ()):
-            ps = bp["pstar"] if "pstar" in bp else float(P_to_pstar(bp["P"], self.beam.S))
-            out.append({"tau": bp["tau"], "alpha_deg": bp["alpha_deg"], "pstar": ps})
-        return tuple(out)
+        """Field breakpoints ``{tau, alpha_deg, pstar}`` with P converted to P* (the typed
+        breakpoints are ``self.field.program``)."""
+        return tuple({"tau": b.tau, "alpha_deg": b.alpha_deg, "pstar": b.pstar}
+                     for b in self.field.program)
 
 
 #: largest slenderness ratio S: S ** 1.5 enters the stretching term (Eq. 18a) and overflows

@@ -19,7 +19,7 @@ WALL_TIME = "wall_time"
 
 def N_of(sc: Scenario, P_max: float) -> int:
     """``numerics.N``, or the automatic degree for loads up to ``P_max``."""
-    return int(sc.get("numerics.N") or statics.auto_N(P_max))
+    return int(sc.numerics.N or statics.auto_N(P_max))
 
 
 def root_attrs(sc: Scenario, **extra) -> dict:
@@ -79,7 +79,7 @@ def check_resolution(sc: Scenario, tree: dict, compute, progress=None):
     """Refuse a static result whose explicit ``numerics.N`` does not resolve it
     (:func:`hmdyn.accuracy.unresolved`), naming an N that does; ``compute(sc, say)`` is the
     analysis's own computation. Nothing is checked when N is automatic."""
-    if not sc.get("numerics.N"):
+    if not sc.numerics.N:
         return
     from ..accuracy import unresolved
     from ..preflight import static_N, window_max
@@ -87,7 +87,7 @@ def check_resolution(sc: Scenario, tree: dict, compute, progress=None):
     def tree_at(n):
         return guarded(compute, with_N(sc, n), lambda msg: None)[0]
 
-    N = int(sc.get("numerics.N"))
+    N = int(sc.numerics.N)
     auto = static_N(with_N(sc, None), window_max(sc))
     why = unresolved(tree, N, auto, tree_at, "numerics.N", sep=": ", say=progress)
     if why:

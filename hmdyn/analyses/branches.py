@@ -101,7 +101,7 @@ def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     from .. import plots
 
     tree, labels = plots.read_tree(h5), sc.get("branches")
-    axis, dpi = sc.get("output.axis", "pstar"), sc.get("output.dpi", 150)
+    axis, dpi = sc.output.axis, sc.output.dpi
     out = []
     for w in which:
         if w == "shapes":

@@ -59,16 +59,15 @@ def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     ``output.gif.enabled`` ``outdir/<name>.gif``."""
     from .. import plots
 
-    out = plots.draw_dynamic(h5, outdir, name, which, dpi=sc.get("output.dpi", 150))
-    gif = sc.data["output"]["gif"]
-    if gif["enabled"]:
+    out = plots.draw_dynamic(h5, outdir, name, which, dpi=sc.output.dpi)
+    gif = sc.output.gif
+    if gif.enabled:
         from ..animate import animate
 
         if say is not None:
-            say(f"rendering {gif['frames']} GIF frames")
-        out.append(animate(h5, Path(outdir) / f"{name}.gif", frames=gif["frames"],
-                           fps=gif["fps"], dpi=gif["dpi"], warp=gif["warp"],
-                           inset=gif["inset"]))
+            say(f"rendering {gif.frames} GIF frames")
+        out.append(animate(h5, Path(outdir) / f"{name}.gif", frames=gif.frames, fps=gif.fps,
+                           dpi=gif.dpi, warp=gif.warp, inset=gif.inset))
     return out
 
 

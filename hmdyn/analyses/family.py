@@ -29,13 +29,13 @@ def compute(sc: Scenario, say=None):
 
 
 def _compute(sc: Scenario, say):
-    fam = sc.data["family"]
-    lab = fam["branch"]
-    frac = fam["stop_fraction"]
+    fam = sc.family
+    lab = fam.branch
+    frac = fam.stop_fraction
     lo, hi = sc.pstar_window() if (sc.get("field.pstar") or sc.get("field.P")) else (0.0, None)
-    slend = fam.get("slenderness")
+    slend = fam.slenderness
     if slend:
-        beams = [Beam(slenderness_to_S(s), sc.beam.extensible) for s in slend["values"]]
+        beams = [Beam(slenderness_to_S(s), sc.beam.extensible) for s in slend]
         alphas = [sc.alphas_deg[0]] * len(beams)
         sweep = "slenderness"
     else:
@@ -46,7 +46,7 @@ def _compute(sc: Scenario, say):
     use_P = sc.get("field.P") is not None
     starts = [None] * len(alphas)
     if lab == "B3" and sweep == "alpha_deg":  # one fold-locus continuation serves every angle
-        N0 = int(sc.get("numerics.N") or statics.DEFAULT_N)
+        N0 = int(sc.numerics.N or statics.DEFAULT_N)
         loc = {c.alpha_deg: c for c in statics.fold_locus(sc.beam, alphas, N=N0)}
         starts = [loc.get(a) for a in alphas]
     out, summary = [], []
@@ -55,7 +55,7 @@ def _compute(sc: Scenario, say):
         pmax = None
         if hi is not None:
             pmax = P_to_pstar(pstar_to_P(hi, sc.beam.S), beam.S) if use_P else hi
-        N = int(sc.get("numerics.N") or statics.DEFAULT_N) if start else N_of(
+        N = int(sc.numerics.N or statics.DEFAULT_N) if start else N_of(
             sc, pstar_to_P(pmax, beam.S) if pmax else 80.0)
         b = statics.trace_branch(beam, a, lab, pstar_max=pmax, stop_fraction=frac, N=N,
                                  start=start)
@@ -65,7 +65,7 @@ def _compute(sc: Scenario, say):
                        f"..{b.theta_L[-1]:+.4f}, tip ({b.dx[-1]:.4f}, {b.dy[-1]:+.4f})")
     tree = {"@attrs": root_attrs(sc, branch=lab, stop_fraction=frac),
             "family": io.family_tree(out, sweep)}
-    if fam["workspace"]:
+    if fam.workspace:
         tree["workspace"] = {
             "lower": {"alpha_deg": np.array(alphas), "dx": np.array([b.dx[0] for b in out]),
                       "dy": np.array([b.dy[0] for b in out]),
@@ -88,7 +88,7 @@ def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     from .. import plots
 
     tree = plots.read_tree(h5)
-    axis, dpi = sc.get("output.axis", "pstar"), sc.get("output.dpi", 150)
+    axis, dpi = sc.output.axis, sc.output.dpi
     return [plots.save(plots.plot_tip_path(tree) if w == "tip_path"
                        else plots.plot_family(tree, w, axis), plots.png_path(outdir, name, w),
                        dpi) for w in which]

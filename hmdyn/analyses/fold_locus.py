@@ -29,7 +29,7 @@ def _compute(sc: Scenario, say):
     beam = sc.beam
     summary: list[str] = []
     alphas = sc.alphas_deg
-    N = int(sc.get("numerics.N") or statics.DEFAULT_N)
+    N = int(sc.numerics.N or statics.DEFAULT_N)
     say(f"fold locus at {len(alphas)} angles")
     t0 = time.perf_counter()
     cps = statics.fold_locus(beam, alphas, mode=1, N=N)
@@ -61,6 +61,6 @@ def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     from .. import plots
 
     tree = plots.read_tree(h5)
-    axis, dpi = sc.get("output.axis", "pstar"), sc.get("output.dpi", 150)
+    axis, dpi = sc.output.axis, sc.output.dpi
     return [plots.save(plots.plot_locus(tree, w, axis), plots.png_path(outdir, name, w), dpi)
             for w in which]

@@ -33,20 +33,18 @@ def compute(sc: Scenario, say=None):
 
 def _compute(sc: Scenario, say):
     lo, hi = sc.pstar_window()
-    ver = sc.data["verify"]
-    pst = ver.get("pstar")
+    ver = sc.verify
     diags, rows, summary = [], [], []
     for a in sc.alphas_deg:
         say(f"branch diagram at alpha = {deg_text(a)} deg")
         d = statics.branch_diagram(sc.beam, a, hi, N=N_of(sc, pstar_to_P(hi, sc.beam.S)))
         diags.append(d)
         try:
-            rows += stability.verify_diagram(d, samples=ver["samples"],
-                                             amplitude=ver["amplitude"],
-                                             pstars=pst["values"] if pst else None, say=say)
+            rows += stability.verify_diagram(d, samples=ver.samples, amplitude=ver.amplitude,
+                                             pstars=ver.pstar, say=say)
         except IntegrationError as exc:  # hints in this scenario's keys
             raise rehint(exc, scenario_hint(exc.status, sc)) from None
-    summary.append(f"stability by perturbation (amplitude {ver['amplitude']:g} rad), marginal "
+    summary.append(f"stability by perturbation (amplitude {ver.amplitude:g} rad), marginal "
                    f"when |predicted rate| < {stability.MARGIN:g}:")
     summary.append(f"  {'alpha':>6s} {'P*':>9s} {'branch':6s} {'min_eig':>9s} {'predicted':>10s} "
                    f"{'perturbation':>12s} {'rate':>9s} {'ends on':>7s} agree")
@@ -72,8 +70,8 @@ def at_field(sc: Scenario):
     ``hmdyn verify`` prints. Integration failures keep the integrator's own hint."""
     lo, hi = sc.pstar_window()
     return stability.verify_field(sc.beam, sc.alphas_deg[0], hi,
-                                  N=int(sc.get("numerics.N") or FIELD_N),
-                                  amplitude=sc.data["verify"]["amplitude"])
+                                  N=int(sc.numerics.N or FIELD_N),
+                                  amplitude=sc.verify.amplitude)
 
 
 def check(sc: Scenario, tree: dict, say=None) -> None:
@@ -86,6 +84,6 @@ def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     from .. import plots
 
     tree = plots.read_tree(h5)
-    axis, dpi = sc.get("output.axis", "pstar"), sc.get("output.dpi", 150)
+    axis, dpi = sc.output.axis, sc.output.dpi
     return [plots.save(plots.plot_verify(tree, axis), plots.png_path(outdir, name, w), dpi)
             for w in which]

@@ -146,7 +146,7 @@ def _run_and_save(sc, cell: Cell):
     h5 = io.write_tree(Path(cell.save_dir) / f"{sc.name}.h5", analysis.tree(sim, sc))
     if cell.figures:
         analysis.draw(h5, cell.save_dir, sc.name,
-                      sc.get("output.plots") or REGISTRY["dynamics"].default_plots, sc)
+                      sc.output.plots or REGISTRY["dynamics"].default_plots, sc)
     return sim
 
 
