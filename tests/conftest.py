@@ -20,6 +20,15 @@ def paper_beam():
 
 
 @pytest.fixture(scope="session")
+def make_scene():
+    """``make_scene(overrides=None, **kw)``: the base dynamic scene of tests/scenes.py with
+    key-path overrides (``{"model.damping.viscous": 0.2}`` or ``model__damping__viscous=0.2``)."""
+    from scenes import make_scene
+
+    return make_scene
+
+
+@pytest.fixture(scope="session")
 def diagram170(paper_beam):
     from hmdyn.statics import branch_diagram
 

@@ -8,27 +8,18 @@ import h5py  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from references import FOLD_ALPHA  # noqa: E402  (the B3 fold at P* = 0.004, by shooting)
+from scenes import make_scene  # noqa: E402
 
 from hmdyn import cli, dynamics, orchestrator, statics  # noqa: E402
 from hmdyn.physics import pstar_to_P  # noqa: E402
 from hmdyn.scenario import loads  # noqa: E402
 
 
-def near_fold(duration=200.0, integrator="cvode", extra="", numerics=""):
-    """Start on B3 at 130 deg, rotate to 120 deg in ``duration``, hold 100 tau (N = 12)."""
-    return loads(f"""
-analysis: dynamics
-beam: {{slenderness: 20.5}}
-field:
-  program:
-    - {{tau: 0, alpha_deg: 130, pstar: 0.004}}
-    - {{tau: {duration}, alpha_deg: 120, pstar: 0.004}}
-    - {{tau: {duration + 100}, alpha_deg: 120, pstar: 0.004}}
-initial: {{branch: B3}}
-model: {{damping: {{viscous: 0.2}}}}
-numerics: {{N: 12, integrator: {integrator}{numerics}}}
-output: {{every: 0.5}}
-{extra}""", "near.yaml")
+def near_fold(duration=200.0, **overrides):
+    """Start on B3 at 130 deg, rotate to 120 deg in ``duration``, hold 100 tau (N = 12,
+    viscous damping 0.2), with key-path overrides."""
+    return make_scene({"field.program[1].tau": duration, "field.program[2].tau": duration + 100,
+                       "model.damping.viscous": 0.2, **overrides}, "near.yaml")
 
 
 @pytest.fixture(scope="module")
@@ -105,7 +96,7 @@ def test_cvode_and_ida_agree(sim):
     window the pointwise difference is the timing difference times the tip speed (7 rad/tau
     here), so only a loose bound holds there. The snap onsets, located on each solver's own
     steps, agree to 1e-3 deg (measured 8e-6 deg: both are ~3e-5 deg from a tight run)."""
-    ida = dynamics.simulate(near_fold(integrator="ida"))
+    ida = dynamics.simulate(near_fold(**{"numerics.integrator": "ida"}))
     r = sim.result
     assert ida.result.integrator == "ida"
     d = np.abs(ida.result.theta_L - r.theta_L)
@@ -208,7 +199,8 @@ def test_scenario_defaults_are_the_model_defaults():
     from hmdyn import model
 
     sc = near_fold()
-    d = loads(sc.text.replace("model: {damping: {viscous: 0.2}}", ""), "d.yaml")
+    d = make_scene()
+    assert sc.model.damping.viscous == 0.2  # near_fold's own, not the default
     assert d.get("model.damping.viscous") == model.DEFAULT_C_VISC
     assert d.get("model.damping.kelvin_voigt") == model.DEFAULT_ETA
     assert dynamics.DEFAULTS["N"] == model.DEFAULT_N
@@ -249,8 +241,8 @@ def test_error_estimate_covers_the_snap_angle_against_a_tight_run(sim):
     difference to a run at rtol 1e-10 on the same grid (N = 12; not the run against itself).
     An rtol/10 rerun sees about 0.9 of a first-order error: measured 0.79 of it (CVODE), so
     within a factor 2 either way; and the error is far above the tight run's own (~1e-8 deg)."""
-    ref = dynamics.simulate(near_fold(
-        numerics=", rtol: 1.0e-10, atol: 1.0e-12, error_estimate: false"))
+    ref = dynamics.simulate(near_fold(**{
+        "numerics.rtol": 1e-10, "numerics.atol": 1e-12, "numerics.error_estimate": False}))
     true = abs(sim.snaps[0]["alpha_deg"] - ref.snaps[0]["alpha_deg"])
     est = sim.estimates["onset_alpha_deg"]
     assert 1e-6 < true < 1e-3  # measured 3.1e-5 deg: resolved, and well below 1e-3 deg
@@ -265,8 +257,8 @@ def test_error_estimate_tracks_the_true_time_integration_error(sim):
     1.004 on the SkylakeX kernel, 1.009 on Haswell; asserted within 0.8-1.25); the largest
     difference over the run sits inside the window (the snap's timing error times the tip
     speed) and is estimated less well (measured 1.26 and 1.38; asserted 0.7-2)."""
-    ref = dynamics.simulate(near_fold(
-        numerics=", rtol: 1.0e-10, atol: 1.0e-12, error_estimate: false"))
+    ref = dynamics.simulate(near_fold(**{
+        "numerics.rtol": 1e-10, "numerics.atol": 1e-12, "numerics.error_estimate": False}))
     d = np.abs(sim.result.theta_L - ref.result.theta_L)
     est = sim.error_estimate
     assert np.isfinite(est) and est > 0
@@ -284,8 +276,8 @@ def test_snap_events_do_not_depend_on_the_output_grid():
     on output.every (the grid does not even group them: that is done on the steps too):
     every 0.5, 0.02 and 20 (longer than the whole snap) give the same events to < 1e-4 deg (the
     issue's bound; measured equal to 1e-10 deg, round-off of the root finder)."""
-    a, b, c = (dynamics.simulate(loads(near_fold(numerics=", error_estimate: false").text
-                                       .replace("every: 0.5", f"every: {e}"), "g.yaml"))
+    a, b, c = (dynamics.simulate(near_fold(**{"numerics.error_estimate": False,
+                                              "output.every": e}))
                for e in (0.5, 0.02, 20))
     assert abs(c.snaps[0]["alpha_deg"] - a.snaps[0]["alpha_deg"]) < 1e-4
     sa, sb = a.snaps[0], b.snaps[0]
@@ -336,9 +328,7 @@ def test_snap_window_holds_dense_samples(tmp_path):
 
 def test_overdamped_flow_snaps_at_the_same_fold():
     """inertia: none carries no kinetic energy; its snap is still found, after the same fold."""
-    sc = loads(near_fold().text.replace("model: {damping: {viscous: 0.2}}",
-                                        "model: {inertia: none, damping: {viscous: 0.2}}"),
-               "od.yaml")
+    sc = near_fold(**{"model.inertia": "none"})
     s = dynamics.simulate(sc)
     assert [(x["branch_from"], x["branch_to"]) for x in s.snaps] == [("B3", "B2")]
     assert 120.0 < s.snaps[0]["alpha_deg"] < FOLD_ALPHA
@@ -355,7 +345,7 @@ def test_ring_down_schedule_keeps_the_onset_and_the_settled_state():
 
     from hmdyn.integrate import integrate
 
-    sc = near_fold(numerics=", rtol: 1.0e-8, atol: 1.0e-10")
+    sc = near_fold(**{"numerics.rtol": 1e-8, "numerics.atol": 1e-10})
     model, prog, opts, N = dynamics.build(sc)
     th0, _, _ = dynamics.initial_state(sc, N)
     plain, relaxed = (integrate(model, prog, th0[1:-1], tau_end=300.0, every=0.5,
