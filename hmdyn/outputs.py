@@ -240,12 +240,12 @@ def check_scenario_paths(sc, fail) -> None:
         given = isinstance(sc.data.get("name"), str) and sc.data.get("name")
         fail("name" if given else "name (not given, so the scenario file's stem; give name:)",
              bad)
-    ini = sc.data.get("initial") or {}
-    if ini.get("from") is not None:
-        bad = _source_path_problem(ini["from"])
+    src = None if sc.initial is None else sc.initial.from_path
+    if src is not None:
+        bad = _source_path_problem(src)
         if bad:
             fail("initial.from", bad)
-        src = Path(ini["from"])
+        src = Path(src)
         src = src if src.is_absolute() else Path(sc.base_dir) / src
         if src.exists() and not src.is_file():  # a pipe would block the read for ever
             kind = "a folder" if src.is_dir() else "not a regular file (a pipe or a device)"

@@ -80,14 +80,12 @@ def static_output(N: int, n_curves: int = 1) -> float:
 def window_max(sc: Scenario) -> float | None:
     """Upper end of a static scenario's P* window, None when it gives none (a family that
     stops at a fraction of its limit, a fold locus)."""
-    f = sc.data.get("field", {})
-    if f.get("pstar") or f.get("P") or (sc.physical is not None and sc.physical.Ba):
+    if sc.field.window or (sc.physical is not None and sc.physical.Ba):
         return sc.pstar_window()[1]
     return None
 
 
 def _static(sc: Scenario) -> Estimate:
-    f = sc.data.get("field", {})
     pmax = window_max(sc)
     N = static_N(sc, pmax)
     sl = sc.family.slenderness if sc.family is not None else None
@@ -105,10 +103,8 @@ def _static(sc: Scenario) -> Estimate:
     memory, output = static_memory(N, n_curves), static_output(N, n_curves)
     if sc.numerics.N:
         key = "numerics.N"
-    elif f.get("P"):
-        key = "field.P"
-    elif f.get("pstar"):
-        key = "field.pstar"
+    elif sc.field.window:
+        key = f"field.{sc.field.window}"
     elif sc.physical is not None:
         key = "beam.physical"
     else:

@@ -16,7 +16,7 @@ __all__ = ["restart_state"]
 
 
 def _resolve(sc: Scenario) -> Path:
-    src = Path(sc.data["initial"]["from"])
+    src = Path(sc.initial.from_path)
     return src if src.is_absolute() else Path(sc.base_dir) / src
 
 

@@ -37,11 +37,14 @@ class Breakpoint:
 
 @dataclass(frozen=True)
 class Field:
-    """``field``: the angles (``alpha_deg``, a tuple, empty when not given) and the program
-    (dynamics; empty otherwise). The P* window is :meth:`hmdyn.scenario.Scenario.pstar_window`."""
+    """``field``: the angles (``alpha_deg``, a tuple, empty when not given), the program
+    (dynamics; empty otherwise) and ``window``, the key that gives the P* window of a static
+    analysis: ``"pstar"``, ``"P"`` or None (then beam.physical.Ba, or none; the window itself,
+    in P*, is :meth:`hmdyn.scenario.Scenario.pstar_window`)."""
 
     alpha_deg: tuple[float, ...]
     program: tuple[Breakpoint, ...]
+    window: str | None
 
     @property
     def alpha(self) -> tuple[float, ...]:
@@ -168,7 +171,8 @@ def build(data: dict, beam: Beam) -> dict:
     attribute name of :class:`hmdyn.scenario.Scenario`."""
     f = data.get("field") or {}
     program = tuple(_breakpoint(bp, beam.S) for bp in f.get("program") or ())
-    field = Field(alpha_deg=_values(f.get("alpha_deg")) or (), program=program)
+    window = next((k for k in ("pstar", "P") if f.get(k)), None)
+    field = Field(alpha_deg=_values(f.get("alpha_deg")) or (), program=program, window=window)
     ini = data.get("initial")
     initial = None
     if ini is not None:

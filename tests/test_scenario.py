@@ -81,3 +81,63 @@ def test_defaults_are_filled_and_documented():
 def test_missing_file_is_a_scenario_error(tmp_path):
     with pytest.raises(ScenarioError, match="no such file"):
         load(tmp_path / "nope.yaml")
+
+
+def test_typed_breakpoints_carry_both_units():
+    """A breakpoint given in P keeps P and gets P* = 3 P / S; one given in P* keeps P* and gets
+    P = S P* / 3 (Eq. 15, S = 12 (L/h)^2 written out here); angles in radians beside degrees.
+    Tolerance: one rounding of each product (the closed form is evaluated in another order)."""
+    S = 12.0 * 20.5 * 20.5
+    sc = loads("analysis: dynamics\nbeam: {slenderness: 20.5}\ninitial: {branch: B3}\n"
+               "field:\n  program:\n    - {tau: 0, alpha_deg: 130, pstar: 0.004}\n"
+               "    - {tau: 200, alpha_deg: 90, P: 7.0}\n")
+    b0, b1 = sc.field.program[:2]
+    assert b0.pstar == 0.004 and b0.P == pytest.approx(S * 0.004 / 3, rel=2e-16)
+    assert b1.P == 7.0 and b1.pstar == pytest.approx(3 * 7.0 / S, rel=2e-16)
+    assert b1.alpha == pytest.approx(3.141592653589793 / 2, rel=2e-16)
+    assert sc.beam.S == pytest.approx(S, rel=2e-16)
+    assert [p["pstar"] for p in sc.program()] == [b.pstar for b in sc.field.program]
+
+
+def test_typed_sections_take_the_schema_defaults(make_scene):
+    """A scene that leaves damping, gif and limits out reads the schema's defaults through the
+    typed sections (the schema is the one place they are stated)."""
+    from hmdyn.scenario import DEFAULT_DAMPING, key
+
+    sc = make_scene()
+    assert (sc.model.damping.viscous, sc.model.damping.kelvin_voigt) == DEFAULT_DAMPING
+    assert sc.model.inertia == key("model.inertia").default
+    for k in ("enabled", "frames", "fps", "dpi", "warp", "inset"):
+        assert getattr(sc.output.gif, k) == key(f"output.gif.{k}").default
+    assert sc.limits.memory_gib == key("limits.memory_gib").default
+    assert sc.numerics.N == 12 and sc.numerics.rtol is None  # given; left to the analysis
+    # the start on B3 is the program's first breakpoint when initial gives no field
+    assert (sc.initial.branch, sc.initial.alpha_deg, sc.initial.pstar) == ("B3", 130.0, 0.004)
+    assert sc.family is None and sc.verify is None  # sections of other analyses
+
+
+def test_typed_sections_follow_replace_and_pickle(make_scene):
+    """replace() and a changed key tree rebuild the typed sections; a pickled scenario keeps
+    them."""
+    import dataclasses
+    import pickle
+
+    from hmdyn.analyses._static import with_N
+
+    sc = make_scene(model__damping__viscous=1.5, **{"output.gif.enabled": False})
+    assert sc.model.damping.viscous == 1.5 and sc.output.gif.enabled is False
+    assert sc.get("model.damping.viscous") == 1.5
+    back = pickle.loads(pickle.dumps(sc))
+    assert back == sc and back.model == sc.model and back.field == sc.field
+    assert with_N(sc, 20).numerics.N == 20
+    assert dataclasses.replace(sc).numerics == sc.numerics
+
+
+def test_typed_family_and_verify_sections():
+    fam = loads("analysis: family\nbeam: {slenderness: 20.5}\nfield: {alpha_deg: 90, P: 5}\n"
+                "family: {slenderness: [10, 20], branch: B2}\n")
+    assert fam.family.slenderness == (10.0, 20.0) and fam.family.branch == "B2"
+    assert fam.field.window == "P" and fam.field.alpha_deg == (90.0,)
+    ver = loads(BASE.replace("branches", "verify") + "verify: {pstar: [0.01]}\n")
+    assert ver.verify.pstar == (0.01,) and ver.field.window == "pstar"
+    assert ver.verify.amplitude == 1e-4  # the schema's default (scenario.SCHEMA)

@@ -56,7 +56,7 @@ def static_failure(msg: str, sc: Scenario | None = None, flags: dict | None = No
     "alpha": "--alpha"}``)."""
     if sc is not None:
         names = {"N": "numerics.N", "alpha": "field.alpha_deg",
-                 "window": "field.P" if sc.get("field.P") else "field.pstar"}
+                 "window": "field.P" if sc.field.window == "P" else "field.pstar"}
         if sc.analysis == "fold_locus":
             names["window"] = None
     else:

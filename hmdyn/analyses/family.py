@@ -32,7 +32,7 @@ def _compute(sc: Scenario, say):
     fam = sc.family
     lab = fam.branch
     frac = fam.stop_fraction
-    lo, hi = sc.pstar_window() if (sc.get("field.pstar") or sc.get("field.P")) else (0.0, None)
+    lo, hi = sc.pstar_window() if sc.field.window else (0.0, None)
     slend = fam.slenderness
     if slend:
         beams = [Beam(slenderness_to_S(s), sc.beam.extensible) for s in slend]
@@ -43,7 +43,7 @@ def _compute(sc: Scenario, say):
         alphas = list(sc.alphas_deg)
         sweep = "alpha_deg"
     # a P window is stated in P when the scenario gives P: keep P fixed across slendernesses
-    use_P = sc.get("field.P") is not None
+    use_P = sc.field.window == "P"
     starts = [None] * len(alphas)
     if lab == "B3" and sweep == "alpha_deg":  # one fold-locus continuation serves every angle
         N0 = int(sc.numerics.N or statics.DEFAULT_N)
