@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .physics import slenderness_to_S
+
 __all__ = ["MU0", "Physical"]
 
 MU0 = 4e-7 * np.pi  # vacuum permeability, T m / A
@@ -50,8 +52,8 @@ class Physical:
 
     @property
     def S(self) -> float:
-        """``S = A L^2 / I = 12 (L/h)^2`` (Eq. 15, rectangle)."""
-        return 12.0 * (self.L / self.h) ** 2
+        """``S = A L^2 / I = 12 (L/h)^2`` (Eq. 15, rectangle; :func:`hmdyn.physics.slenderness_to_S`)."""
+        return slenderness_to_S(self.L / self.h)
 
     def pstar(self, Ba: float | None = None) -> float:
         """``P* = |B0r| |Ba| / (G mu0)`` (Sec. 3)."""

@@ -5,10 +5,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scenes import make_scene
 
 from hmdyn import accuracy, dynamics
 from hmdyn.bench import TARGETS, crossing_alpha
-from hmdyn.scenario import ScenarioError, loads
+from hmdyn.scenario import ScenarioError
 
 STUDY = Path(__file__).resolve().parent.parent / "bench" / "workprecision.json"
 
@@ -56,31 +57,22 @@ def test_choose_never_picks_a_looser_preset():
         accuracy.choose(1e-3, "rk45")
 
 
-def scene(acc="", numerics=""):
-    return loads(f"""
-analysis: dynamics
-beam: {{slenderness: 20.5}}
-field:
-  program:
-    - {{tau: 0, alpha_deg: 130, pstar: 0.004}}
-    - {{tau: 200, alpha_deg: 120, pstar: 0.004}}
-    - {{tau: 300, alpha_deg: 120, pstar: 0.004}}
-initial: {{branch: B3}}
-numerics: {{{acc}{numerics}}}
-output: {{every: 0.25}}
-""", "acc.yaml")
+def scene(**numerics):
+    """The base scene (tests/scenes.py) with output every 0.25 and these numerics."""
+    return make_scene({"output.every": 0.25} | {f"numerics.{k}": v for k, v in numerics.items()},
+                      "acc.yaml")
 
 
 def test_accuracy_excludes_explicit_numerics():
     with pytest.raises(ScenarioError) as info:
-        scene("accuracy: 1.0e-4, ", "rtol: 1.0e-6")
+        scene(accuracy=1e-4, rtol=1e-6)
     msg = str(info.value)
     assert "acc.yaml: numerics.accuracy:" in msg and "numerics.rtol" in msg
     with pytest.raises(ScenarioError, match="out of range"):
-        scene("accuracy: 0.5")
+        scene(accuracy=0.5)
     # too tight is caught by hmdyn check already, with the allowed range
     with pytest.raises(ScenarioError) as info:
-        scene("accuracy: 1.0e-12")
+        scene(accuracy=1e-12)
     msg = str(info.value)
     lo = min(accuracy.PRESETS["cvode"])
     assert "numerics.accuracy: 1e-12 is tighter" in msg and f"allowed: {lo:g} .. 0.1" in msg
@@ -88,8 +80,8 @@ def test_accuracy_excludes_explicit_numerics():
 
 @pytest.fixture(scope="module")
 def reference():
-    return dynamics.simulate(scene(numerics="N: 24, rtol: 1.0e-11, atol: 1.0e-13, "
-                                            "error_estimate: false"))
+    return dynamics.simulate(scene(N=24, rtol=1e-11, atol=1e-13,
+                                  error_estimate=False))
 
 
 @pytest.mark.parametrize("target", [1e-3, 1e-5])
@@ -97,7 +89,7 @@ def test_a_run_meets_its_accuracy_target(reference, target):
     """On a scene that is not the flagship (closer start, other ramp): the history before the
     snap, the snap angle (rad) and the final state are within the target of a converged run,
     and the run's own estimate says so."""
-    sim = dynamics.simulate(scene(f"accuracy: {target}"))
+    sim = dynamics.simulate(scene(accuracy=target))
     r, ref = sim.result, reference.result
     N, rtol, _ = accuracy.choose(target)
     # the preset's rtol; N at least the preset's (raised when the initial state's Chebyshev
@@ -111,38 +103,28 @@ def test_a_run_meets_its_accuracy_target(reference, target):
     assert max(err_pre, err_alpha, err_final) < target
     assert sim.estimates["accuracy"] < target
     assert any("accuracy target" in line and ": met" in line
-               for line in dynamics.summary(sim, scene(f"accuracy: {target}")))
+               for line in dynamics.summary(sim, scene(accuracy=target)))
 
 
 def test_sharper_shapes_raise_N():
     """P* = 0.1 has a clamp boundary layer the flagship presets do not resolve: N is raised
     until the initial state's Chebyshev tail is a tenth of the target."""
-    sc = loads("""
-analysis: dynamics
-beam: {slenderness: 20.5}
-field: {program: [{tau: 0, alpha_deg: 90, pstar: 0.1}, {tau: 5, alpha_deg: 90, pstar: 0.1}]}
-initial: {branch: B2}
-numerics: {accuracy: 1.0e-6, error_estimate: false}
-""", "bl.yaml")
+    sc = make_scene({"field.program": [{"tau": 0, "alpha_deg": 90, "pstar": 0.1},
+                                       {"tau": 5, "alpha_deg": 90, "pstar": 0.1}],
+                     "initial.branch": "B2", "numerics": {"accuracy": 1e-6,
+                                                          "error_estimate": False}}, "bl.yaml")
     sim = dynamics.simulate(sc)
     assert sim.result.N > accuracy.choose(1e-6)[0]
     grid = dynamics.BeamGrid(sim.result.N)
     assert dynamics.space_error(sim.result.theta[0], grid) < 1e-7
 
 
-def _nosnap(numerics):
-    return loads(f"""
-analysis: dynamics
-beam: {{slenderness: 20.5}}
-field:
-  program:
-    - {{tau: 0, alpha_deg: 90, pstar: 0.004}}
-    - {{tau: 40, alpha_deg: 150, pstar: 0.004}}
-    - {{tau: 70, alpha_deg: 100, pstar: 0.004}}
-initial: {{branch: B2}}
-numerics: {{{numerics}}}
-output: {{every: 0.25}}
-""", "nosnap.yaml")
+def _nosnap(**numerics):
+    return make_scene({"field.program": [{"tau": 0, "alpha_deg": 90, "pstar": 0.004},
+                                         {"tau": 40, "alpha_deg": 150, "pstar": 0.004},
+                                         {"tau": 70, "alpha_deg": 100, "pstar": 0.004}],
+                       "initial.branch": "B2", "numerics": numerics, "output.every": 0.25},
+                      "nosnap.yaml")
 
 
 @pytest.mark.parametrize("target", [1e-3, 1e-6])
@@ -152,9 +134,10 @@ def test_a_run_without_a_snap_is_judged_on_its_whole_history(target):
     they meet their targets too (true error measured 1.75e-4 at 1e-3, 2.31e-7 at 1e-6, on
     both kernels), the summary says so, and the estimate is 0.90 and 0.85 of the true error
     (asserted 0.7-1.1: the rtol/10 rerun misses the rerun's own error, a tenth or so)."""
-    sc = _nosnap(f"accuracy: {target}")
+    sc = _nosnap(accuracy=target)
     sim = dynamics.simulate(sc)
-    ref = dynamics.simulate(_nosnap("N: 32, rtol: 1.0e-11, atol: 1.0e-13, error_estimate: false"))
+    ref = dynamics.simulate(_nosnap(N=32, rtol=1e-11, atol=1e-13,
+                                          error_estimate=False))
     e = sim.estimates
     assert not sim.snaps and e["windows"] == 0 and e["snap_measure"] == "none"
     assert e["smooth"] == e["time_max"]
@@ -171,24 +154,18 @@ def test_a_snap_at_constant_alpha_falls_back_to_the_pointwise_error():
     difference is the true one (against a tight run on the same grid) to 3 % (measured
     true/estimate 0.974 on both kernels; asserted 0.8-1.25), and at 6e-2 rad it misses the
     1e-3 target, which the summary says."""
-    sc = loads("""
-analysis: dynamics
-beam: {slenderness: 20.5}
-field:
-  program:
-    - {tau: 0, alpha_deg: 170, pstar: 0.0024}
-    - {tau: 200, alpha_deg: 170, pstar: 0.0019}
-    - {tau: 300, alpha_deg: 170, pstar: 0.0019}
-initial: {branch: B3}
-numerics: {accuracy: 1.0e-3}
-output: {every: 0.25}
-""", "pramp.yaml")
+    program = [{"tau": 0, "alpha_deg": 170, "pstar": 0.0024},
+               {"tau": 200, "alpha_deg": 170, "pstar": 0.0019},
+               {"tau": 300, "alpha_deg": 170, "pstar": 0.0019}]
+    sc = make_scene({"field.program": program, "numerics.accuracy": 1e-3, "output.every": 0.25},
+                    "pramp.yaml")
     sim = dynamics.simulate(sc)
     e = sim.estimates
     assert len(sim.snaps) == 1 and e["snap_measure"] == "pointwise"
-    ref = dynamics.simulate(loads(sc.text.replace(
-        "{accuracy: 1.0e-3}", f"{{N: {sim.result.N}, rtol: 1.0e-10, atol: 1.0e-12, "
-        "error_estimate: false}"), "pramp_ref.yaml"))
+    ref = dynamics.simulate(make_scene(
+        {"field.program": program, "output.every": 0.25, "numerics": {
+            "N": sim.result.N, "rtol": 1e-10, "atol": 1e-12, "error_estimate": False}},
+        "pramp_ref.yaml"))
     tau = sim.result.tau
     window = np.zeros(tau.shape, bool)
     for a, b in dynamics.snap_windows(sim.result, sim.snaps):

@@ -7,23 +7,14 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
+from scenes import make_scene  # noqa: E402
 
 from hmdyn import animate as anim  # noqa: E402
 from hmdyn import io, orchestrator  # noqa: E402
-from hmdyn.scenario import loads  # noqa: E402
 
-SCENARIO = """
-analysis: dynamics
-beam: {slenderness: 20.5}
-field:
-  program:
-    - {tau: 0, alpha_deg: 130, pstar: 0.004}
-    - {tau: 60, alpha_deg: 120, pstar: 0.004}
-    - {tau: 90, alpha_deg: 120, pstar: 0.004}
-initial: {branch: B3}
-numerics: {N: 12}
-output: {every: 0.5}
-"""
+#: the base scene (tests/scenes.py) rotated in 60 tau, held to 90 tau, at N = 12
+SCENE = {"field.program[1].tau": 60, "field.program[2].tau": 90, "numerics.N": 12,
+         "output.every": 0.5}
 
 SMALL = {"size": (3.0, 2.25), "dpi": 40}  # 120 x 90 pixels: fast
 
@@ -31,7 +22,7 @@ SMALL = {"size": (3.0, 2.25), "dpi": 40}  # 120 x 90 pixels: fast
 @pytest.fixture(scope="module")
 def h5(tmp_path_factory):
     d = tmp_path_factory.mktemp("anim")
-    sc = loads(SCENARIO, str(d / "a.yaml"))
+    sc = make_scene(SCENE, str(d / "a.yaml"))
     return orchestrator.run(sc, d, figures=False).h5
 
 

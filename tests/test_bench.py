@@ -5,21 +5,16 @@ import json
 
 import numpy as np
 import pytest
+from scenes import make_scene
 
 from hmdyn import bench
 from hmdyn.cli import main
-from hmdyn.scenario import loads
 
-SHORT = """
-analysis: dynamics
-beam: {slenderness: 20.5}
-field:
-  program:
-    - {tau: 0, alpha_deg: 180, pstar: 0.004}
-    - {tau: 100, alpha_deg: 110, pstar: 0.004}
-    - {tau: 160, alpha_deg: 110, pstar: 0.004}
-initial: {branch: B3}
-"""
+#: the base scene (tests/scenes.py) on the flagship's B3 at 180 deg, turned to 110 deg in
+#: 100 tau (7x the flagship's rate) and held 60 tau: one short snap
+SHORT = {"field.program": [{"tau": 0, "alpha_deg": 180, "pstar": 0.004},
+                           {"tau": 100, "alpha_deg": 110, "pstar": 0.004},
+                           {"tau": 160, "alpha_deg": 110, "pstar": 0.004}]}
 
 GRID = {"N": (8, 12), "rtol": (1e-3, 1e-5, 1e-7), "integrators": ("cvode",), "levels_N": 8,
         "static_N": (6, 8, 12, 16),
@@ -31,7 +26,7 @@ GRID = {"N": (8, 12), "rtol": (1e-3, 1e-5, 1e-7), "integrators": ("cvode",), "le
 
 @pytest.fixture(scope="module")
 def result():
-    return bench.study(loads(SHORT, "short.yaml"), GRID, every=0.1)
+    return bench.study(make_scene(SHORT, "short.yaml"), GRID, every=0.1)
 
 
 def test_every_cell_runs_and_finds_the_snap(result):

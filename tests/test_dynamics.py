@@ -19,7 +19,8 @@ def near_fold(duration=200.0, **overrides):
     """Start on B3 at 130 deg, rotate to 120 deg in ``duration``, hold 100 tau (N = 12,
     viscous damping 0.2), with key-path overrides."""
     return make_scene({"field.program[1].tau": duration, "field.program[2].tau": duration + 100,
-                       "model.damping.viscous": 0.2, **overrides}, "near.yaml")
+                       "model.damping.viscous": 0.2, "numerics.N": 12, "output.every": 0.5,
+                       **overrides}, "near.yaml")
 
 
 @pytest.fixture(scope="module")
@@ -199,7 +200,7 @@ def test_scenario_defaults_are_the_model_defaults():
     from hmdyn import model
 
     sc = near_fold()
-    d = make_scene()
+    d = make_scene(numerics__N=12)
     assert sc.model.damping.viscous == 0.2  # near_fold's own, not the default
     assert d.get("model.damping.viscous") == model.DEFAULT_C_VISC
     assert d.get("model.damping.kelvin_voigt") == model.DEFAULT_ETA

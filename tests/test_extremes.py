@@ -8,12 +8,12 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from references import assert_shooting_critical  # noqa: E402
+from scenes import make_scene  # noqa: E402
 from shooting_check import assert_complete, assert_physical_labels  # noqa: E402
 
 from hmdyn import dynamics, statics  # noqa: E402
 from hmdyn.cheb import BeamGrid  # noqa: E402
 from hmdyn.physics import Beam, slenderness_to_S  # noqa: E402
-from hmdyn.scenario import loads  # noqa: E402
 
 
 @pytest.mark.parametrize("slenderness", [3.0, 300.0])
@@ -41,17 +41,15 @@ def test_boundary_layers_at_large_pstar_are_resolved(paper_beam):
     assert 0 < np.pi / 2 - tip < 1e-5
 
 
-def _run(program, N=12, rtol=1e-6, initial="{imperfection: 0.01}", model="", every=0.5):
-    pts = ", ".join(f"{{tau: {t}, alpha_deg: {a}, pstar: {p}}}" for t, a, p in program)
-    return dynamics.simulate(loads(f"""
-analysis: dynamics
-beam: {{slenderness: 20.5}}
-field: {{program: [{pts}]}}
-initial: {initial}
-{model}
-numerics: {{N: {N}, rtol: {rtol}, atol: {rtol / 100}, error_estimate: false}}
-output: {{every: {every}}}
-""", "x.yaml"))
+def _run(program, N=12, rtol=1e-6, initial=None, model=None, every=0.5):
+    """Simulate the base scene (tests/scenes.py) under ``program`` ``[(tau, alpha_deg, pstar)]``
+    from ``initial`` (default: a tip imperfection 0.01) with ``model`` (default: the schema's)."""
+    return dynamics.simulate(make_scene({
+        "field.program": [{"tau": float(t), "alpha_deg": float(a), "pstar": float(p)}
+                          for t, a, p in program],
+        "initial": initial or {"imperfection": 0.01}, "model": model,
+        "numerics": {"N": N, "rtol": rtol, "atol": rtol / 100, "error_estimate": False},
+        "output.every": every}, "x.yaml"))
 
 
 @pytest.mark.parametrize("N, rtol, tol", [(4, 1e-3, 1e-3), (12, 1e-3, 1e-4), (12, 1e-10, 1e-8),
@@ -75,7 +73,7 @@ def test_exactly_zero_degrees_returns_to_the_straight_beam():
 def test_abrupt_field_jump_is_integrated():
     # 180 -> 110 deg in 0.1 tau: the field jumps, the beam follows dynamically
     s = _run([(0, 180, 0.004), (0.1, 110, 0.004), (40, 110, 0.004)],
-             initial="{branch: B3}")
+             initial={"branch": "B3"})
     assert np.all(np.isfinite(s.result.theta))
     assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-5
 
@@ -85,15 +83,12 @@ def test_abrupt_field_jump_is_integrated():
 def test_dynamics_at_extreme_slenderness_settles_on_the_statics(slenderness):
     # P* chosen so that P = S P*/3 is 3 (the same bending-to-field balance at every S)
     pstar = 9.0 / slenderness_to_S(slenderness)
-    s = dynamics.simulate(loads(f"""
-analysis: dynamics
-beam: {{slenderness: {slenderness}}}
-field:
-  program: [{{tau: 0, alpha_deg: 90, pstar: {pstar}}}, {{tau: 40, alpha_deg: 90, pstar: {pstar}}}]
-initial: {{imperfection: 0.01}}
-numerics: {{N: 16, error_estimate: false}}
-output: {{every: 0.5}}
-""", "slender.yaml"))
+    s = dynamics.simulate(make_scene({
+        "beam.slenderness": slenderness,
+        "field.program": [{"tau": 0, "alpha_deg": 90, "pstar": pstar},
+                          {"tau": 40, "alpha_deg": 90, "pstar": pstar}],
+        "initial": {"imperfection": 0.01}, "numerics": {"N": 16, "error_estimate": False},
+        "output.every": 0.5}, "slender.yaml"))
     assert np.all(np.isfinite(s.result.theta))
     assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
 
@@ -101,7 +96,7 @@ output: {{every: 0.5}}
 def test_dynamics_at_pstar_0p1_resolves_the_clamp_boundary_layer():
     """P* = 0.1 (P = 168): a boundary layer of width 1/sqrt(P) = 0.08 at the clamp; N = 40
     resolves it (Chebyshev tail below 1e-9) and the run settles on the static B2."""
-    s = _run([(0, 80, 0.1), (20, 90, 0.1), (40, 90, 0.1)], N=40, initial="{branch: B2}")
+    s = _run([(0, 80, 0.1), (20, 90, 0.1), (40, 90, 0.1)], N=40, initial={"branch": "B2"})
     grid = BeamGrid(40)
     assert grid.tail(s.result.theta[-1]) < 1e-9
     assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
@@ -130,8 +125,8 @@ def test_undamped_run_conserves_energy_to_the_spatial_accuracy():
     """No damping at the paper's S, N = 8, a sudden 10-deg field turn: T + U* is conserved to
     the collocation's accuracy (4.6e-6 measured; the tolerance does not change it)."""
     s = _run([(0, 170, 0.002), (2, 170, 0.002)], N=8, rtol=1e-6,
-             initial="{branch: B3, alpha_deg: 180, pstar: 0.002}",
-             model="model: {damping: {viscous: 0.0, kelvin_voigt: 0.0}}", every=0.05)
+             initial={"branch": "B3", "alpha_deg": 180, "pstar": 0.002},
+             model={"damping": {"viscous": 0.0, "kelvin_voigt": 0.0}}, every=0.05)
     r = s.result
     E = r.kinetic + r.potential
     assert r.kinetic.max() > 0.1  # it really moves
@@ -146,8 +141,8 @@ def test_undamped_long_run_is_refused_early_with_the_limit_named():
 
     with pytest.raises(IntegrationError) as info:
         _run([(0, 170, 0.002), (2000, 170, 0.002)], N=32,
-             initial="{branch: B3, alpha_deg: 180, pstar: 0.002}",
-             model="model: {damping: {viscous: 0.0, kelvin_voigt: 0.0}}", every=5.0)
+             initial={"branch": "B3", "alpha_deg": 180, "pstar": 0.002},
+             model={"damping": {"viscous": 0.0, "kelvin_voigt": 0.0}}, every=5.0)
     exc = info.value
     assert exc.status == "PROJECTED_TOO_MUCH_WORK" and exc.tau < 0.005 * 2000
     msg = str(exc)
@@ -178,7 +173,7 @@ def test_an_early_burst_is_not_refused():
 def test_heavy_damping_creeps_onto_the_statics():
     """c = 100, eta = 1: every mode overdamped, BDF 5 allowed, slow creep onto B2."""
     s = _run([(0, 90, 0.004), (600, 90, 0.004)], N=16,
-             model="model: {damping: {viscous: 100.0, kelvin_voigt: 1.0}}", every=5.0)
+             model={"damping": {"viscous": 100.0, "kelvin_voigt": 1.0}}, every=5.0)
     assert s.result.max_order == 5
     assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
 
@@ -188,7 +183,7 @@ def test_1e5_tau_ramp_snaps_just_past_the_fold():
     snap; the lag behind the fold shrinks like rate^(2/3) (0.58 deg on the 500-tau flagship,
     so ~0.02 deg here)."""
     s = _run([(0, 180, 0.004), (1e5, 110, 0.004), (1e5 + 50, 110, 0.004)],
-             initial="{branch: B3}", every=2.0)
+             initial={"branch": "B3"}, every=2.0)
     assert len(s.snaps) == 1 and (s.snaps[0]["branch_from"], s.snaps[0]["branch_to"]) == (
         "B3", "B2")
     fold = s.tracks["B3"].fold["alpha_deg"]
@@ -199,7 +194,7 @@ def test_1e5_tau_ramp_snaps_just_past_the_fold():
 def test_finest_grid_and_tightest_tolerance_keep_an_equilibrium():
     """N = 128 (round-off in D2 ~ N^4 eps) and rtol = 1e-12: a static equilibrium stays put."""
     for N, rtol in ((128, 1e-6), (12, 1e-12)):
-        s = _run([(0, 120, 0.004), (5, 120, 0.004)], N=N, rtol=rtol, initial="{branch: B2}")
+        s = _run([(0, 120, 0.004), (5, 120, 0.004)], N=N, rtol=rtol, initial={"branch": "B2"})
         drift = np.max(np.abs(s.result.theta - s.result.theta[0]))
         assert drift < 1e-8, (N, rtol, drift)
 

@@ -104,7 +104,7 @@ def test_typed_sections_take_the_schema_defaults(make_scene):
     typed sections (the schema is the one place they are stated)."""
     from hmdyn.scenario import DEFAULT_DAMPING, key
 
-    sc = make_scene()
+    sc = make_scene(numerics__N=12)
     assert (sc.model.damping.viscous, sc.model.damping.kelvin_voigt) == DEFAULT_DAMPING
     assert sc.model.inertia == key("model.inertia").default
     for k in ("enabled", "frames", "fps", "dpi", "warp", "inset"):
