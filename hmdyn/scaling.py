@@ -52,7 +52,8 @@ class Physical:
 
     @property
     def S(self) -> float:
-        """``S = A L^2 / I = 12 (L/h)^2`` (Eq. 15, rectangle; :func:`hmdyn.physics.slenderness_to_S`)."""
+        """``S = A L^2 / I = 12 (L/h)^2`` (Eq. 15, rectangle;
+        :func:`hmdyn.physics.slenderness_to_S`)."""
         return slenderness_to_S(self.L / self.h)
 
     def pstar(self, Ba: float | None = None) -> float:
