@@ -369,7 +369,7 @@ def _events(sim: Simulation, sc: Scenario, prog, N: int, model):
                             "theta_L": float(grid.E[-1] @ uF), "match": dF}
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
-    known = sc.data["initial"].get("branch")
+    known = sc.initial.branch
     for ev in locate_snaps(model, prog, res):
         k0, kp, k1 = ev["k"]
         lab_from, d_from = _branch_before(beam, res, k0, known)
@@ -385,8 +385,8 @@ def _events(sim: Simulation, sc: Scenario, prog, N: int, model):
                           "branch_to": lab_to, "match_from": d_from, "match_to": d_to})
         known = lab_to
     # static branches followed along the program: the one left and the one settled on
-    if sc.data["initial"].get("branch") and len(pts) > 1:
-        lab = sc.data["initial"]["branch"]
+    if sc.initial.branch and len(pts) > 1:
+        lab = sc.initial.branch
         try:
             sim.tracks[lab] = statics.track_program(beam, N, pts, res.theta[0])
         except statics.ContinuationError:
