@@ -64,14 +64,18 @@ def main():
         assert all(r["status"] == "done" for r in out.rows)
         same = all(a["snap_alpha_deg"] == b["snap_alpha_deg"] and a["n_steps"] == b["n_steps"]
                    for a, b in zip(serial, out.rows, strict=True))
-        runs[w] = out.timing
+        runs[w] = dict(out.timing, worker_cells=sum(r["wall_time"] for r in out.rows))
         print(f"sweep, {w} worker{'s' if w > 1 else ' '}: start-up {out.timing['startup']:.2f} s,"
               f" cells {out.timing['cells']:.2f} s ({n / out.timing['cells']:.2f} cells/s); "
               f"every cell equals its in-process run: {same}")
     overhead = (runs[1]["cells"] - t_serial) / t_serial
+    dispatch = (runs[1]["cells"] - runs[1]["worker_cells"]) / n
+    inside = (runs[1]["worker_cells"] - t_serial) / n
     speedup = runs[1]["cells"] / runs[2]["cells"]
     print(f"overhead per cell (1 worker vs in-process): {overhead * 100:+.1f} % "
-          f"of a cell ({(runs[1]['cells'] - t_serial) / n * 1e3:+.0f} ms; target <= 20 %)")
+          f"of a cell ({(runs[1]['cells'] - t_serial) / n * 1e3:+.0f} ms; target <= 20 %):")
+    print(f"  dispatch, transfer and table writes {dispatch * 1e3:.1f} ms per cell; the cell "
+          f"itself running inside a worker process {inside * 1e3:+.0f} ms")
     print(f"speed-up of 2 workers over 1: {speedup:.2f}x (target >= 1.7x)")
     rate = n / runs[2]["cells"] / 2  # cells per second per core
     for cores in (2, 8, 64, 512):

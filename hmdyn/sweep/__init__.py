@@ -161,7 +161,8 @@ def _existing(h5: Path, sw: Sweep) -> list[dict]:
 
 def _client(workers: int | None, scheduler: str | None, say):
     """A Dask client: of the scheduler at ``scheduler``, or of a new local cluster."""
-    from distributed import Client, LocalCluster
+    import dask
+    from distributed import Client
 
     if scheduler:
         try:
@@ -184,12 +185,22 @@ def _client(workers: int | None, scheduler: str | None, say):
     # distributed logs its own shutdown races (a heartbeat to a scheduler that has just
     # stopped) as tracebacks; what matters to a sweep reaches it through the futures
     logging.getLogger("distributed").setLevel(logging.CRITICAL)
-    # the scheduler's HTTP server on a free port: a dashboard already on 8787 (a notebook's
-    # cluster, another sweep) must not stop or warn this one
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.CRITICAL)
+    # a worker's statistical profiler samples the cell's stack every 10 ms and takes the GIL
+    # from it each time: a sweep does not need it
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = _local_cluster(n)
     say(f"local Dask cluster: {n} worker process{'es' if n > 1 else ''}")
     return Client(cluster), cluster
+
+
+def _local_cluster(n: int):
+    """``n`` worker processes of one thread (the solver holds the GIL), logs silenced."""
+    from distributed import LocalCluster
+
+    # the scheduler's HTTP server on a free port: a dashboard already on 8787 (a notebook's
+    # cluster, another sweep) must not stop or warn this one
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                        dashboard_address=":0", silence_logs=logging.CRITICAL)
 
 
 def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,

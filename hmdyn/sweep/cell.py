@@ -150,13 +150,21 @@ def _run_and_save(sc, cell: Cell):
     return sim
 
 
+#: the worker's GIL switch interval (s): a cell holds the GIL in the solver's Python loop, and
+#: at the default 5 ms the worker's event-loop thread takes it from the cell 200 times a second
+SWITCH_INTERVAL = 0.05
+
+
 def warm_up() -> str:
     """Import and compile everything a cell needs, once per worker process: a short run of
     each integrator that starts on a static branch, tracks it along a ramp and estimates its
     error, so the statics, the solvers, the compiled kernels and the event code are all
     loaded before the first cell (and the first cell costs what the others cost)."""
+    import sys
+
     from .. import dynamics
 
+    sys.setswitchinterval(SWITCH_INTERVAL)
     text = ("schema: 1\nanalysis: dynamics\nbeam: {slenderness: 20.5}\n"
             "field: {program: [{tau: 0, alpha_deg: 90, pstar: 0.001}, "
             "{tau: 2, alpha_deg: 88, pstar: 0.001}]}\n"
