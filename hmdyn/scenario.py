@@ -9,232 +9,50 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import re
-import reprlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from . import analyses, sections
+from . import sections
 from .errors import ScenarioError
 from .errors import closest as _closest
 from .outputs import one_line
 from .physics import Beam, P_to_pstar, slenderness_to_S
 from .scaling import Physical
+from .schema import (  # noqa: F401 - the schema's names, re-exported
+    ANALYSES,
+    BRANCH_LABELS,
+    PLOTS,
+    REQUIRED,
+    SCHEMA,
+    SCHEMA_VERSION,
+    Key,
+    _sec,
+    describe_keys,
+)
+from .yamlread import (  # noqa: F401 - the scenario reader's names, re-exported
+    ALIAS_LIMIT,
+    DEPTH_LIMIT,
+    EXCERPT,
+    MAX_BYTES,
+    _kfmt,
+    _Loader,
+    _parse,
+    decode,
+    excerpt,
+    parse_yaml,
+    read_text,
+)
 
 __all__ = ["ScenarioError", "Scenario", "load", "loads", "SCHEMA", "describe_keys", "ANALYSES",
            "excerpt", "check_value", "key", "Key"]
-
-SCHEMA_VERSION = 1
-#: the analyses a scenario may ask for, and the figures each draws (hmdyn.analyses.REGISTRY)
-ANALYSES = analyses.names()
-BRANCH_LABELS = tuple(f"B{k}" for k in range(1, 10))
-PLOTS = {a.name: a.plots for a in analyses.REGISTRY.values()}
-
-
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads YAML 1.2 floats such as ``101e3`` (PyYAML's 1.1 takes them as text)."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^[-+]?(?:[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?|[0-9][0-9_]*[eE][-+]?[0-9]+
-    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?|\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."),
-)
-
-
-#: most nodes that YAML aliases may add to a document beyond those written out: a scenario
-#: reuses a block a few times at most, while a 1 KB alias bomb expands to 10^9 nodes
-ALIAS_LIMIT = 1000
-#: deepest nesting of YAML collections a scenario may use (the schema is 4 levels deep)
-DEPTH_LIMIT = 32
-#: longest excerpt of a value an error message prints (a scenario value may be huge)
-EXCERPT = 60
-
-_repr = reprlib.Repr()
-_repr.maxlevel, _repr.maxlist, _repr.maxtuple, _repr.maxdict = 3, 6, 6, 4
-_repr.maxstring = _repr.maxother = _repr.maxlong = EXCERPT
-
-def excerpt(v) -> str:
-    """A short, clipped, one-line rendering of a value for an error message (repr for text)."""
-    s = _repr.repr(v) if isinstance(v, str | list | dict | tuple | int) else str(v)
-    s = one_line(s)
-    return s if len(s) <= EXCERPT + 10 else s[:EXCERPT] + "..."
-
-
-class _Required:
-    def __repr__(self):
-        return "required"
-
-
-REQUIRED = _Required()
-
-
-@dataclass(frozen=True)
-class Key:
-    """One scenario key: its kind, default, allowed values and meaning."""
-
-    kind: str  # number | int | bool | str | choice | choices | range | program | section | any
-    doc: str
-    default: Any = None
-    choices: tuple = ()
-    lo: float | None = None
-    hi: float | None = None
-    children: dict = field(default_factory=dict)
-    analyses: tuple = ANALYSES
-    lo_inclusive: bool = False
-    hi_inclusive: bool = True
-    per_analysis: dict | None = None  # choices: the allowed values per analysis
-    window: bool = False  # range: a P* window (a number or {max}), not a list of values
-
-
-def _sec(doc, children, analyses=ANALYSES):
-    return Key("section", doc, default={}, children=children, analyses=analyses)
-
-
-SCHEMA: dict[str, Key] = {
-    "schema": Key("int", "Scenario format version.", default=SCHEMA_VERSION, choices=(1,)),
-    "name": Key("str", "Run name: output is OUTDIR/<name>.h5 etc. Default: the file stem."),
-    "description": Key("str", "Free text, stored with the results.", default=""),
-    "analysis": Key("choice", "What to compute.", default=REQUIRED, choices=ANALYSES),
-    "beam": _sec("The beam. Give exactly one of slenderness, S, physical.", {
-        "slenderness": Key("number", "Aspect ratio L/h; S = 12 (L/h)^2 (Eq. 15).", lo=0.0),
-        "S": Key("number", "Slenderness ratio A L^2 / I directly.", lo=0.0),
-        "physical": _sec("Beam in SI units, converted to S and P* (hmdyn.scaling).", {
-            "L": Key("number", "Length, m.", default=REQUIRED, lo=0.0),
-            "h": Key("number", "Thickness, m.", default=REQUIRED, lo=0.0),
-            "E": Key("number", "Young's modulus, Pa (or give G; E = 3 G).", lo=0.0),
-            "G": Key("number", "Shear modulus, Pa (incompressible: G = E / 3).", lo=0.0),
-            "Br": Key("number", "Residual flux density |B0r|, T.", default=REQUIRED, lo=0.0),
-            "Ba": Key("number", "Applied flux density |Ba|, T; sets P* when field gives none.",
-                      lo=0.0),
-            "rho": Key("number", "Density, kg/m^3; reports the time unit in seconds.", lo=0.0),
-        }),
-        "extensible": Key("bool", "Keep the P^2/2S stretching term and eps (Eq. 18a).",
-                          default=True),
-    }),
-    "field": _sec("The applied field.", {
-        "alpha_deg": Key("range", "Field angle, degrees: a number, a list, or "
-                         "{from, to, num}. branches: one or more angles; family: the angles "
-                         "of the curves; fold_locus: the sweep (from 180 down).",
-                         analyses=("branches", "fold_locus", "family", "verify")),
-        "pstar": Key("range", "Normalised flux density P* = |B0r||Ba|/(G mu0): a number "
-                     "(the upper end: the window starts at 0) or {max}.",
-                     analyses=("branches", "family", "verify"), window=True),
-        "P": Key("range", "Instead of pstar: P = A L^2 |B0r||Ba| / (E I mu0) (Eq. 15), "
-                 "P = S P*/3.", analyses=("branches", "family", "verify"), window=True),
-        "program": Key("program", "Field history: a list of breakpoints {tau, alpha_deg, "
-                       "pstar (or P)}, piecewise linear in between, constant after the last.",
-                       analyses=("dynamics",)),
-    }),
-    "branches": Key("choices", "Branches to keep and plot (default: all found).",
-                    choices=BRANCH_LABELS, analyses=("branches",)),
-    "family": _sec("One branch over several angles or slendernesses (Figs. 2, 4, 9, 10).", {
-        "branch": Key("choice", "Which branch.", default="B3", choices=("B2", "B3")),
-        "stop_fraction": Key("number", "End each curve where theta_L reaches this fraction of "
-                             "its limit (alpha for B2, -2 pi + alpha for B3), as the paper's "
-                             "0.999 (Sec. 3 and 4); 0 = use the P*/P range instead.",
-                             default=0.0, lo=0.0, hi=1.0),
-        "slenderness": Key("range", "Instead of several angles: several aspect ratios L/h "
-                           "(Fig. 2); field.alpha_deg is then one angle."),
-        "workspace": Key("bool", "Also compute the region swept by the tip (Figs. 4c, 10).",
-                         default=False),
-    }, analyses=("family",)),
-    "verify": _sec("Stability verified by perturbation along the branch diagram of field.", {
-        "samples": Key("int", "Points per branch, evenly in P* over 5-95 % of its span.",
-                       default=3, lo=1, hi=50),
-        "pstar": Key("range", "Instead of samples: verify every branch at these P*."),
-        "amplitude": Key("number", "Perturbation size (largest nodal theta), rad.",
-                         default=1e-4, lo=0.0),
-    }, analyses=("verify",)),
-    "initial": _sec("Initial state of a dynamic run: exactly one of branch, imperfection, from.", {
-        "branch": Key("choice", "Start on this static branch at (alpha_deg, pstar).",
-                      choices=BRANCH_LABELS),
-        "alpha_deg": Key("number", "Field angle of the starting equilibrium (default: the "
-                         "program's first)."),
-        "pstar": Key("number", "P* of the starting equilibrium (default: the program's first).",
-                     lo=0.0),
-        "imperfection": Key("number", "Straight beam with tip angle AMPLITUDE (rad) in the "
-                            "first mode shape sin(pi zeta / 2)."),
-        "from": Key("str", "Continue from the last state of this result file (relative to the "
-                    "scenario file)."),
-    }, analyses=("dynamics",)),
-    "model": _sec("Which terms the dynamic model carries.", {
-        "inertia": Key("choice", "full: rotary + translational (Eq. 16b); translational: no "
-                       "rotary 1/S term; none: overdamped gradient flow c theta_tau = force.",
-                       default="full", choices=("full", "translational", "none")),
-        "damping": _sec("Damping added to Eq. 16b (the paper has none).", {
-            "viscous": Key("number", "c in + c theta_tau (rotational viscous); first-mode "
-                           "damping ratio about 0.43 c on B3 at 180 deg (L/h = 20.5).",
-                           default=0.3, lo=0.0, lo_inclusive=True),
-            "kelvin_voigt": Key("number", "eta in - eta theta_zetazetatau; damping ratio about "
-                                "eta omega / 2, so modes above omega = 2/eta are overdamped.",
-                                default=0.01, lo=0.0, lo_inclusive=True),
-        }),
-    }, analyses=("dynamics",)),
-    "numerics": _sec("Discretisation and solver settings.", {
-        "N": Key("int", "Chebyshev degree (N + 1 nodes).", default=None, lo=4, hi=512),
-        "integrator": Key("choice", "SUNDIALS integrator.", default="cvode",
-                          choices=("cvode", "ida"), analyses=("dynamics",)),
-        "rtol": Key("number", "Relative tolerance.", default=None, lo=0.0, hi=1.0,
-                    hi_inclusive=False, analyses=("dynamics",)),
-        "atol": Key("number", "Absolute tolerance.", default=None, lo=0.0,
-                    analyses=("dynamics",)),
-        "max_order": Key("int", "Cap on the BDF order (1-5); default: from the damping.",
-                         default=None, lo=1, hi=5, analyses=("dynamics",)),
-        "accuracy": Key("number", "Target error of theta_L, rad (history away from snaps, "
-                        "snap angle, final state): chooses N, rtol and atol from the "
-                        "work-precision study (hmdyn bench); excludes N, rtol, atol.",
-                        default=None, lo=0.0, hi=0.1, analyses=("dynamics",)),
-        "error_estimate": Key("bool", "Rerun at rtol/10, atol/10 and report the largest "
-                              "tip-angle difference (or the Chebyshev tail if larger) as "
-                              "/solver error_estimate (rad), with its parts.",
-                              default=True, analyses=("dynamics",)),
-    }),
-    "output": _sec("What to write besides OUTDIR/<name>.h5.", {
-        "plots": Key("choices", "Figures to draw (PNG); per analysis: " + "; ".join(
-                         f"{a}: {', '.join(v)}" for a, v in PLOTS.items()) + ".", default=None,
-                     choices=tuple(sorted({p for v in PLOTS.values() for p in v})),
-                     per_analysis=PLOTS),
-        "axis": Key("choice", "Horizontal axis of static plots.", default="pstar",
-                    choices=("pstar", "P")),
-        "dpi": Key("int", "Figure resolution.", default=150, lo=30, hi=1200),
-        "every": Key("number", "Output interval in tau.", default=1.0, lo=0.0,
-                     analyses=("dynamics",)),
-        "gif": _sec("Animated GIF OUTDIR/<name>.gif of the beam (hmdyn.animate).", {
-            "enabled": Key("bool", "Write the GIF.", default=True),
-            "frames": Key("int", "Number of frames.", default=150, lo=2, hi=5000),
-            "fps": Key("number", "Frames per second (a GIF stores delays in hundredths of a "
-                       "second: at most 100, at least 0.01).", default=20.0, lo=0.01, hi=100.0,
-                       lo_inclusive=True),
-            "dpi": Key("int", "Pixels per inch (the figure is 6 x 4.5 in).", default=80, lo=10,
-                       hi=600),
-            "warp": Key("bool", "Warp time so the snap plays in slow motion (said on the "
-                        "frame).", default=True),
-            "inset": Key("bool", "Inset: theta_L against the swept field over the static "
-                         "branches.", default=True),
-        }, analyses=("dynamics",)),
-    }),
-    "limits": _sec("Resource limits checked before a run starts (hmdyn check says the same).", {
-        "memory_gib": Key("number", "Refuse a run whose estimated memory exceeds this, GiB.",
-                          default=4.0, lo=0.0),
-        "output_gib": Key("number", "Refuse a run whose estimated output (result file and "
-                          "figures) exceeds this, GiB.", default=2.0, lo=0.0),
-    }),
-}
 
 
 # ---------------------------------------------------------------------------------------------
 def _fmt(v) -> str:
     return excerpt(v)
-
-
-def _kfmt(k) -> str:
-    """A key as it appears in a key path (a clipped excerpt unless it is plain text)."""
-    return k if isinstance(k, str) and re.fullmatch(r"[\w.-]{1,40}", k) else excerpt(k)
 
 
 class _Ctx:
@@ -571,87 +389,6 @@ def _beam(ctx: _Ctx, b: dict) -> tuple[Beam, Physical | None]:
     return Beam(S=S, extensible=b["extensible"]), phys
 
 
-def _where(node) -> str:
-    m = node.start_mark
-    return f"line {m.line + 1} column {m.column + 1}"
-
-
-def _check_nodes(source: str, root) -> None:
-    """Refuse duplicate keys, recursive or expanding aliases and deep nesting in a composed
-    YAML document, before anything is constructed from it.
-
-    An alias is the same node object reached twice: the expanded size is counted per node
-    (memoised), so a billion-laughs document is measured in microseconds and never built.
-    """
-    size: dict[int, int] = {}
-    busy: set[int] = set()
-
-    def fail(path, msg):
-        raise ScenarioError(one_line(f"{source}: {path or '(top level)'}: {msg}"))
-
-    def walk(node, path, depth):
-        if id(node) in size:
-            return size[id(node)]
-        if id(node) in busy:
-            fail(path, f"a recursive YAML alias (line {node.start_mark.line + 1})")
-        if depth > DEPTH_LIMIT:
-            fail(path, f"nested deeper than {DEPTH_LIMIT} levels")
-        busy.add(id(node))
-        n = 1
-        if isinstance(node, yaml.SequenceNode):
-            for i, item in enumerate(node.value):
-                n += walk(item, f"{path}[{i}]", depth + 1)
-        elif isinstance(node, yaml.MappingNode):
-            seen: dict = {}
-            for k, v in node.value:
-                key = k.value if isinstance(k, yaml.ScalarNode) else None
-                sub = f"{path}.{_kfmt(key)}" if path else _kfmt(key)
-                if key is not None and k.tag != "tag:yaml.org,2002:merge":
-                    ident = (k.tag, key)
-                    if ident in seen:
-                        fail(sub, f"duplicate key (at {seen[ident]} and {_where(k)}); give it "
-                             "once")
-                    seen[ident] = _where(k)
-                n += walk(k, sub, depth + 1) + walk(v, sub, depth + 1)
-        busy.discard(id(node))
-        size[id(node)] = n
-        return n
-
-    total = walk(root, "", 0)
-    if total - len(size) > ALIAS_LIMIT:
-        fail("", f"YAML aliases expand the document by {total - len(size)} values "
-             f"(allowed: {ALIAS_LIMIT}); write the values out")
-
-
-def _parse(text: str, source: str):
-    """The YAML document as Python data, bounded (see :func:`_check_nodes`)."""
-    loader = None
-    try:
-        loader = _Loader(text)  # the reader refuses control characters here already
-        node = loader.get_single_node()
-        if node is None:
-            return None
-        _check_nodes(source, node)
-        return loader.construct_document(node)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ScenarioError(one_line(f"{source}: YAML syntax error{where}: "
-                                     f"{excerpt(problem)[:200]}")) from None
-    except ScenarioError:
-        raise
-    except RecursionError:
-        raise ScenarioError(f"{source}: YAML nested too deeply (allowed: {DEPTH_LIMIT} "
-                            "levels)") from None
-    except ValueError as exc:  # e.g. a 5000-digit integer, a date that does not exist
-        raise ScenarioError(one_line(f"{source}: a YAML value cannot be read: "
-                                     f"{excerpt(str(exc))}")) from None
-    finally:
-        if loader is not None:
-            loader.dispose()
-
-
 def loads(text: str, source: str = "<string>", name: str | None = None) -> Scenario:
     """Validate scenario YAML text. ``source`` names the file in error messages."""
     raw = _parse(text, source)
@@ -678,57 +415,9 @@ def loads(text: str, source: str = "<string>", name: str | None = None) -> Scena
     return sc
 
 
-def decode(data: bytes, source: str) -> str:
-    """Scenario bytes as text: UTF-8 (a BOM allowed), else one line saying what it is."""
-    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
-        raise ScenarioError(f"{source}: not UTF-8 text (it starts with a UTF-16/32 byte order "
-                            "mark); save it as UTF-8")
-    if b"\x00" in data:
-        raise ScenarioError(f"{source}: not UTF-8 text (it contains NUL bytes: a binary "
-                            "file?)")
-    try:
-        return data.decode("utf-8").removeprefix("\ufeff")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        raise ScenarioError(f"{source}: not UTF-8 text (byte 0x{data[exc.start]:02x} at line "
-                            f"{line}); save it as UTF-8") from None
-
-
-#: largest scenario file read (a scenario is a few hundred bytes; a long program a few MB)
-MAX_BYTES = 16 * 2**20
-
-
 def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     return loads(read_text(path), source=str(path))
-
-
-def parse_yaml(text: str, source: str):
-    """Scenario YAML text as Python data, bounded like :func:`loads` reads it (duplicate keys,
-    alias expansion and nesting refused in one line); for documents that are not scenarios
-    themselves (sweeps)."""
-    return _parse(text, source)
-
-
-def read_text(path: str | Path) -> str:
-    """The text of a scenario file: a regular UTF-8 file of at most MAX_BYTES, else one line."""
-    p = Path(path)
-    src = one_line(str(p))
-    try:
-        if p.exists() and not p.is_dir() and not p.is_file():
-            raise ScenarioError(f"{src}: not a regular file (a device or a pipe); give a "
-                                "scenario file")
-        if p.is_file() and p.stat().st_size > MAX_BYTES:
-            raise ScenarioError(f"{src}: {p.stat().st_size} bytes (allowed: at most "
-                                f"{MAX_BYTES} for a scenario file)")
-        data = p.read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError(f"{src}: no such file") from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{src}: is a folder, not a scenario file") from None
-    except OSError as exc:
-        raise ScenarioError(f"{src}: cannot read ({exc.strerror})") from None
-    return decode(data, src)
 
 
 def _check_analysis(ctx: _Ctx, sc: Scenario):
@@ -796,35 +485,3 @@ def _check_analysis(ctx: _Ctx, sc: Scenario):
             ctx.fail("model.damping.viscous", "inertia: none (overdamped) needs viscous > 0")
 
 
-def describe_keys(spec: dict | None = None, prefix: str = "") -> list[tuple[str, str, str, str]]:
-    """Rows ``(key path, allowed, default, meaning)`` of the whole schema, for docs."""
-    spec = SCHEMA if spec is None else spec
-    rows = []
-    for k, key in spec.items():
-        p = f"{prefix}.{k}" if prefix else k
-        if key.kind == "section":
-            rows.append((p, "mapping", "", key.doc))
-            rows.extend(describe_keys(key.children, p))
-            continue
-        allowed = {
-            "number": "number" + (f" {'>=' if key.default == 0.0 or key.lo_inclusive else '>'} "
-                                  f"{key.lo:g}" if key.lo is not None else "")
-                      + (f", {'<=' if key.hi_inclusive else '<'} {key.hi:g}"
-                         if key.hi is not None else ""),
-            "int": "integer" + (f" in [{key.lo}, {key.hi}]" if key.lo is not None else ""),
-            "bool": "true | false",
-            "str": "text",
-            "choice": " | ".join(map(str, key.choices)),
-            "choices": "list of: " + ", ".join(map(str, key.choices)),
-            "range": ("number | {max}" if key.window else
-                      "number | list | {from, to, num}"),
-            "program": "list of {tau, alpha_deg, pstar | P}",
-        }.get(key.kind, key.kind)
-        if key.kind == "int" and key.choices:
-            allowed = " | ".join(map(str, key.choices))
-        d = "required" if key.default is REQUIRED else ("" if key.default is None else
-                                                         str(key.default).lower()
-                                                         if isinstance(key.default, bool)
-                                                         else str(key.default))
-        rows.append((p, allowed, d, key.doc))
-    return rows
