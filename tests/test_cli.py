@@ -116,7 +116,8 @@ def test_docs_key_table_is_current():
 def test_readme_and_docs_links_resolve_inside_the_repository():
     """Every relative link and image of README.md and docs/*.md names a file of the repository
     (an anchor, #..., names a heading of that file), and none leaves the repository: a user who
-    clones hmdyn has nothing outside it (issue 11: the README pointed to ../shared)."""
+    clones hmdyn has nothing outside it (issue 11: the README once pointed to a folder beside
+    the repository). Plain-text paths that climb out of the repository count too."""
     import re
     from pathlib import Path
 
@@ -131,7 +132,9 @@ def test_readme_and_docs_links_resolve_inside_the_repository():
     bad = []
     for page in pages:
         text = page.read_text()
-        assert "../shared" not in text and "/work/" not in text, page.name
+        for up in re.findall(r"(?:\.\./)+[\w.-]+", text):  # a path written in the prose
+            assert root in (page.parent / up).resolve().parents, (page.name, up)
+        assert "/work/" not in text, page.name  # a developer machine's absolute paths
         for target in re.findall(r"\]\(([^)\s]+)\)", text):
             if re.match(r"[a-z]+://", target):
                 continue
