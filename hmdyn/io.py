@@ -116,6 +116,17 @@ def _write(group: h5py.Group, tree: dict):
             group.create_dataset(k, data=arr, **kw)
 
 
+@contextmanager
+def _in_memory(tree: dict):
+    """An HDF5 file holding ``tree``, open in memory (the core driver, no backing store)."""
+    # the name only has to be unique in the process
+    with h5py.File(f"hmdyn-{uuid.uuid4().hex}.h5", "w", driver="core",
+                   backing_store=False) as f:
+        _write(f, tree)
+        f.flush()
+        yield f
+
+
 def hdf5_image(tree: dict) -> bytes:
     """The bytes of an HDF5 file holding ``tree``, built in memory.
 
@@ -123,11 +134,7 @@ def hdf5_image(tree: dict) -> bytes:
     left dangling object ids and h5py 3.16 / HDF5 2.0 then crashed with a segmentation fault in
     ``File.close``. Built in memory, a failed write is an ordinary :class:`OSError` from Python.
     """
-    # the core driver without a backing store; the name only has to be unique in the process
-    with h5py.File(f"hmdyn-{uuid.uuid4().hex}.h5", "w", driver="core",
-                   backing_store=False) as f:
-        _write(f, tree)
-        f.flush()
+    with _in_memory(tree) as f:
         return f.id.get_file_image()
 
 
@@ -173,11 +180,7 @@ def _py(v):
 def roundtrip(tree: dict) -> dict:
     """``tree`` as :func:`read_tree` would give it back from a file, written to memory only
     (what an in-memory result holds is exactly what its file would hold)."""
-    import uuid
-
-    with h5py.File(f"mem-{uuid.uuid4().hex}.h5", "w", driver="core", backing_store=False) as f:
-        _write(f, tree)
-        f.flush()
+    with _in_memory(tree) as f:
         return _read(f)
 
 

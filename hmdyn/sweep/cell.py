@@ -67,10 +67,15 @@ class Cell:
 
 
 # ---------------------------------------------------------------------------------------------
+def _blank_row() -> dict:
+    """Every numeric column of a row, NaN (a value not measured in this cell)."""
+    return {c: np.nan for c in COLUMNS if c not in _TEXT + _INT}
+
+
 def _record(sim, sc) -> dict:
     """The table row of a finished simulation."""
     r = sim.result
-    row = {c: np.nan for c in COLUMNS if c not in _TEXT + _INT}
+    row = _blank_row()
     row.update({"n_snaps": len(sim.snaps), "branch_from": "", "branch_to": "",
                 "final_branch": sim.final_static["branch"] if sim.final_static else "",
                 "n_steps": int(r.n_steps), "solve_time": float(r.wall_time),
@@ -129,7 +134,7 @@ def run_cell(cell: Cell) -> dict:
 
 
 def _failed_row(message: str) -> dict:
-    row = {c: np.nan for c in COLUMNS if c not in _TEXT + _INT}
+    row = _blank_row()
     msg = " ".join(message.split())
     row.update({"status": "failed", "message": msg[:500], "n_snaps": 0, "n_steps": 0,
                 "branch_from": "", "branch_to": "", "final_branch": ""})
