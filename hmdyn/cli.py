@@ -325,7 +325,7 @@ def cmd_bench(args) -> int:
         if r["integrator"] is None:
             print(f"{r['target']:8.0e}  nothing in the grid meets it")
             continue
-        use = f"{r['integrator'].upper()}, N = {r['N']}, rtol = {r['rtol']:.0e}"
+        use = f"{r['integrator'].upper()}, N = {r['N']}, rtol = {r['rtol']:.2g}"
         print(f"{r['target']:8.0e}  {use:28s} {r['wall_s']:8.3f} {r['accuracy']:9.1e} "
               f"{r['err_max']:11.1e}")
     return 0

@@ -12,7 +12,7 @@ from collections.abc import Callable
 import numpy as np
 import sksundae
 
-from .dense import StepHistory, _dense_output
+from .dense import StepHistory, piece_states
 from .geometry import tip
 from .model import BeamModel
 from .schedule import FieldProgram
@@ -382,6 +382,7 @@ def _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail):
     k_out = 0
     steps_used = []
     history = []  # (ts, ys, yps) per piece: the solver's own steps
+    n_theta = model.n if model.second_order else None
     relaxed = 0.0  # tau spent at the relaxed tolerances
     for t1 in piece_ends:
         piece = _Piece(program, int(np.searchsorted(bps, t0, side="right")) - 1, S)
@@ -407,9 +408,10 @@ def _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail):
         # outputs in [t0, t1] (t0 only at the very start: later it closed the previous piece)
         k_hi = int(np.searchsorted(t_out, t1, side="right"))
         sel = slice(k_out, k_hi)
-        Y[sel] = _dense_output(ts, ys, t_out[sel])
+        y_out, yp_out = piece_states(ts, ys, yps, t_out[sel], n_theta)
+        Y[sel] = y_out
         if is_ida:
-            YP[sel] = _dense_output(ts, yps, t_out[sel])
+            YP[sel] = yp_out
         k_out = k_hi
         y = ys[-1].copy()
         t0 = t1
@@ -418,7 +420,7 @@ def _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail):
     stats = dict(n_steps=n_steps, n_rhs=n_rhs, n_jac=n_jac, message=message,
                  max_order=int(fail.max_order), max_step=float(max(steps_used)),
                  relax=float(opts.relax), relaxed_tau=float(relaxed),
-                 steps=StepHistory(tuple(history)))
+                 steps=StepHistory(tuple(history), n_theta, is_ida))
     return Y, YP if is_ida else None, stats
 
 

@@ -118,7 +118,14 @@ def auto_max_step(model: BeamModel, y, P: float, alpha: float, lam=None) -> floa
     every mode is heavily damped.
 
     A barely underdamped stiff mode (``lambda = -197 +- 0.3i``) has a long "period" but no
-    oscillation worth resolving: it must not set the cap. ``lam`` as in :func:`auto_max_order`.
+    oscillation worth resolving: it must not set the cap.
+
+    Why one period and not more (measured): the cap costs the flagship about 660 of its
+    steps in its holds and ramp, and 1.5 periods save a third of them at the same accuracy, but
+    then the error of the slow passage through a fold is set by the cap rather than the
+    tolerance, and the a-posteriori estimate (a rerun at rtol / 10) no longer sees it (near-fold
+    ramp of tests/test_dynamics.py, N = 12, rtol 1e-6: onset estimate 0.25 of its true error,
+    0.81 at one period); 2 periods make IDA's error spiky on the flagship. ``lam`` as in :func:`auto_max_order`.
     """
     if not model.second_order:
         return 0.0

@@ -122,11 +122,22 @@ def _decades(lo: int, hi: int) -> tuple[float, ...]:
     return tuple(10.0 ** -k for k in range(lo, hi + 1))
 
 
+#: the E6 preferred numbers (IEC 60063): six per decade, each about 1.5 times the next
+_E6 = ("1", "6.8", "4.7", "3.3", "2.2", "1.5")
+
+
+def _e6(lo: int, hi: int) -> tuple[float, ...]:
+    """rtol from 10^-lo down to 10^-hi in E6 steps (1, 6.8, 4.7, 3.3, 2.2, 1.5 per decade)."""
+    return tuple(float(f"{m}e-{k + (m != '1')}") for k in range(lo, hi) for m in _E6) + (
+        10.0 ** -hi,)
+
+
 #: study grids: ``full`` is the committed study, ``quick`` a smoke test of the machinery
 GRIDS = {
     "full": {"N": (8, 12, 16, 24, 32, 48, 64), "rtol": _decades(3, 11), "repeat": 3,
              "integrators": ("cvode", "ida"), "levels_N": 16, "static_N": tuple(range(4, 66, 2)),
-             "relax": {"factor": RELAX, "N": (16, 24), "rtol": _decades(6, 10)},
+             "relax": {"factor": RELAX, "N": (16, 24), "rtol": _decades(6, 10),
+                       "rtol_N": {16: _e6(6, 10)}},
              "reference": REFERENCE, "reference_undamped": REFERENCE_UNDAMPED},
     "quick": {"N": (12, 16), "rtol": (1e-4, 1e-6), "integrators": ("cvode", "ida"),
               "levels_N": 12, "static_N": (6, 8, 12, 16, 24),
@@ -148,8 +159,10 @@ def configs(grid: dict) -> list[Config]:
             if r >= grid["reference_undamped"]["rtol_min"]]
     rx = grid.get("relax")
     if rx:
+        # the schedule's family is where the presets of 1e-5 .. 1e-8 come from; at N = 16 its
+        # rtol steps are E6 (a decade changes the flagship's steps by 25-35 %)
         out += [Config(i, N, r, relax=rx["factor"]) for i in grid["integrators"]
-                for N in rx["N"] for r in rx["rtol"]]
+                for N in rx["N"] for r in rx.get("rtol_N", {}).get(N, rx["rtol"])]
     return out
 
 

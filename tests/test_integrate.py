@@ -178,22 +178,33 @@ def test_ringdown_order_falls_back_where_its_cap_would_crawl():
     assert opts is base and cap == 0.0
 
 
-def test_dense_output_is_not_spoiled_by_a_restart():
-    """A restart puts the new solver's first steps ~1e-6 tau after the restart time; with
-    those nodes in a degree-5 stencil, errors of 1e-10 in the steps (a solver's local errors)
-    would be amplified by step/gap ~ 1e4. The interpolant of sin(t) from steps carrying such
-    errors must stay within 1e-8 of sin (the degree-5 interpolation error at h = 0.05 is
-    h^6/6! ~ 2e-11) next to the restart."""
-    from hmdyn.integrate import _dense_output
+@pytest.mark.parametrize("inertia", [True, False])
+def test_dense_output_is_not_spoiled_by_a_restart(inertia):
+    """A restart puts the new solver's first steps ~1e-6 tau after the restart time; a rate
+    estimated across so short a gap turns errors of 1e-10 in the steps (a solver's local
+    errors) into rate errors of ~1e-4, which the Hermite interpolant of the 0.05-tau step
+    before the restart would carry as ~1e-6. The interpolant of sin(t) from steps carrying
+    such errors (CVODE's layout: no derivative from the solver) must stay within 1e-9 of sin
+    next to the restart with inertia (quintic: its own interpolation error at h = 0.05 is
+    1.2e-11, the steps' errors 1e-10; measured 0.8-1.9e-10 over five seeds), within 2.5e-8
+    without (cubic: 0.05^4 / 384 = 1.6e-8 of its own; measured 1.4e-8)."""
+    from hmdyn.dense import piece_states
 
     t_a = np.arange(0.0, 1.0 + 1e-12, 0.05)
     t_b = 1.0 + np.cumsum(1e-6 * 2.0 ** np.arange(16))  # a fresh solver's growing steps
     ts = np.concatenate([t_a, t_b])
     rng = np.random.default_rng(1)
-    ys = (np.sin(ts) + 1e-10 * rng.standard_normal(ts.size))[:, None]
     tq = np.linspace(0.8, 1.0, 41)
-    err = np.abs(_dense_output(ts, ys, tq)[:, 0] - np.sin(tq))
-    assert err.max() < 1e-8
+    if inertia:
+        ys = np.stack([np.sin(ts) + 1e-10 * rng.standard_normal(ts.size),
+                       np.cos(ts) + 1e-10 * rng.standard_normal(ts.size)], axis=1)
+        Y, _ = piece_states(ts, ys, None, tq, 1)
+        bound = 1e-9
+    else:
+        ys = (np.sin(ts) + 1e-10 * rng.standard_normal(ts.size))[:, None]
+        Y, _ = piece_states(ts, ys, None, tq, None)
+        bound = 2.5e-8
+    assert np.max(np.abs(Y[:, 0] - np.sin(tq))) < bound
 
 
 # ------------------------------------------------------ physics in the time domain
