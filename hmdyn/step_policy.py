@@ -125,7 +125,8 @@ def auto_max_step(model: BeamModel, y, P: float, alpha: float, lam=None) -> floa
     then the error of the slow passage through a fold is set by the cap rather than the
     tolerance, and the a-posteriori estimate (a rerun at rtol / 10) no longer sees it (near-fold
     ramp of tests/test_dynamics.py, N = 12, rtol 1e-6: onset estimate 0.25 of its true error,
-    0.81 at one period); 2 periods make IDA's error spiky on the flagship. ``lam`` as in :func:`auto_max_order`.
+    0.81 at one period); 2 periods make IDA's error spiky on the flagship.
+    ``lam`` as in :func:`auto_max_order`.
     """
     if not model.second_order:
         return 0.0

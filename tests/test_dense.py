@@ -11,9 +11,10 @@ from hmdyn.dense import hermite3, hermite5, piece_states
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_hermite5_is_exact_for_quintics():
+def test_hermite_interpolants_are_exact_for_their_degree():
     """Quintic Hermite interpolation reproduces any quintic with its first and second
-    derivative (closed form), on steps of any sizes, a repeated time (a restart) included."""
+    derivative, cubic Hermite any cubic with its first (closed forms), on steps of any sizes,
+    a repeated time (a restart) included."""
     c = np.array([0.3, -1.2, 0.7, 2.0, -0.4, 0.05])  # p(t) = sum c_k t^k
     p = np.polynomial.Polynomial(c)
     ts = np.array([0.0, 0.4, 0.41, 0.41, 1.9, 2.0, 3.7])
@@ -23,6 +24,10 @@ def test_hermite5_is_exact_for_quintics():
     assert np.max(np.abs(th[:, 0] - p(tq))) < 1e-12
     assert np.max(np.abs(om[:, 0] - p.deriv()(tq))) < 1e-11
     assert np.max(np.abs(ac[:, 0] - p.deriv(2)(tq))) < 1e-10
+    q = np.polynomial.Polynomial(c[:4])  # and cubic Hermite for any cubic
+    y, rate = hermite3(ts, col(q, ts), col(q.deriv(), ts), tq)
+    assert np.max(np.abs(y[:, 0] - q(tq))) < 1e-12
+    assert np.max(np.abs(rate[:, 0] - q.deriv()(tq))) < 1e-11
 
 
 def test_hermite5_converges_at_sixth_order():
