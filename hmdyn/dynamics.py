@@ -440,7 +440,9 @@ def summary(sim: Simulation, sc: Scenario) -> list[str]:
               f"  integrated tau 0..{r.tau[-1]:g} in {r.wall_time:.3f} s ({r.n_steps} steps, "
               f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"
               + (f"; tolerances relaxed up to {r.relax:g}x through {r.relaxed_tau:.1f} tau of "
-                 "ring-down" if r.relax > 1.0 else "")]
+                 "ring-down" if r.relax > 1.0 else "")
+              + (f"; at rest on a stable equilibrium through {r.rest_tau:.1f} tau of holds "
+                 "(not integrated)" if r.rest_tau > 0 else "")]
     def pm(key):  # the onset's uncertainty in one quantity, shown where it moves
         d = e.get(key, float("nan"))
         return f" +- {d:.1e}" if np.isfinite(d) and (d > 0 or key == "onset_tau") else ""

@@ -12,9 +12,10 @@ from collections.abc import Callable
 import numpy as np
 import sksundae
 
-from .dense import StepHistory, piece_states
+from .dense import StepHistory
 from .geometry import tip
 from .model import BeamModel
+from .rest import hold_rest, roots
 from .schedule import FieldProgram
 from .solver_options import INTEGRATORS, DynamicResult, IntegrationError, SolverOptions, _hint
 from .step_budget import _ProjectedTooMuchWork, _TooMuchWork, _Watch, _watch_time
@@ -22,8 +23,6 @@ from .step_policy import (
     LEAD_COUNT,
     LEAD_ORDER,
     _CapBinds,
-    _OnsetRoot,
-    _OnsetRootIDA,
     _PeakPassed,
     _relaxed_options,
     _ringdown_options,
@@ -146,25 +145,98 @@ def _single_steps(make, model, piece, sun_opts, watch, t, y, t1, is_ida, consist
     return t, y, (np.array(tr), np.array(yr), np.array(ypr) if is_ida else None), r
 
 
-def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fail):
-    """Integrate one program piece; ``(ts, ys, yps, nfev, njev, message)`` of its steps.
+class _Segments:
+    """The step segments of one program piece and the solver counts they cost."""
+
+    def __init__(self):
+        self.segs, self.nfev, self.njev, self.message = [], 0, 0, ""
+
+    def add(self, seg, r):
+        self.segs.append(seg)
+        self.nfev, self.njev, self.message = (self.nfev + int(r.nfev), self.njev + int(r.njev),
+                                              r.message)
+
+
+def _base_solve(make, model, piece, sun_opts, ctl, hold, watch, t, y, t1, is_ida, consistent,
+                fail, acc: _Segments):
+    """One ``solve`` in SUNDIALS' C loop at the base order from (t, y) towards t1, stopped by
+    the root functions of the transient's onset (``T - T_on`` rising, with a schedule) and of
+    the hold coming to rest (``hold``, falling); ``(t, y, rested)``."""
+    opts, funcs, directions = dict(sun_opts), [], []
+    if ctl is not None and np.isfinite(ctl.T_on):  # the transient's onset, T rising
+        funcs.append(lambda yy: ctl.kinetic(yy) - ctl.T_on)
+        directions.append(1)
+    if hold is not None:  # the hold comes to rest, its residual falling
+        funcs.append(hold.residual)
+        directions.append(-1)
+    if funcs:
+        opts.update(eventsfn=roots(funcs, directions, is_ida), num_events=len(funcs))
+    solver = make(model, piece, opts, watch)
+    span = np.array([t, t1])
+    r = solver.solve(span, y, consistent(y, t)) if is_ida else solver.solve(span, y)
+    if not r.success:
+        fail(r.message, float(r.t[-1]), r.status)
+    acc.add((np.asarray(r.t), np.asarray(r.y), np.asarray(r.yp) if is_ida else None), r)
+    t, y = float(r.t[-1]), np.asarray(r.y[-1]).copy()
+    rested = hold is not None and t < t1 and bool(np.any(np.asarray(r.i_events)[..., -1] != 0))
+    return t, y, rested
+
+
+def _transient(make, model, piece, sun_opts, ctl, watch, t, y, t1, is_ida, consistent, fail,
+               acc: _Segments):
+    """The transient from its onset, in single steps with the kinetic energy watched after
+    each: at the base tolerances up to its peak (the snap's transit, whose timing is
+    measured), then relaxed through the ring-down; ``(t, y)`` where it has rung down."""
+    rising = _PeakPassed(ctl.kinetic(y))
+    t, y, seg, r = _single_steps(make, model, piece, _ringdown_options(
+        model, piece, sun_opts, t, y)[0], watch, t, y, t1, is_ida, consistent, ctl.kinetic,
+        rising, fail)
+    acc.add(seg, r)
+    # relaxed through the ring-down in stages a decade apart: the stage at factor f ends
+    # once the ringing's amplitude (the square root of T's swing over two first-mode
+    # periods, against the peak) is below f / relax, so the loosened tolerance follows
+    # the amplitude down (the ringing's errors decay with it, not faster)
+    t_start, f = t, ctl.relax
+    while f > 1.0 and t < t1:
+        ringing = _RungDown(t, rising.peak, ctl.window, (f / ctl.relax) ** 2)
+        stage = _ringdown_options(model, piece, _relaxed_options(sun_opts, f), t, y)[0]
+        t, y, seg, r = _single_steps(make, model, piece, stage, watch, t, y, t1, is_ida,
+                                     consistent, ctl.kinetic, ringing, fail)
+        acc.add(seg, r)
+        f = f / 10.0 if f > 10.0 else 1.0
+    ctl.relaxed += t - t_start
+    return t, y
+
+
+def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fail,
+                 rest=True):
+    """Integrate one program piece; ``(ts, ys, yps, nfev, njev, message, fill)`` of its steps,
+    ``fill`` None or ``(tau, y_eq)`` where a hold came to rest (:mod:`hmdyn.rest`): the steps
+    end there, and the rest of the piece is the equilibrium y_eq.
 
     Without a schedule (``ctl`` None) one ``solve`` in SUNDIALS' C loop. With one, a lead-in of
     single steps at BDF :data:`LEAD_ORDER` under its stability cap (:func:`radius_cap`) takes
     the ringing left by the piece's start until the cap binds (:class:`_CapBinds`); then that
     loop runs at the base order with a terminal root function ``T - T_on`` (rising); from the
     root on, solvers at BDF :data:`RINGDOWN_ORDER` take single steps, at the base tolerances to
-    the peak of T and relaxed until the transient has rung down, and a lead-in and the base
-    solver follow (a restart per switch: scikit-sundae cannot change the tolerances or the
-    order of a running solver).
+    the peak of T and relaxed until the transient has rung down (:func:`_transient`), and a
+    lead-in and the base solver follow (a restart per switch: scikit-sundae cannot change the
+    tolerances or the order of a running solver). In a hold each base solve also stops where
+    the beam comes to rest on a stable equilibrium (:func:`hmdyn.rest.hold_rest`).
     """
-    segs, nfev, njev, message = [], 0, 0, ""
+    acc, y0 = _Segments(), y
 
     def consistent(yy, t):
         return model.consistent_yp(yy, *piece.field(t))
 
-    t = t0
+    held = rest and piece.da == 0.0 and piece.dP == 0.0  # a hold: constant field
+    t, fill = t0, None
     while True:
+        hold = (hold_rest(model, *piece.field(t), y, sun_opts["rtol"], sun_opts["atol"])
+                if held else None)
+        if hold is not None and hold.at_rest(y):
+            fill = (t, hold.y_eq)
+            break
         if ctl is not None and LEAD_ORDER > sun_opts["max_order"]:
             # the lead-in: the ringing after the piece's start (a jump in the field's rate) or
             # after a transient's schedule, at BDF LEAD_ORDER under its stability cap
@@ -173,56 +245,28 @@ def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fa
                 binds = _CapBinds(t, cap, ctl.T_on, LEAD_COUNT)
                 t, y, seg, r = _single_steps(make, model, piece, lead, watch, t, y, t1, is_ida,
                                              consistent, ctl.kinetic, binds, fail)
-                nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
-                segs.append(seg)
+                acc.add(seg, r)
                 if t >= t1:
                     break
-        opts = dict(sun_opts)
-        if ctl is not None and np.isfinite(ctl.T_on):
-            onset = (_OnsetRootIDA if is_ida else _OnsetRoot)(ctl.kinetic, ctl.T_on)
-            opts.update(eventsfn=onset, num_events=1)
-        solver = make(model, piece, opts, watch)
-        span = np.array([t, t1])
-        r = solver.solve(span, y, consistent(y, t)) if is_ida else solver.solve(span, y)
-        if not r.success:
-            fail(r.message, float(r.t[-1]), r.status)
-        nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
-        segs.append((np.asarray(r.t), np.asarray(r.y), np.asarray(r.yp) if is_ida else None))
-        t, y = float(r.t[-1]), np.asarray(r.y[-1]).copy()
+        t, y, rested = _base_solve(make, model, piece, sun_opts, ctl, hold, watch, t, y, t1,
+                                   is_ida, consistent, fail, acc)
+        if rested:
+            fill = (t, hold.y_eq)
+            break
         if t >= t1 or ctl is None:
             break
-        # the transient, in single steps with the kinetic energy watched after each: at the
-        # base tolerances up to its peak (the snap's transit, whose timing is measured), then
-        # relaxed through the ring-down
-        rising = _PeakPassed(ctl.kinetic(y))
-        t, y, seg, r = _single_steps(make, model, piece, _ringdown_options(
-            model, piece, sun_opts, t, y)[0], watch, t, y, t1, is_ida, consistent, ctl.kinetic,
-            rising, fail)
-        nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
-        segs.append(seg)
+        t, y = _transient(make, model, piece, sun_opts, ctl, watch, t, y, t1, is_ida,
+                          consistent, fail, acc)
         if t >= t1:
             break
-        # relaxed through the ring-down in stages a decade apart: the stage at factor f ends
-        # once the ringing's amplitude (the square root of T's swing over two first-mode
-        # periods, against the peak) is below f / relax, so the loosened tolerance follows
-        # the amplitude down (the ringing's errors decay with it, not faster)
-        t_start, f = t, ctl.relax
-        while f > 1.0 and t < t1:
-            ringing = _RungDown(t, rising.peak, ctl.window, (f / ctl.relax) ** 2)
-            stage = _ringdown_options(model, piece, _relaxed_options(sun_opts, f), t, y)[0]
-            t, y, seg, r = _single_steps(make, model, piece, stage, watch, t, y, t1, is_ida,
-                                         consistent, ctl.kinetic, ringing, fail)
-            nfev, njev, message = nfev + int(r.nfev), njev + int(r.njev), r.message
-            segs.append(seg)
-            f = f / 10.0 if f > 10.0 else 1.0
-        ctl.relaxed += t - t_start
-        if t >= t1:
-            break
+    segs = acc.segs or [(np.array([t0]), np.asarray(y0)[None, :],  # at rest from the start
+                         consistent(y0, t0)[None, :] if is_ida else None)]
     # one step history (a restart repeats the state it restarts from)
     ts = np.concatenate([segs[0][0]] + [g[0][1:] for g in segs[1:]])
     ys = np.concatenate([segs[0][1]] + [g[1][1:] for g in segs[1:]])
     yps = (np.concatenate([segs[0][2]] + [g[2][1:] for g in segs[1:]]) if is_ida else None)
-    return ts, ys, yps, nfev, njev, message
+    return ts, ys, yps, acc.nfev, acc.njev, acc.message, fill
+
 
 def sample(model: BeamModel, program: FieldProgram, res: DynamicResult, tq) -> dict:
     """The histories of a :class:`DynamicResult` (field, theta, theta_tau, tip, energies) at
@@ -384,6 +428,7 @@ def _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail):
     history = []  # (ts, ys, yps) per piece: the solver's own steps
     n_theta = model.n if model.second_order else None
     relaxed = 0.0  # tau spent at the relaxed tolerances
+    at_rest = 0.0  # tau of holds at rest, not integrated (hmdyn.rest)
     for t1 in piece_ends:
         piece = _Piece(program, int(np.searchsorted(bps, t0, side="right")) - 1, S)
         # the step cap follows the state at the start of each piece (a buckling start on the
@@ -397,29 +442,36 @@ def _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail):
         sun_opts = _sundials_options(model, opts, fail.max_order, max_step)
         ctl = (_Transient(model, lam, opts.relax)
                if opts.relax > 1.0 and model.second_order else None)
-        ts, ys, yps, nfev, njev, message = _solve_checked(
+        ts, ys, yps, nfev, njev, message, fill = _solve_checked(
             make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fail, opts)
         n_steps += ts.size - 1
         n_rhs += nfev
         n_jac += njev
         if ctl is not None:
             relaxed += ctl.relaxed
-        history.append((ts, ys, yps))
+        pieces = [(ts, ys, yps)] if ts.size > 1 else []
+        if fill is not None:  # the rest of a hold at rest: its equilibrium
+            t_s, y_eq = fill
+            rest = np.array([y_eq, y_eq])
+            pieces.append((np.array([t_s, t1]), rest, np.zeros_like(rest) if is_ida else None))
+            at_rest += t1 - t_s
+        history += pieces
         # outputs in [t0, t1] (t0 only at the very start: later it closed the previous piece)
         k_hi = int(np.searchsorted(t_out, t1, side="right"))
         sel = slice(k_out, k_hi)
-        y_out, yp_out = piece_states(ts, ys, yps, t_out[sel], n_theta)
+        y_out, yp_out = StepHistory(tuple(pieces), n_theta, is_ida).states(t_out[sel])
         Y[sel] = y_out
         if is_ida:
             YP[sel] = yp_out
         k_out = k_hi
-        y = ys[-1].copy()
+        y = pieces[-1][1][-1].copy()
         t0 = t1
     if k_out != t_out.size:  # cannot happen unless the loop logic is broken; never go silent
         fail(f"only {k_out} of {t_out.size} outputs were produced", t0, "INTERNAL")
     stats = dict(n_steps=n_steps, n_rhs=n_rhs, n_jac=n_jac, message=message,
                  max_order=int(fail.max_order), max_step=float(max(steps_used)),
                  relax=float(opts.relax), relaxed_tau=float(relaxed),
+                 rest_tau=float(at_rest),
                  steps=StepHistory(tuple(history), n_theta, is_ida))
     return Y, YP if is_ida else None, stats
 
@@ -428,8 +480,8 @@ def _solve_checked(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, 
     """:func:`_solve_piece`, with its failures (budget, callbacks, a non-finite state, a wrong
     end) turned into :class:`IntegrationError` by ``fail``."""
     try:
-        ts, ys, yps, nfev, njev, message = _solve_piece(
-            make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fail)
+        ts, ys, yps, nfev, njev, message, fill = _solve_piece(
+            make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fail, opts.rest)
     except _ProjectedTooMuchWork as exc:
         undamped = model.second_order and model.c_visc == 0 and model.eta == 0
         fail(
@@ -453,9 +505,10 @@ def _solve_checked(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, 
         fail(f"{type(exc).__name__}: {exc}", _watch_time(watch, t0), "CALLBACK")
     if not np.all(np.isfinite(ys)):
         fail("the state is no longer finite", float(ts[-1]), "NONFINITE")
-    if ts[-1] != t1:  # SUNDIALS stops exactly at tstop; anything else is a bug
-        fail(f"the solver stopped at tau = {ts[-1]!r}, not at {t1!r}", float(ts[-1]), "INTERNAL")
-    return ts, ys, yps, nfev, njev, message
+    end = t1 if fill is None else fill[0]
+    if ts[-1] != end:  # SUNDIALS stops exactly at tstop (or a root); anything else is a bug
+        fail(f"the solver stopped at tau = {ts[-1]!r}, not at {end!r}", float(ts[-1]), "INTERNAL")
+    return ts, ys, yps, nfev, njev, message, fill
 
 
 def _interior(values, n: int, name: str) -> np.ndarray:

@@ -73,6 +73,10 @@ class SolverOptions:
         each program piece also starts, and each schedule ends, with a lead-in at BDF 4
         under its cap (:data:`LEAD_ORDER`) through the ringing a jump in the field's rate or
         the snap leaves, until the cap binds; then the base order takes over.
+    rest : bool
+        End the integration of a hold (constant field) once the beam rests on a linearly
+        stable equilibrium to within a hundredth of the tolerance, the rest of the hold being
+        that equilibrium (:mod:`hmdyn.rest`; ``DynamicResult.rest_tau``). True by default.
     """
 
     integrator: str = "cvode"
@@ -85,6 +89,7 @@ class SolverOptions:
     max_total_steps: int = 5_000_000
     first_step: float = 0.0
     relax: float = 1.0
+    rest: bool = True
 
     def __post_init__(self):
         if self.integrator not in INTEGRATORS:
@@ -203,6 +208,8 @@ class DynamicResult:
         The last SUNDIALS message.
     relax, relaxed_tau : float
         The tolerance schedule's factor (:attr:`SolverOptions.relax`) and the tau it was on.
+    rest_tau : float
+        The tau of holds at rest, not integrated (:attr:`SolverOptions.rest`).
     steps : StepHistory
         The solver's own steps (times and states), for events and dense output
         (:func:`sample`).
@@ -238,4 +245,5 @@ class DynamicResult:
     message: str
     relax: float = 1.0
     relaxed_tau: float = 0.0
+    rest_tau: float = 0.0
     steps: StepHistory | None = None

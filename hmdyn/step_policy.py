@@ -270,21 +270,3 @@ class _RungDown:
             return False
         k = int(np.searchsorted(self.t, t - self.window))
         return float(np.ptp(self.T[k:])) < self.until * self.peak
-
-
-class _OnsetRoot:
-    """Root function ``T(y) - T_on`` for CVODE (rising, terminal): the transient begins."""
-
-    def __init__(self, kinetic, T_on: float):
-        self.kinetic, self.T_on = kinetic, T_on
-        self.terminal, self.direction = [True], [1]
-
-    def __call__(self, t, y, ev):
-        ev[0] = self.kinetic(y) - self.T_on
-
-
-class _OnsetRootIDA(_OnsetRoot):
-    """The same for IDA (its root functions also get y')."""
-
-    def __call__(self, t, y, yp, ev):
-        ev[0] = self.kinetic(y) - self.T_on

@@ -104,7 +104,7 @@ def tree(sim: Simulation, sc: Scenario) -> dict:
                               "n_rhs": r.n_rhs, "n_jac": r.n_jac, "wall_time": r.wall_time,
                               "success": bool(r.success), "message": r.message,
                               "max_step": r.max_step, "relax": r.relax,
-                              "relaxed_tau": r.relaxed_tau,
+                              "relaxed_tau": r.relaxed_tau, "rest_tau": r.rest_tau,
                               "error_estimate": sim.error_estimate,
                               "error_estimate_method": "max over the run of |theta_L - "
                               "theta_L(rtol/10, atol/10)|, or the Chebyshev tail if larger, rad",

@@ -1,0 +1,100 @@
+"""A hold at rest (hmdyn.rest): the integration of a hold stops once the beam rests on a stable
+equilibrium, and the samples there are that equilibrium; an unstable one never ends a hold."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hmdyn import dynamics, statics
+from hmdyn import workprecision as wp
+from hmdyn.cheb import BeamGrid
+from hmdyn.integrate import SolverOptions, integrate
+from hmdyn.model import BeamModel
+from hmdyn.rest import hold_rest
+from hmdyn.scenario import load
+from hmdyn.schedule import FieldProgram
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def paper_model():
+    beam = load(ROOT / "scenarios" / "ramp_alpha.yaml").beam
+    return beam, BeamModel(beam, BeamGrid(16))
+
+
+def test_only_a_stable_equilibrium_can_end_a_hold(paper_model):
+    """At alpha = 180 deg, P* = 0.004 (between the first two bifurcations) B3 is stable and
+    B1, the near-straight equilibrium, unstable (the paper's Fig. 6; hmdyn's branch labels
+    follow the unstable count by shooting). From B3's state ``hold_rest`` returns B3 itself
+    (the same Newton root: within 1e-12); from B1's it returns None."""
+    beam, m = paper_model
+    P = beam.P(0.004)
+    for branch, stable in (("B3", True), ("B1", False)):
+        th = statics.equilibrium(beam, 180.0, 0.004, branch, N=16)
+        y = m.pack(np.asarray(th)[1:-1])
+        rest = hold_rest(m, P, np.pi, y, 1e-8, 1e-10)
+        assert (rest is not None) is stable
+        if stable:
+            assert np.max(np.abs(rest.y_eq - y)) < 1e-12 and rest.at_rest(y)
+
+
+def test_a_hold_on_an_unstable_equilibrium_is_integrated(paper_model):
+    """Started exactly on B1 at 180 deg under a constant field, the run must integrate the
+    whole hold (round-off then grows along its unstable mode: that departure is physics)."""
+    beam, m = paper_model
+    th = np.asarray(statics.equilibrium(beam, 180.0, 0.004, "B1", N=16))
+    prog = FieldProgram([(0.0, 180.0, 0.004), (30.0, 180.0, 0.004)])
+    res = integrate(m, prog, th, tau_end=30.0, every=1.0,
+                    options=SolverOptions(rtol=1e-8, atol=1e-10))
+    assert res.rest_tau == 0.0 and res.n_steps > 10
+
+
+@pytest.fixture(scope="module")
+def flagship_pair():
+    sc = load(ROOT / "scenarios" / "ramp_alpha.yaml")
+    starts = wp.Starts(sc)
+    cfg = wp.Config("cvode", 16, 1e-8, relax=wp.RELAX)
+    on = wp.run_cell(sc, starts, cfg, 0.1)
+    off = wp.run_cell(sc, starts, cfg, 0.1, options=replace(cfg.options(), rest=False))
+    return sc, on, off
+
+
+def test_a_hold_at_rest_is_its_equilibrium(flagship_pair):
+    """The flagship (CVODE, N = 16, rtol 1e-8, the ring-down schedule) starts with 50 tau on
+    its starting equilibrium and ends with 200 tau on B2 after the ramp: both holds come to
+    rest, and there every sample is the static equilibrium at the final field, found here
+    independently by shooting on the continuous Eq. 18 (theta_L within 1e-7: the N = 16
+    discretisation, measured 1.7e-10 on B2 at the end, 8.2e-9 on B3 at the start; 1e-12
+    between the samples themselves, which are one state)."""
+    sc, on, off = flagship_pair
+    assert on.rest_tau > 200.0  # the first hold from its start, the last after the ringing
+    assert on.n_steps < off.n_steps - 150  # measured 3375 against 3565
+    final = on.tau >= 750.0 - 100.0
+    assert np.ptp(on.theta_L[final]) < 1e-12
+    from shooting_check import shooting_equilibria
+
+    roots, _ = shooting_equilibria(sc.beam, 110.0, 0.004)
+    thL_B2 = min(roots, key=lambda r: abs(r - on.theta_L[-1]))
+    assert abs(on.theta_L[-1] - thL_B2) < 1e-7
+
+
+def test_resting_costs_no_accuracy(flagship_pair):
+    """Against the study's converged reference (N = 40, rtol 1e-12), the flagship with its holds
+    ended at rest is as accurate as without (the accuracy measure of hmdyn.workprecision within
+    10 %: measured 1.29e-7 both), its onset angle within 1e-6 deg of the run without (the
+    runs' own onset uncertainty is ~2e-6 deg; measured 1.3e-7: after the first hold the two
+    runs take slightly different steps), and both end on the same state (1e-12; measured
+    9e-16)."""
+    sc, on, off = flagship_pair
+    prog = dynamics.field_program(sc)
+    ref = wp.reference_run(sc, wp.Starts(sc), wp.Config("cvode", 40, 1e-12), 40, 1e-12, 5, 0.1)
+    snaps = wp.reference_snaps(ref)
+    e_on, e_off = (wp.errors(r, ref, prog, snaps)["accuracy"] for r in (on, off))
+    assert e_on < 1.1 * e_off
+    m = BeamModel(sc.beam, BeamGrid(16))
+    a_on, a_off = (dynamics.locate_snaps(m, prog, r)[0]["alpha_deg"] for r in (on, off))
+    assert abs(a_on - a_off) < 1e-6
+    assert np.max(np.abs(on.theta[-1] - off.theta[-1])) < 1e-12
