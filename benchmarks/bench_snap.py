@@ -1,13 +1,15 @@
 """What the snap costs and what the ring-down tolerance schedule buys, on the main job.
 
 For CVODE and IDA on the flagship (scenarios/ramp_alpha.yaml) at N = 16, rtol = 1e-8 and 1e-7
-(atol = rtol / 100 as in the study), with and without the ring-down schedule
+and the rtol that ``numerics: {accuracy: 1e-6}`` picks for each (hmdyn.accuracy; atol =
+rtol / 100 as in the study), with and without the ring-down schedule
 (hmdyn.integrate.SolverOptions.relax), measured in one run against a tight reference computed
 here (N = 40, rtol = 1e-12, BDF 5: the study's reference). The issue's target: at most 3000
 steps at an accuracy of at most 1e-6, the onset moved by less than 1e-4 deg by the schedule,
 the final state on the static B2 to 1e-8:
 
-- internal steps, in all and through the snap and its ring-down (tau 440..470);
+- internal steps, in all and through the snap and its ring-down (tau 440..470), and the tau of
+  holds at rest (hmdyn.rest: not integrated);
 - the accuracy of hmdyn.workprecision.errors (max of the tip-angle error away from the snap window,
   the snap angle in rad of alpha, the final state) and its parts;
 - the snap onset (hmdyn.dynamics.locate_snaps) in deg of alpha, against the reference's and
@@ -28,7 +30,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from hmdyn import dynamics, statics  # noqa: E402
+from hmdyn import accuracy, dynamics, statics  # noqa: E402
 from hmdyn import workprecision as wp  # noqa: E402
 from hmdyn.cheb import BeamGrid  # noqa: E402
 from hmdyn.model import BeamModel  # noqa: E402
@@ -59,11 +61,15 @@ def main():
     a_ref = dynamics.locate_snaps(ref_model, prog, ref)[0]["alpha_deg"]
     model = BeamModel(SC.beam, BeamGrid(N))
     print(f"reference N = 40, rtol = 1e-12: {ref.n_steps} steps, snap onset {a_ref:.7f} deg")
-    print("| integrator | rtol | relax | steps | steps 440..470 | wall [s] | accuracy | away "
-          "from the snap | snap angle [rad] | final | onset [deg] | onset - reference [deg] | "
-          "onset change by the schedule [deg] | final vs static [rad] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for integ, rtol in ((i, r) for r in RTOLS for i in ("cvode", "ida")):
+    print("| integrator | rtol | relax | steps | steps 440..470 | tau at rest | wall [s] | "
+          "accuracy | away from the snap | snap angle [rad] | final | onset [deg] | onset - "
+          "reference [deg] | onset change by the schedule [deg] | final vs static [rad] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    # rtol 1e-8 and 1e-7, and the rtol numerics: {accuracy: 1e-6} picks for each integrator
+    cells = sorted({(i, r) for r in RTOLS for i in ("cvode", "ida")}
+                   | {(i, accuracy.choose(1e-6, i)[1]) for i in ("cvode", "ida")},
+                   key=lambda c: (-c[1], c[0]))
+    for integ, rtol in cells:
         a_plain = None
         for relax in (1.0, wp.RELAX):
             cfg = wp.Config(integ, N, rtol, relax=relax)
@@ -74,7 +80,8 @@ def main():
             a_on = dynamics.locate_snaps(model, prog, res)[0]["alpha_deg"]
             a_plain = a_on if a_plain is None else a_plain
             print(f"| {integ.upper()} | {rtol:g} | {relax:g} | {res.n_steps} | "
-                  f"{int(np.sum((ts > 440) & (ts <= 470)))} | {res.wall_time:.3f} | "
+                  f"{int(np.sum((ts > 440) & (ts <= 470)))} | {res.rest_tau:.1f} | "
+                  f"{res.wall_time:.3f} | "
                   f"{e['accuracy']:.1e} | {e['err_smooth']:.1e} | {e['err_snap_alpha']:.1e} | "
                   f"{e['err_final']:.1e} | {a_on:.7f} | {a_on - a_ref:.1e} | "
                   f"{a_on - a_plain:.1e} | {final_error(SC, res):.1e} |")

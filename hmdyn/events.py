@@ -104,11 +104,11 @@ def locate_snaps(model, prog, res, *, fraction: float = SNAP_FRACTION) -> list[d
 
     The motion (kinetic energy, or the mean square rate without inertia) is evaluated at every
     step and grouped by :func:`detect_snaps` there; the peak of a group is its largest motion,
-    refined on the solver's degree-5 interpolant between the neighbouring steps; the onset is
-    where the motion last rises through ``fraction`` of the run's largest peak before that
-    peak, a root of the interpolant (Brent). None of it depends on ``output.every``. Returns
-    dicts ``tau, tau_peak, alpha_deg, pstar, motion_peak`` and ``k``, the output indices at or
-    after the onset, the peak and the group's end.
+    refined on the step-local Hermite interpolant (hmdyn.dense) between the neighbouring
+    steps; the onset is where the motion last rises through ``fraction`` of the run's largest
+    peak before that peak, a root of the interpolant (Brent). None of it depends on
+    ``output.every``. Returns dicts ``tau, tau_peak, alpha_deg, pstar, motion_peak`` and
+    ``k``, the output indices at or after the onset, the peak and the group's end.
     """
     from scipy.optimize import brentq, minimize_scalar
 

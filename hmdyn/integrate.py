@@ -270,8 +270,8 @@ def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fa
 
 def sample(model: BeamModel, program: FieldProgram, res: DynamicResult, tq) -> dict:
     """The histories of a :class:`DynamicResult` (field, theta, theta_tau, tip, energies) at
-    arbitrary sorted times tq inside the run, from the solver's steps and its degree-5
-    interpolant (as the outputs are)."""
+    arbitrary sorted times tq inside the run, from the solver's steps and the step-local
+    Hermite interpolant between them (:mod:`hmdyn.dense`, as the outputs are)."""
     tq = np.asarray(tq, dtype=float)
     Y, YP = res.steps.states(tq)
     r = _assemble(model, program, tq, Y, YP, SolverOptions(integrator=res.integrator),
@@ -336,10 +336,11 @@ def integrate(
     one by one; that gives the exact step count (scikit-sundae reports none) and costs no
     Python per step. With ``options.relax > 1`` that loop also carries the root function of
     the ring-down schedule, and the transient after its root is taken in single steps
-    (:attr:`SolverOptions.relax`). Outputs are a degree-5 Lagrange interpolant of the steps,
-    the same kind as the BDF dense output; the step sequence does not depend on ``every``, and
-    the steps themselves are returned (``DynamicResult.steps``, :func:`sample`) for events and
-    dense output. IDA starts (and restarts) from the consistent ``yp0`` of
+    (:attr:`SolverOptions.relax`). A hold ends where the beam is at rest on a stable
+    equilibrium (:attr:`SolverOptions.rest`). Outputs come from the step-local Hermite
+    interpolant of the steps (:mod:`hmdyn.dense`); the step sequence does not depend on
+    ``every``, and the steps themselves are returned (``DynamicResult.steps``, :func:`sample`)
+    for events and dense output. IDA starts (and restarts) from the consistent ``yp0`` of
     :meth:`BeamModel.consistent_yp` (``M a = F``).
     """
     opts = SolverOptions() if options is None else options
