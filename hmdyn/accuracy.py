@@ -23,12 +23,12 @@ __all__ = ["PRESETS", "RELAX", "choose", "relax_for", "shapes_tail", "tree_tail"
 #: target (rad) -> (N, rtol), per integrator (benchmarks/results/workprecision.json "recommend")
 PRESETS: dict[str, dict[float, tuple[int, float]]] = {
     "cvode": {
-        1e-02: (8, 1e-03), 1e-03: (12, 1e-04), 1e-04: (12, 1e-05), 1e-05: (16, 1e-07),
-        1e-06: (16, 1e-08), 1e-07: (24, 1e-09), 1e-08: (24, 1e-11),
+        1e-02: (8, 1e-03), 1e-03: (12, 1e-04), 1e-04: (12, 1e-05), 1e-05: (16, 4.7e-07),
+        1e-06: (16, 4.7e-08), 1e-07: (24, 1e-09), 1e-08: (24, 1e-11),
     },
     "ida": {
-        1e-02: (8, 1e-03), 1e-03: (12, 1e-04), 1e-04: (12, 1e-05), 1e-05: (16, 1e-06),
-        1e-06: (16, 1e-07), 1e-07: (24, 1e-09), 1e-08: (24, 1e-10),
+        1e-02: (8, 1e-03), 1e-03: (16, 1e-03), 1e-04: (12, 1e-05), 1e-05: (16, 1e-06),
+        1e-06: (16, 6.8e-08), 1e-07: (24, 1e-09), 1e-08: (24, 1e-10),
     },
 }
 
@@ -37,7 +37,7 @@ PRESETS: dict[str, dict[float, tuple[int, float]]] = {
 #: integrator, where the study recommended the tolerance schedule; 1 (none) elsewhere
 RELAX: dict[str, dict[float, float]] = {
     "cvode": {1e-05: 1000.0, 1e-06: 1000.0, 1e-07: 1000.0},
-    "ida": {1e-06: 1000.0, 1e-07: 1000.0, 1e-08: 1000.0},
+    "ida": {1e-05: 1000.0, 1e-06: 1000.0, 1e-07: 1000.0, 1e-08: 1000.0},
 }
 
 
