@@ -32,7 +32,7 @@ def main():
     snaps = wp.reference_snaps(ref)
     print(__doc__.splitlines()[0])
     print(f"reference: CVODE, N = 40, rtol = 1e-12, BDF 5: {ref.n_steps} steps\n")
-    print(f"{'target':>7s} {'integrator':>10s} {'N':>3s} {'rtol':>6s} {'relax':>5s} "
+    print(f"{'target':>7s} {'integrator':>10s} {'N':>3s} {'rtol':>7s} {'relax':>5s} "
           f"{'wall [s]':>8s} "
           f"{'floor [s]':>9s} {'ratio':>6s} {'reached':>8s} {'steps':>6s}")
     for target, floor in FLOORS.items():
@@ -44,7 +44,7 @@ def main():
             runs = [wp.run_cell(sc, starts, cfg, 0.1) for _ in range(3)]
             best = min(runs, key=lambda r: r.wall_time)
             reached = wp.errors(best, ref, prog, snaps)["accuracy"]
-            print(f"{target:7.0e} {integ:>10s} {N:3d} {rtol:6.0e} {cfg.relax:5g} "
+            print(f"{target:7.0e} {integ:>10s} {N:3d} {rtol:7.2g} {cfg.relax:5g} "
                   f"{best.wall_time:8.3f} "
                   f"{floor:9.2f} {best.wall_time / floor:6.2f} {reached:8.1e} "
                   f"{best.n_steps:6d}")

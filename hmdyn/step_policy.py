@@ -219,8 +219,8 @@ def _ringdown_options(model, piece, sun_opts: dict, t: float, y,
 #: snap) leaves limits the step by accuracy there. Order 4, not 5: on the main job the modes
 #: outside BDF 5's wedge include the third (|lambda| = 48, zeta = 0.39), which caps BDF 5 at
 #: 0.019 tau, while BDF 4's cap is set by the second (0.053 tau); measured on the main job,
-#: CVODE N = 16, rtol 1e-8, relax 1000: 3565 steps with the lead-in at order 4, 3923 at 5,
-#: 3998 without a lead-in (benchmarks/bench_snap.py)
+#: CVODE N = 16, rtol 1e-8, relax 1000, before holds at rest: 3565 steps with the lead-in at
+#: order 4, 3923 at 5, 3998 without a lead-in (benchmarks/bench_snap.py)
 LEAD_ORDER = 4
 #: the lead-in ends after this many consecutive steps at its stability cap: the ringing no
 #: longer limits the step, and the wedge-safe base order takes over without the cap (20

@@ -278,19 +278,22 @@ def test_energy_is_conserved_without_damping(integrator):
 @pytest.mark.parametrize("integrator", ["cvode", "ida"])
 def test_static_equilibrium_stays_put(integrator):
     """The bent beam at alpha = 90 deg, P* = 0.004, L/h = 20.5 (Newton on the discrete Eq. 18b)
-    does not move, at the default numerics."""
+    does not move, at the default numerics: integrated through the hold (``rest=False``; by
+    default a hold that starts at rest is not integrated at all, which the second run checks)."""
     m, th, P = paper_equilibrium()
-    r = integrate(
-        m,
-        FieldProgram.constant(90.0, 0.004),
-        th,
-        tau_end=30.0,
-        every=1.0,
-        options=SolverOptions(integrator=integrator),
-    )
-    assert np.max(np.abs(r.theta - m.full(th))) < 1e-8
-    assert np.max(np.abs(r.theta_tau)) < 1e-8
-    assert r.theta_L[0] > 1.0  # really bent
+    for rest in (False, True):
+        r = integrate(
+            m,
+            FieldProgram.constant(90.0, 0.004),
+            th,
+            tau_end=30.0,
+            every=1.0,
+            options=SolverOptions(integrator=integrator, rest=rest),
+        )
+        assert np.max(np.abs(r.theta - m.full(th))) < 1e-8
+        assert np.max(np.abs(r.theta_tau)) < 1e-8
+        assert r.theta_L[0] > 1.0  # really bent
+        assert (r.rest_tau == 30.0 and r.n_steps == 0) if rest else r.n_steps > 5
 
 
 def test_overdamped_flow_relaxes_to_the_same_equilibrium():
