@@ -213,20 +213,27 @@ def cmd_branches(args) -> int:
 
 
 def cmd_folds(args) -> int:
-    from .analyses import fold_locus
+    from . import orchestrator
+    from .analyses import critical_points
     from .physics import deg_text
 
     beam = _beam(args)
-    cps = fold_locus.critical_points(beam, args.alpha, args.count, args.N)
+    sc = _scenario("critical_points", beam, args.alpha, critical_points={"count": args.count},
+                   numerics={"N": args.N})
+    orchestrator.prepare(sc)  # the checks hmdyn run makes before it starts
+    tree, _ = critical_points.points(sc)  # a failure is hinted in this command's flags (main)
+    g = tree["critical_points"]
+    rows = [{"kind": kind, **{k: float(g[k][i]) for k in ("pstar", "P", "theta_L", "dx", "dy")}}
+            for i, kind in enumerate(g["kind"])]
     if args.json:
-        print(json.dumps({"alpha_deg": args.alpha, "S": beam.S,
-                          "folds": [c.as_dict() for c in cps]}))
+        print(json.dumps({"alpha_deg": g["@attrs"]["alpha_deg"], "S": g["@attrs"]["S"],
+                          "folds": rows}))
     else:
         print(f"alpha = {deg_text(args.alpha)} deg, S = {beam.S:.6g} "
               f"(L/h = {beam.slenderness:.5g})")
-        for c in cps:
-            print(f"  {c.kind:9s} P* = {c.pstar:.10f}  P = {c.P:.8f}  theta_L = "
-                  f"{c.theta_L:+.6f}  (dx, dy) = ({c.dx:.6f}, {c.dy:+.6f})")
+        for c in rows:
+            print(f"  {c['kind']:9s} P* = {c['pstar']:.10f}  P = {c['P']:.8f}  theta_L = "
+                  f"{c['theta_L']:+.6f}  (dx, dy) = ({c['dx']:.6f}, {c['dy']:+.6f})")
     return 0
 
 
@@ -403,9 +410,9 @@ def _add_file_commands(sub):
 
 def _add_static_commands(sub):
     """branches, folds, verify: one static computation at one angle, from flags."""
-    from .scenario import Key
+    from .scenario import key
 
-    count = Key("int", "critical points", lo=1, hi=50)
+    count = key("critical_points.count")
     p = sub.add_parser("branches", help="static branch diagram at one angle")
     p.add_argument("--alpha", type=_number("--alpha"), required=True, help="field angle, deg")
     p.add_argument("--pstar-max", type=_positive("--pstar-max"), default=0.02)
@@ -418,8 +425,8 @@ def _add_static_commands(sub):
 
     p = sub.add_parser("folds", help="the first critical points at one angle")
     p.add_argument("--alpha", type=_number("--alpha"), required=True, help="field angle, deg")
-    p.add_argument("--count", type=_key(count), default=2,
-                   help=f"how many (default 2, at most {count.hi:g})")
+    p.add_argument("--count", type=_key("critical_points.count"), default=count.default,
+                   help=f"how many (default {count.default}, at most {count.hi:g})")
     p.add_argument("--json", action="store_true", help="print JSON")
     _add_beam_args(p)
     p.set_defaults(func=cmd_folds)

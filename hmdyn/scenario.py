@@ -305,6 +305,8 @@ class Scenario:
     limits: sections.Limits | None = dataclasses.field(init=False, repr=False, compare=False)
     family: sections.Family | None = dataclasses.field(init=False, repr=False, compare=False)
     verify: sections.Verify | None = dataclasses.field(init=False, repr=False, compare=False)
+    critical_points: sections.CriticalPoints | None = dataclasses.field(init=False, repr=False,
+                                                                        compare=False)
 
     def __post_init__(self):
         for k, v in sections.build(self.data, self.beam).items():

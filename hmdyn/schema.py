@@ -80,8 +80,10 @@ SCHEMA: dict[str, Key] = {
     "field": _sec("The applied field.", {
         "alpha_deg": Key("range", "Field angle, degrees: a number, a list, or "
                          "{from, to, num}. branches: one or more angles; family: the angles "
-                         "of the curves; fold_locus: the sweep (from 180 down).",
-                         analyses=("branches", "fold_locus", "family", "verify")),
+                         "of the curves; fold_locus: the sweep (from 180 down); "
+                         "critical_points: one angle (any, taken modulo 360).",
+                         analyses=("branches", "fold_locus", "family", "verify",
+                                   "critical_points")),
         "pstar": Key("range", "Normalised flux density P* = |B0r||Ba|/(G mu0): a number "
                      "(the upper end: the window starts at 0) or {max}.",
                      analyses=("branches", "family", "verify"), window=True),
@@ -111,6 +113,12 @@ SCHEMA: dict[str, Key] = {
         "amplitude": Key("number", "Perturbation size (largest nodal theta), rad.",
                          default=1e-4, lo=0.0),
     }, analyses=("verify",)),
+    "critical_points": _sec("The first critical points (folds, pitchforks) at one field "
+                            "angle.", {
+        "count": Key("int", "How many: those of the first COUNT families born in the "
+                     "pitchforks of Eq. 26 at 180 deg, in order of P*.", default=2, lo=1,
+                     hi=50),
+    }, analyses=("critical_points",)),
     "initial": _sec("Initial state of a dynamic run: exactly one of branch, imperfection, from.", {
         "branch": Key("choice", "Start on this static branch at (alpha_deg, pstar).",
                       choices=BRANCH_LABELS),

@@ -1,5 +1,5 @@
 """Typed, frozen views of a validated scenario's sections (field, initial, model, numerics,
-output, limits, family, verify), built from the normalised key tree.
+output, limits, family, verify, critical_points), built from the normalised key tree.
 
 The key tree comes out of :func:`hmdyn.scenario.loads` with every default of the schema
 (:data:`hmdyn.scenario.SCHEMA`) applied, so no field here has a default of its own: the
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from .physics import Beam, P_to_pstar, pstar_to_P
 
 __all__ = ["Breakpoint", "Field", "Initial", "Damping", "Model", "Numerics", "Gif", "Output",
-           "Limits", "Family", "Verify", "build"]
+           "Limits", "Family", "Verify", "CriticalPoints", "build"]
 
 
 @dataclass(frozen=True)
@@ -147,6 +147,13 @@ class Verify:
     amplitude: float
 
 
+@dataclass(frozen=True)
+class CriticalPoints:
+    """``critical_points``: how many critical points to locate."""
+
+    count: int
+
+
 def _values(r) -> tuple[float, ...] | None:
     return tuple(r["values"]) if r else None
 
@@ -200,4 +207,5 @@ def build(data: dict, beam: Beam) -> dict:
             Family, fam, slenderness=_values(fam.get("slenderness"))),
         "verify": None if ver is None else _section(Verify, ver,
                                                     pstar=_values(ver.get("pstar"))),
+        "critical_points": _section(CriticalPoints, data.get("critical_points")),
     }

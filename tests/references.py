@@ -9,6 +9,11 @@ L/h = 20.5 (S = 5043), extensible, P* = 0.004 unless stated.
 #: 125.18316309 (tests/test_shooting.py::test_main_job_fold_angle_by_shooting)
 FOLD_ALPHA = 125.1831631
 
+#: P* of the first fold at alpha = 170 deg (B2 and B3 born), by the shooting fold in (s, P) from
+#: a seed of the shooting scan, to the 10 decimals of the critical-point table of
+#: docs/validation.md (tests/test_shooting.py::test_folds_at_170_by_shooting_alone)
+FOLD1_PSTAR_170 = 0.0020502358
+
 #: P* of the second fold at alpha = 170 deg (B4/B5 born), by the same shooting fold in (s, P)
 #: from a seed found by the shooting scan alone: 0.0156429411349
 #: (tests/test_shooting.py::test_folds_at_170_by_shooting_alone)

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from references import FOLD2_PSTAR_170, FOLD_ALPHA
+from references import FOLD1_PSTAR_170, FOLD2_PSTAR_170, FOLD_ALPHA
 from scipy.integrate import solve_bvp
 from scipy.optimize import fsolve
 
@@ -69,7 +69,8 @@ def test_folds_at_170_by_shooting_alone(paper_beam):
     a = np.radians(170.0)
     cps = statics.critical_points(paper_beam, 170.0, 2)
     seeds = [(0.0020, 0.0022), (0.0155, 0.0158)]
-    for cp, (lo, hi), table in zip(cps, seeds, (0.0020502358, FOLD2_PSTAR_170), strict=True):
+    for cp, (lo, hi), table in zip(cps, seeds, (FOLD1_PSTAR_170, FOLD2_PSTAR_170),
+                                     strict=True):
         s0 = _born_between(paper_beam, a, lo, hi)
         _, P = shooting.fold(pstar_to_P(hi, paper_beam.S), s0, a, paper_beam)
         pstar = paper_beam.pstar(P)

@@ -49,6 +49,7 @@ _LINES = (
     Analysis("dynamics", ("tip", "field", "energy", "tip_path", "branches"),
              ("tip", "branches", "energy")),
     Analysis("verify", ("verified",), ("verified",)),
+    Analysis("critical_points", ("theta_L", "shapes"), ("theta_L", "shapes")),
 )
 #: name -> :class:`Analysis`, in the order of the key table
 REGISTRY: dict[str, Analysis] = {a.name: a for a in _LINES}

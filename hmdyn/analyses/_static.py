@@ -1,5 +1,6 @@
-"""What the static analyses (branches, fold_locus, family, verify) share: the Chebyshev degree,
-the root attributes, the critical-point line, the failure hint and the resolution check."""
+"""What the static analyses (branches, fold_locus, family, verify, critical_points) share: the
+Chebyshev degree, the root attributes, the critical-point line, the failure hint and the
+resolution check."""
 
 from __future__ import annotations
 
@@ -57,7 +58,7 @@ def static_failure(msg: str, sc: Scenario | None = None, flags: dict | None = No
     if sc is not None:
         names = {"N": "numerics.N", "alpha": "field.alpha_deg",
                  "window": "field.P" if sc.field.window == "P" else "field.pstar"}
-        if sc.analysis == "fold_locus":
+        if sc.analysis in ("fold_locus", "critical_points"):  # no P* window to narrow
             names["window"] = None
     else:
         names = flags

@@ -13,7 +13,7 @@ from .. import io, statics
 from ..scenario import Scenario
 from ._static import WALL_TIME, check_resolution, fmt_cp, guarded, root_attrs
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "critical_points"]
+__all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
 
 
 def validate(sc: Scenario) -> None:
@@ -39,15 +39,6 @@ def _compute(sc: Scenario, say):
         summary.append(f"  alpha = {c.alpha_deg:7.2f} deg  " + fmt_cp(c))
     tree = {"@attrs": root_attrs(sc, N=N), "fold_locus": io.locus_tree(cps)}
     return tree, summary
-
-
-def critical_points(beam, alpha_deg: float, count: int, N: int | None = None):
-    """The first ``count`` critical points along B1 at one angle
-    (:func:`hmdyn.statics.critical_points`, at degree ``N`` or the default): what ``hmdyn
-    folds`` prints. It takes a beam and an angle, not a scenario: a fold_locus scenario's
-    angles are those of the locus (0 < alpha <= 180), while one angle's critical points exist
-    at any angle."""
-    return statics.critical_points(beam, alpha_deg, count, N=N or statics.DEFAULT_N)
 
 
 def check(sc: Scenario, tree: dict, say=None) -> None:

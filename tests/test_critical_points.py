@@ -1,0 +1,117 @@
+"""``analysis: critical_points`` and ``hmdyn folds``, which goes through it: the first critical
+points at one field angle, held to shooting, to the linearised Eq. 18b and to a symmetry."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from references import FOLD1_PSTAR_170, FOLD2_PSTAR_170, assert_shooting_critical
+
+import hmdyn
+from hmdyn.physics import Beam
+from hmdyn.scenario import loads
+
+ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = ROOT / "scenarios" / "critical_points_alpha170.yaml"
+HMDYN = [sys.executable, "-m", "hmdyn"]
+
+
+def _scene(alpha, count=2, beam="slenderness: 20.5"):
+    return loads(f"analysis: critical_points\nbeam: {{{beam}}}\nfield: {{alpha_deg: {alpha}}}\n"
+                 f"critical_points: {{count: {count}}}\n", "cp.yaml")
+
+
+def test_the_folds_at_170_deg_are_those_of_shooting():
+    """Both folds at 170 deg (L/h = 20.5) equal the paper's shooting: the table's P* to half a
+    unit of its last digit, 5e-11 (plus the measured collocation-shooting difference, 3e-13
+    relative, hence 6e-11) and the 13-digit second fold to 1e-10 relative (measured 2.5e-12);
+    and each stored shape is, shot from its clamp slope, an equilibrium with a singular
+    Jacobi field (references.assert_shooting_critical)."""
+    r = hmdyn.run(hmdyn.load(SHIPPED).replace({"critical_points.count": 2}))
+    assert r.kind == ["fold", "fold"]
+    assert r.pstar[0] == pytest.approx(FOLD1_PSTAR_170, abs=6e-11)
+    assert r.pstar[1] == pytest.approx(FOLD2_PSTAR_170, rel=1e-10)
+    beam = Beam(12 * 20.5**2, extensible=True)
+    for i in range(2):
+        assert_shooting_critical(beam, 170.0, SimpleNamespace(theta=r.theta[i], P=r.P[i]))
+    # the stored centerline ends at the stored tip (Eq. 17 on the same shape; round-off)
+    np.testing.assert_allclose(r.x[:, -1], r.dx, atol=1e-12)
+    np.testing.assert_allclose(r.y[:, -1], r.dy, atol=1e-12)
+
+
+@pytest.mark.parametrize("extensible", [False, True])
+def test_the_pitchforks_at_180_deg_are_those_of_the_linearised_eq18b(extensible):
+    """At 180 deg, Eq. 18b linearised about the straight beam is theta'' + (P - P^2/S) theta = 0
+    (sin(pi - theta) ~ theta, sin(2 pi - 2 theta) ~ -2 theta) with theta(0) = theta'(1) = 0:
+    pitchforks where P - P^2/S = ((2n - 1) pi / 2)^2, the smaller root P = (S - sqrt(S^2 - 4 S
+    k^2)) / 2; without the stretching term P = ((2n - 1) pi / 2)^2 (2.4674, 22.207, 61.685).
+    Tolerance 1e-12 relative: the discrete eigenvalue of the spectral operator, measured within
+    1.4e-14 (inextensible) and 5e-15 (extensible)."""
+    S = 12 * 20.5**2
+    r = hmdyn.run(_scene(180, 3, f"slenderness: 20.5, extensible: {str(extensible).lower()}"))
+    k2 = np.array([((2 * n - 1) * math.pi / 2) ** 2 for n in (1, 2, 3)])
+    P = (S - np.sqrt(S * S - 4 * S * k2)) / 2 if extensible else k2
+    assert r.kind == ["pitchfork"] * 3
+    np.testing.assert_allclose(r.P, P, rtol=1e-12)
+    assert np.all(r.theta_L == 0.0) and np.all(np.abs(r.theta) < 1e-12)  # the straight beam
+
+
+def test_the_mirror_angle_mirrors_the_points_and_zero_has_none():
+    """Eq. 18b is odd under (alpha, theta) -> (360 deg - alpha, -theta): at 190 deg the points
+    of 170 deg with theta_L and dy negated (hmdyn.folds follows the 170-deg locus and mirrors
+    it, so they agree to round-off: this holds the angle's way through the scenario); at 0 deg
+    the straight beam is stable for every P (no critical point, empty arrays)."""
+    a, b = hmdyn.run(_scene(170)), hmdyn.run(_scene(190))
+    assert b.kind == a.kind
+    np.testing.assert_allclose(b.pstar, a.pstar, rtol=1e-14)
+    np.testing.assert_allclose(b.theta_L, -a.theta_L, rtol=1e-14)
+    np.testing.assert_allclose(b.dy, -a.dy, rtol=1e-14)
+    none = hmdyn.run(_scene(0))
+    assert len(none.kind) == 0 and none.pstar.shape == (0,) and none.theta.shape[0] == 0
+
+
+def _cli(*args):
+    r = subprocess.run([*HMDYN, "folds", *args], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+@pytest.mark.parametrize("alpha, count", [(170, 2), (180, 3)])
+def test_hmdyn_folds_prints_the_analysis_result(alpha, count):
+    """``hmdyn folds`` prints the analysis's numbers in its fixed format (the lines the command
+    printed before it went through the analysis, the format written out here) and its JSON
+    holds them to the bit."""
+    r = hmdyn.run(_scene(alpha, count))
+    lines = [f"alpha = {alpha} deg, S = 5043 (L/h = 20.5)"] + [
+        f"  {k:9s} P* = {ps:.10f}  P = {P:.8f}  theta_L = {t:+.6f}  (dx, dy) = ({x:.6f}, "
+        f"{y:+.6f})" for k, ps, P, t, x, y in zip(r.kind, r.pstar, r.P, r.theta_L, r.dx, r.dy,
+                                                  strict=True)]
+    flags = ["--alpha", str(alpha), "--slenderness", "20.5", "--count", str(count)]
+    assert _cli(*flags).splitlines() == lines
+    d = json.loads(_cli(*flags, "--json"))
+    assert d["alpha_deg"] == alpha and d["S"] == 12 * 20.5**2
+    assert d["folds"] == [{"kind": k, **{q: float(r[f"critical_points/{q}"][i])
+                                         for q in ("pstar", "P", "theta_L", "dx", "dy")}}
+                          for i, k in enumerate(r.kind)]
+
+
+def test_hmdyn_run_writes_the_file_and_figures(tmp_path):
+    """``hmdyn run`` of the shipped scenario writes the layout of docs/output.md and both default
+    figures; the file holds what the in-memory run gives (the same computation)."""
+    r = subprocess.run([*HMDYN, "run", str(SHIPPED), "-o", str(tmp_path), "-q"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    name = SHIPPED.stem
+    assert {p.name for p in tmp_path.iterdir()} == {
+        f"{name}.h5", f"{name}_theta_L.png", f"{name}_shapes.png"}
+    back, mem = hmdyn.open(tmp_path / f"{name}.h5"), hmdyn.run(hmdyn.load(SHIPPED))
+    assert back.analysis == "critical_points" and len(back.kind) == 4
+    assert back["critical_points"]["@attrs"]["alpha_deg"] == 170.0
+    for k in ("pstar", "P", "theta_L", "dx", "dy", "N", "zeta", "theta", "x", "y"):
+        np.testing.assert_array_equal(back[f"critical_points/{k}"], mem[f"critical_points/{k}"])
+    assert back.theta.shape == (4, len(back.zeta))
