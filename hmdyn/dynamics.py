@@ -18,6 +18,7 @@ import numpy as np
 
 from . import statics
 from .cheb import BeamGrid, interp
+from .errors import ScenarioError
 from .events import (
     SETTLE_TOL,
     SNAP_FRACTION,
@@ -34,7 +35,7 @@ from .events import (
     step_motion,
 )
 from .physics import deg_text, pstar_to_P
-from .scenario import Scenario, ScenarioError
+from .scenario_type import Scenario
 
 __all__ = ["DEFAULTS", "Simulation", "simulate", "dense_windows", "build",
            # the events, re-exported from hmdyn.events (where they live)

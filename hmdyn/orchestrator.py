@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import analyses, io
-from .scenario import Scenario
+from .scenario_type import Scenario
 
 __all__ = ["RunOutput", "run", "prepare", "compute", "draw", "analysis"]
 
@@ -39,15 +39,14 @@ class RunOutput:
 
 
 def prepare(sc: Scenario, outdir: str | Path | None = None):
-    """Everything :func:`run` checks before the work starts, and nothing else: the pre-flight
-    that ``hmdyn check`` makes too (:func:`hmdyn.preflight.preflight`) and the analysis's own
-    ``validate``, so check says yes exactly when run would start. Returns the run's
-    :class:`~hmdyn.preflight.Estimate`."""
+    """Everything :func:`run` checks before the work starts beyond the scenario's validation
+    (:func:`hmdyn.scenario.loads` ran the schema and the analysis's own ``validate``), and
+    nothing else: the pre-flight that ``hmdyn check`` makes too
+    (:func:`hmdyn.preflight.preflight`), so check says yes exactly when run would start.
+    Returns the run's :class:`~hmdyn.preflight.Estimate`."""
     from .preflight import preflight
 
-    est = preflight(sc)
-    analysis(sc.analysis).validate(sc)
-    return est
+    return preflight(sc)
 
 
 def compute(sc: Scenario, progress: Callable[[str], None] | None = None) -> tuple[dict, list]:

@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 from .analyses import REGISTRY  # noqa: E402
 from .io import atomic_path, read_tree  # noqa: E402
 from .physics import deg_text  # noqa: E402
-from .scenario import DEFAULT_DAMPING  # noqa: E402
+from .schema import DEFAULT_DAMPING  # noqa: E402
 
 __all__ = ["save", "png_path", "plot_branches", "plot_shapes", "plot_family", "plot_locus",
            "plot_branch_tip_path", "plot_tip_path", "plot_verify", "draw_dynamic"]

@@ -13,10 +13,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .errors import ScenarioError
 from .outputs import one_line
 from .physics import pstar_to_P, slenderness_to_S
 from .restart import restart_state
-from .scenario import Scenario, ScenarioError, excerpt
+from .scenario_type import Scenario
+from .yamlread import excerpt
 
 __all__ = ["Estimate", "preflight", "estimate", "restart_state", "static_N", "window_max",
            "static_memory", "static_output", "GIB"]

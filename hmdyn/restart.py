@@ -9,8 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import ScenarioError
 from .outputs import one_line
-from .scenario import Scenario, ScenarioError
+from .scenario_type import Scenario
 
 __all__ = ["restart_state"]
 

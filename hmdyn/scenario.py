@@ -7,23 +7,19 @@ value, the closest valid one. ``hmdyn keys`` prints the table; docs/scenarios.md
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-import yaml
-
-from . import sections
 from .errors import ScenarioError
 from .errors import closest as _closest
 from .outputs import one_line
-from .physics import Beam, P_to_pstar, slenderness_to_S
+from .physics import Beam, slenderness_to_S
 from .scaling import Physical
+from .scenario_type import Scenario
 from .schema import (  # noqa: F401 - the schema's names, re-exported
     ANALYSES,
     BRANCH_LABELS,
+    DEFAULT_DAMPING,
     PLOTS,
     REQUIRED,
     SCHEMA,
@@ -31,6 +27,7 @@ from .schema import (  # noqa: F401 - the schema's names, re-exported
     Key,
     _sec,
     describe_keys,
+    key,
 )
 from .yamlread import (  # noqa: F401 - the scenario reader's names, re-exported
     ALIAS_LIMIT,
@@ -259,109 +256,12 @@ class _ValueCtx(_Ctx):
         raise ScenarioError(one_line(msg))
 
 
-def key(dotted: str) -> Key:
-    """The schema entry of a dotted key path (``"numerics.N"``)."""
-    spec, k = SCHEMA, None
-    for part in dotted.split("."):
-        k = spec[part]
-        spec = k.children
-    return k
-
-
 def check_value(v, spec: Key | str, analysis: str | None = None):
     """``v`` checked and normalised as the key ``spec`` (a :class:`Key` or a dotted path)
     checks it in a scenario; raises :class:`ScenarioError` with the problem (no file, no path).
     The command line checks its flags with this, so a flag and its key allow the same values."""
     spec = key(spec) if isinstance(spec, str) else spec
     return _value(_ValueCtx("", analysis), "", v, spec)
-
-
-#: the schema's default damping ``(viscous, kelvin_voigt)``: the model the work-precision study
-#: measures against (hmdyn bench) and the figures call "default"
-DEFAULT_DAMPING = (key("model.damping.viscous").default,
-                   key("model.damping.kelvin_voigt").default)
-
-
-# ---------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Scenario:
-    """A validated scenario. ``data`` is the normalised key tree with defaults applied."""
-
-    name: str
-    analysis: str
-    beam: Beam
-    physical: Physical | None
-    data: dict
-    text: str
-    source: str
-    base_dir: str
-    # the typed sections (hmdyn.sections), built from ``data``: None where the analysis has none
-    field: sections.Field = dataclasses.field(init=False, repr=False, compare=False)
-    initial: sections.Initial | None = dataclasses.field(init=False, repr=False, compare=False)
-    model: sections.Model | None = dataclasses.field(init=False, repr=False, compare=False)
-    numerics: sections.Numerics | None = dataclasses.field(init=False, repr=False,
-                                                           compare=False)
-    output: sections.Output | None = dataclasses.field(init=False, repr=False, compare=False)
-    limits: sections.Limits | None = dataclasses.field(init=False, repr=False, compare=False)
-    family: sections.Family | None = dataclasses.field(init=False, repr=False, compare=False)
-    verify: sections.Verify | None = dataclasses.field(init=False, repr=False, compare=False)
-    critical_points: sections.CriticalPoints | None = dataclasses.field(init=False, repr=False,
-                                                                        compare=False)
-
-    def __post_init__(self):
-        for k, v in sections.build(self.data, self.beam).items():
-            object.__setattr__(self, k, v)
-
-    def get(self, dotted: str, default=None):
-        cur: Any = self.data
-        for part in dotted.split("."):
-            if not isinstance(cur, dict) or part not in cur:
-                return default
-            cur = cur[part]
-        return default if cur is None else cur
-
-    # field helpers ---------------------------------------------------------------------------
-    @property
-    def alphas_deg(self) -> tuple[float, ...]:
-        r = self.get("field.alpha_deg")
-        return tuple(r["values"]) if r else ()
-
-    def pstar_window(self) -> tuple[float, float]:
-        """``(P*_min, P*_max)`` of field.pstar / field.P / physical.Ba."""
-        f = self.data.get("field", {})
-        r = f.get("pstar") or f.get("P")
-        conv = (lambda x: x) if f.get("pstar") else (lambda x: P_to_pstar(x, self.beam.S))
-        if r is None:
-            if self.physical is None or self.physical.Ba is None:
-                raise ValueError("scenario gives no field strength")
-            return 0.0, float(self.physical.pstar())
-        if "values" in r:
-            return 0.0, float(conv(max(r["values"])))
-        return float(conv(r["min"])), float(conv(r["max"]))
-
-    def replace(self, overrides: dict) -> Scenario:
-        """A new scenario with ``{key.path: value}`` overrides, validated like a file.
-
-        Key paths are those of the error messages: ``"field.program[2].tau"``,
-        ``"field.program[*].pstar"`` (every breakpoint), ``"model.damping.viscous"``. The new
-        scenario's text (its provenance) is the overridden key tree as YAML.
-        """
-        from . import keypath
-
-        raw = parse_yaml(self.text, self.source)
-        raw = {} if raw is None else raw
-        for key, value in dict(overrides).items():
-            keypath.assign(raw, keypath.parse(SCHEMA, self.source, "replace", key), value, key,
-                           f"{self.source}: replace")
-        text = yaml.safe_dump(raw, sort_keys=False)
-        sc = loads(text, source=self.source, name=raw.get("name") or self.name)
-        return dataclasses.replace(sc, base_dir=self.base_dir)
-
-    def program(self) -> tuple[dict, ...]:
-        """Field breakpoints ``{tau, alpha_deg, pstar}`` with P converted to P* (the typed
-        breakpoints are ``self.field.program``)."""
-        return tuple({"tau": b.tau, "alpha_deg": b.alpha_deg, "pstar": b.pstar}
-                     for b in self.field.program)
 
 
 #: largest slenderness ratio S: S ** 1.5 enters the stretching term (Eq. 18a) and overflows
@@ -409,81 +309,16 @@ def loads(text: str, source: str = "<string>", name: str | None = None) -> Scena
     beam, phys = _beam(ctx, data["beam"])
     nm = data.get("name") or name or Path(source).stem
     sc = Scenario(name=nm, analysis=ctx.analysis, beam=beam, physical=phys, data=data,
-                  text=text, source=source, base_dir=str(Path(source).resolve().parent))
+                  text=text, source=source, base_dir=str(Path(source).resolve().parent),
+                  loader=loads)
+    from .orchestrator import analysis
     from .outputs import check_scenario_paths
 
     check_scenario_paths(sc, ctx.fail)  # every path built from the text: before any work
-    _check_analysis(ctx, sc)
+    analysis(sc.analysis).validate(sc)  # the analysis's own checks (hmdyn.analyses.<name>)
     return sc
 
 
 def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     return loads(read_text(path), source=str(path))
-
-
-def _check_analysis(ctx: _Ctx, sc: Scenario):
-    f = sc.data.get("field", {})
-    a = sc.analysis
-    if a in ("branches", "family", "verify"):
-        if f.get("pstar") and f.get("P"):
-            ctx.fail("field", "give only one of pstar, P")
-        open_ended = a == "family" and sc.data["family"]["stop_fraction"] > 0
-        has_field = f.get("pstar") or f.get("P") or (sc.physical and sc.physical.Ba)
-        if not has_field and not open_ended:
-            ctx.fail("field.pstar", "missing: give pstar, P, or beam.physical.Ba"
-                     + (" (or family.stop_fraction)" if a == "family" else ""))
-        if not f.get("alpha_deg"):
-            ctx.fail("field.alpha_deg", "missing required key")
-        if has_field and not sc.pstar_window()[1] > 0:
-            ctx.fail("field.pstar", f"the upper end must be > 0 (got {sc.pstar_window()[1]:g})")
-        if has_field and not math.isfinite(sc.pstar_window()[1]):
-            where = ("field.P" if f.get("P") else "field.pstar" if f.get("pstar") else
-                     "beam.physical")
-            ctx.fail(where, f"gives P* = {sc.pstar_window()[1]:g} (allowed: a finite number)")
-    if a == "verify" and sc.data["verify"].get("pstar"):
-        hi = sc.pstar_window()[1]
-        out = [x for x in sc.data["verify"]["pstar"]["values"] if not 0 < x <= hi]
-        if out:
-            ctx.fail("verify.pstar", f"{out[0]:g} is outside the diagram's window (allowed: "
-                     f"0 < P* <= {hi:g}, the upper end of field.pstar)")
-    if a == "fold_locus":
-        if not f.get("alpha_deg"):
-            ctx.fail("field.alpha_deg", "missing required key")
-        bad = [x for x in sc.alphas_deg if not 0.0 < x <= 180.0]
-        if bad:
-            ctx.fail("field.alpha_deg", f"{bad[0]:g} is out of range (allowed: 0 < alpha <= 180)")
-    if a == "family":
-        fam = sc.data["family"]
-        if fam.get("slenderness") and len(sc.alphas_deg) != 1:
-            ctx.fail("field.alpha_deg", "with family.slenderness give one angle")
-    if a == "dynamics":
-        if not f.get("program"):
-            ctx.fail("field.program", "missing required key (a list of {tau, alpha_deg, pstar})")
-        ini = sc.data["initial"]
-        given = [k for k in ("branch", "imperfection", "from") if ini.get(k) is not None]
-        if len(given) != 1:
-            ctx.fail("initial", "give exactly one of branch, imperfection, from"
-                     + (f" (got {', '.join(given)})" if given else ""))
-        if given[0] != "branch" and (ini.get("alpha_deg") is not None or
-                                     ini.get("pstar") is not None):
-            ctx.fail("initial", "alpha_deg and pstar go with initial.branch only")
-        num = sc.data["numerics"]
-        if num.get("accuracy") is not None:
-            from .accuracy import PRESETS
-
-            both = [k for k in ("N", "rtol", "atol") if num.get(k) is not None]
-            if both:
-                ctx.fail("numerics.accuracy", f"chooses N, rtol and atol; remove "
-                         f"numerics.{both[0]} or numerics.accuracy")
-            lo = min(PRESETS[num["integrator"]])
-            if num["accuracy"] < lo * (1 - 1e-12):
-                ctx.fail("numerics.accuracy", f"{num['accuracy']:g} is tighter than the "
-                         f"work-precision study validated for {num['integrator']} (allowed: "
-                         f"{lo:g} .. 0.1); give numerics N, rtol and atol yourself")
-        dmp = sc.data["model"]["damping"]
-        if sc.data["model"]["inertia"] == "none" and dmp["viscous"] <= 0 and dmp[
-                "kelvin_voigt"] <= 0:
-            ctx.fail("model.damping.viscous", "inertia: none (overdamped) needs viscous > 0")
-
-

@@ -10,7 +10,7 @@ from typing import Any
 from . import analyses
 
 __all__ = ["SCHEMA", "Key", "REQUIRED", "describe_keys", "ANALYSES", "BRANCH_LABELS", "PLOTS",
-           "SCHEMA_VERSION"]
+           "SCHEMA_VERSION", "key", "DEFAULT_DAMPING"]
 
 
 SCHEMA_VERSION = 1
@@ -194,6 +194,21 @@ SCHEMA: dict[str, Key] = {
                           "figures) exceeds this, GiB.", default=2.0, lo=0.0),
     }),
 }
+
+
+def key(dotted: str) -> Key:
+    """The schema entry of a dotted key path (``"numerics.N"``)."""
+    spec, k = SCHEMA, None
+    for part in dotted.split("."):
+        k = spec[part]
+        spec = k.children
+    return k
+
+
+#: the schema's default damping ``(viscous, kelvin_voigt)``: the model the work-precision study
+#: measures against (hmdyn bench) and the figures call "default"
+DEFAULT_DAMPING = (key("model.damping.viscous").default,
+                   key("model.damping.kelvin_voigt").default)
 
 
 def describe_keys(spec: dict | None = None, prefix: str = "") -> list[tuple[str, str, str, str]]:

@@ -194,6 +194,38 @@ def test_ranges_that_would_be_ignored_are_refused(tmp_path, capsys, text, match)
     _check(tmp_path, capsys, text, match=match)
 
 
+CRIT = "analysis: critical_points\nbeam: {slenderness: 20.5}\nfield: {alpha_deg: 170}\n"
+
+
+@pytest.mark.parametrize("text, match", [
+    (CRIT + "critical_points: {count: 0}\n",
+     r"critical_points\.count: 0 is out of range \(allowed: >= 1, <= 50\)"),
+    (CRIT + "critical_points: {count: 51}\n", r"critical_points\.count: 51 is out of range"),
+    (CRIT + "critical_points: {count: 2.5}\n", r"critical_points\.count: 2\.5 is not an integer"),
+    (CRIT + "critical_points: {cont: 2}\n", r"critical_points\.cont: unknown key; did you mean "
+     r"count\?"),
+    (CRIT.replace("field: {alpha_deg: 170}\n", ""), r"field\.alpha_deg: missing required key"),
+    (CRIT.replace("170", "[170, 160]"), r"field\.alpha_deg: \[170\.0, 160\.0\] is not allowed "
+     r"\(allowed: one angle"),
+    (CRIT.replace("170", "{from: 170, to: 160, num: 3}"), r"field\.alpha_deg: .* one angle"),
+    (CRIT.replace("170", ".nan"), r"field\.alpha_deg: nan is not allowed"),
+    (CRIT.replace("170", ".inf"), r"field\.alpha_deg: inf is not allowed"),
+    (CRIT.replace("170}", "170, pstar: 0.01}"), r"field\.pstar: not used by analysis "
+     r"'critical_points'"),
+    (CRIT + "output: {plots: [dy]}\n", r"output\.plots\[0\]: 'dy' is not drawn by analysis "
+     r"'critical_points' \(allowed: theta_L, shapes\)"),
+    (CRIT + "numerics: {N: 2}\n", r"numerics\.N: 2 is out of range"),
+])
+def test_critical_points_keys_are_checked_before_the_work(tmp_path, capsys, text, match):
+    """analysis: critical_points (hmdyn folds) refuses a wrong count, a missing, non-finite or
+    second angle and keys it does not read, in one line from check and the same from run,
+    which writes nothing."""
+    line = _check(tmp_path, capsys, text, match=match)
+    out = tmp_path / "out"
+    assert _refused(capsys, "run", str(tmp_path / "x.yaml"), "-o", str(out), "-q") == line
+    assert not out.exists()
+
+
 def test_the_memory_limit_can_be_raised(tmp_path, capsys):
     """A 1e5-output run at N = 512 holds at least theta and theta_tau, 2 * 1e5 * 513 * 8 B =
     0.76 GiB, and several copies of them (the estimate is calibrated against measured peaks in
@@ -439,6 +471,11 @@ def test_angles_are_printed_with_the_digits_that_distinguish_them(tmp_path, caps
     (["branches", "--alpha", "170", "--slenderness", "20.5", "--N", "1e3"], "an integer"),
     (["folds", "--alpha", "170", "--count", "-3"], r"--count: -3 is out of range"),
     (["folds", "--alpha", "170", "--count", "0"], r"--count: 0 is out of range"),
+    (["folds", "--alpha", "170", "--slenderness", "20.5", "--count", "51"],
+     r"--count: 51 is out of range \(allowed: >= 1, <= 50, as scenario key critical_points"),
+    (["folds", "--alpha", "170", "--slenderness", "20.5", "--count", "2.5"], "an integer"),
+    (["folds", "--alpha", "inf", "--slenderness", "20.5"], "--alpha must be finite"),
+    (["folds", "--slenderness", "20.5"], "required: --alpha"),
     (["folds", "--alpha", "170", "--slenderness", "3", "--N", "x"], r"--N: must be an integer"),
     (["branches", "--alpha", "170", "--slenderness", "20.5", "--plot", "x.xyz"], r"\.png"),
     (["branches", "--alpha", "170", "--slenderness", "20.5", "-o", "x.txt"], r"\.h5"),

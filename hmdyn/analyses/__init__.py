@@ -4,8 +4,11 @@ Every analysis module (``hmdyn.analyses.<name>``) supplies the same interface, w
 :mod:`hmdyn.orchestrator` calls:
 
 ``validate(sc)``
-    Analysis-specific checks before the work starts (after :func:`hmdyn.preflight.preflight`);
-    raises :class:`~hmdyn.scenario.ScenarioError` (one line).
+    The analysis's own checks of its keys, run by :func:`hmdyn.scenario.loads` after the schema
+    and the paths (so by ``hmdyn check``, ``hmdyn run``, ``hmdyn.load``,
+    ``Scenario.replace`` and every sweep cell, before any work and before the pre-flight);
+    raises :class:`~hmdyn.errors.ScenarioError` (one line: :func:`._checks.refuse`). The
+    rules several analyses share are in :mod:`hmdyn.analyses._checks`.
 ``compute(sc, say) -> (tree, summary)``
     The key tree of the result file (:func:`hmdyn.io.write_tree`) and the summary lines;
     ``say`` receives short status strings (or is None).

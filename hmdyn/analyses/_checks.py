@@ -7,10 +7,12 @@ analysis's checks before any work starts.
 
 from __future__ import annotations
 
+import math
+
 from ..errors import ScenarioError
 from ..outputs import one_line
 
-__all__ = ["refuse", "angles_given"]
+__all__ = ["refuse", "angles_given", "field_window"]
 
 
 def refuse(sc, path: str, msg: str):
@@ -23,3 +25,25 @@ def angles_given(sc) -> None:
     """``field.alpha_deg`` must be given (the static analyses trace at its angles)."""
     if not sc.alphas_deg:
         refuse(sc, "field.alpha_deg", "missing required key")
+
+
+def field_window(sc, open_ended: bool = False) -> None:
+    """The field of a static analysis over a P* window (branches, family, verify): one of
+    ``field.pstar``, ``field.P`` or ``beam.physical.Ba`` (none when ``open_ended``: a family
+    that stops at a fraction of its limit), its upper end finite and > 0, and the angles."""
+    f = sc.data.get("field", {})
+    if f.get("pstar") and f.get("P"):
+        refuse(sc, "field", "give only one of pstar, P")
+    has_field = f.get("pstar") or f.get("P") or (sc.physical and sc.physical.Ba)
+    if not has_field and not open_ended:
+        refuse(sc, "field.pstar", "missing: give pstar, P, or beam.physical.Ba"
+               + (" (or family.stop_fraction)" if sc.analysis == "family" else ""))
+    angles_given(sc)
+    if not has_field:
+        return
+    hi = sc.pstar_window()[1]
+    if not hi > 0:
+        refuse(sc, "field.pstar", f"the upper end must be > 0 (got {hi:g})")
+    if not math.isfinite(hi):
+        where = "field.P" if f.get("P") else "field.pstar" if f.get("pstar") else "beam.physical"
+        refuse(sc, where, f"gives P* = {hi:g} (allowed: a finite number)")

@@ -8,8 +8,9 @@ import copy
 import dataclasses
 
 from .. import io, statics
+from ..errors import ScenarioError
 from ..physics import deg_text
-from ..scenario import Scenario, ScenarioError
+from ..scenario_type import Scenario
 
 __all__ = ["N_of", "root_attrs", "fmt_cp", "static_failure", "guarded", "check_resolution",
            "with_N", "diagrams_tree", "WALL_TIME"]

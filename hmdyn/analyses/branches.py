@@ -20,15 +20,18 @@ from __future__ import annotations
 import time
 
 from .. import statics
+from ..errors import ScenarioError
 from ..physics import deg_text, pstar_to_P
-from ..scenario import Scenario, ScenarioError
+from ..scenario_type import Scenario
+from ._checks import field_window
 from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, fmt_cp, guarded, root_attrs
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "diagrams"]
 
 
 def validate(sc: Scenario) -> None:
-    """Nothing beyond the schema and the pre-flight."""
+    """A P* window and the angles (:func:`~hmdyn.analyses._checks.field_window`)."""
+    field_window(sc)
 
 
 def compute(sc: Scenario, say=None):

@@ -32,7 +32,7 @@ from .. import statics
 from ..cheb import BeamGrid, interp
 from ..geometry import centerline
 from ..physics import deg_text
-from ..scenario import Scenario
+from ..scenario_type import Scenario
 from ..yamlread import excerpt
 from ._checks import angles_given, refuse
 from ._static import WALL_TIME, check_resolution, fmt_cp, guarded, root_attrs

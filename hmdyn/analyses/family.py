@@ -13,14 +13,19 @@ import numpy as np
 
 from .. import io, statics
 from ..physics import Beam, P_to_pstar, deg_text, pstar_to_P, slenderness_to_S
-from ..scenario import Scenario
+from ..scenario_type import Scenario
+from ._checks import field_window, refuse
 from ._static import WALL_TIME, N_of, check_resolution, guarded, root_attrs
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
 
 
 def validate(sc: Scenario) -> None:
-    """Nothing beyond the schema and the pre-flight."""
+    """A P* window (none with ``family.stop_fraction``) and the angles; one angle with
+    ``family.slenderness``."""
+    field_window(sc, open_ended=sc.family.stop_fraction > 0)
+    if sc.family.slenderness and len(sc.alphas_deg) != 1:
+        refuse(sc, "field.alpha_deg", "with family.slenderness give one angle")
 
 
 def compute(sc: Scenario, say=None):

@@ -10,14 +10,19 @@ from __future__ import annotations
 import time
 
 from .. import io, statics
-from ..scenario import Scenario
+from ..scenario_type import Scenario
+from ._checks import angles_given, refuse
 from ._static import WALL_TIME, check_resolution, fmt_cp, guarded, root_attrs
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
 
 
 def validate(sc: Scenario) -> None:
-    """Nothing beyond the schema and the pre-flight."""
+    """The angles, each in (0, 180] deg (the locus is continued from the pitchfork at 180)."""
+    angles_given(sc)
+    bad = [x for x in sc.alphas_deg if not 0.0 < x <= 180.0]
+    if bad:
+        refuse(sc, "field.alpha_deg", f"{bad[0]:g} is out of range (allowed: 0 < alpha <= 180)")
 
 
 def compute(sc: Scenario, say=None):

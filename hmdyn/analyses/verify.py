@@ -13,7 +13,8 @@ from .. import io, stability, statics
 from ..dynamics import rehint, scenario_hint
 from ..integrate import IntegrationError
 from ..physics import deg_text, pstar_to_P
-from ..scenario import Scenario
+from ..scenario_type import Scenario
+from ._checks import field_window, refuse
 from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, guarded, root_attrs
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "at_field", "FIELD_N"]
@@ -23,7 +24,14 @@ FIELD_N = 16
 
 
 def validate(sc: Scenario) -> None:
-    """Nothing beyond the schema and the pre-flight."""
+    """A P* window and the angles, and every ``verify.pstar`` inside the window."""
+    field_window(sc)
+    if sc.verify.pstar:
+        hi = sc.pstar_window()[1]
+        out = [x for x in sc.verify.pstar if not 0 < x <= hi]
+        if out:
+            refuse(sc, "verify.pstar", f"{out[0]:g} is outside the diagram's window (allowed: "
+                   f"0 < P* <= {hi:g}, the upper end of field.pstar)")
 
 
 def compute(sc: Scenario, say=None):
