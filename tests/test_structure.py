@@ -123,7 +123,8 @@ SIZED = ("statics", "collocation", "diagram", "tracing", "folds", "equilibria", 
          "model", "cheb", "physics", "shooting", "geometry", "orchestrator", "api", "keypath",
          "sweep/__init__", "sweep/spec", "sweep/cell", "integrate", "solver_options",
          "step_policy", "step_budget", "dense", "events", "workprecision", "dynamics",
-         "animate", "scenario", "schema", "yamlread", "sections", "cli", "cliargs")
+         "animate", "scenario", "scenario_type", "schema", "yamlread", "sections", "cli",
+         "cliargs", "analyses/_checks", "analyses/critical_points")
 MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 
