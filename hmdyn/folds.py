@@ -67,7 +67,9 @@ def _locus_point(beam: Beam, target: float, mode: int, N: int, step_deg: float,
             return reached[0][1]
         if grid.N >= N_max:
             return None
-        new = BeamGrid(min(N_max, int(1.5 * grid.N) // 8 * 8))
+        # 1.5 N down to a multiple of 8, and at least the next multiple of 8 (below N = 11,
+        # 1.5 N rounded down is N again or less, and the loop never ended)
+        new = BeamGrid(min(N_max, max(int(1.5 * grid.N) // 8 * 8, (grid.N // 8 + 1) * 8)))
         a, u, P, v = last
         u_new = interp(grid.full(u), new.zeta)[1:-1]
         v_new = interp(grid.full(v), new.zeta)[1:-1]

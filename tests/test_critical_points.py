@@ -115,3 +115,21 @@ def test_hmdyn_run_writes_the_file_and_figures(tmp_path):
     for k in ("pstar", "P", "theta_L", "dx", "dy", "N", "zeta", "theta", "x", "y"):
         np.testing.assert_array_equal(back[f"critical_points/{k}"], mem[f"critical_points/{k}"])
     assert back.theta.shape == (4, len(back.zeta))
+
+
+@pytest.mark.parametrize("N", [4, 8])
+def test_a_coarse_explicit_N_is_raised_along_the_locus_and_ends(N):
+    """``--N`` below 11 never grew (1.5 N rounded down to a multiple of 8 is N or less): the
+    command looped forever at N = 8 and 10 and raised a traceback at N = 4. The locus now
+    raises N to the next multiple of 8 at least, and the folds are those of shooting: the
+    first to the table's digit (6e-11, as above), the second to 1e-9 relative (located at
+    N = 24, measured 4.7e-10; at the default N = 40, 2.5e-12). A hang fails by the timeout."""
+    r = subprocess.run([*HMDYN, "folds", "--alpha", "170", "--slenderness", "20.5", "--N",
+                        str(N), "--json"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    ps = [f["pstar"] for f in json.loads(r.stdout)["folds"]]
+    assert ps[0] == pytest.approx(FOLD1_PSTAR_170, abs=6e-11)
+    assert ps[1] == pytest.approx(FOLD2_PSTAR_170, rel=1e-9)
+    res = hmdyn.run(loads(f"analysis: critical_points\nbeam: {{slenderness: 20.5}}\n"
+                          f"field: {{alpha_deg: 170}}\nnumerics: {{N: {N}}}\n", "cp.yaml"))
+    assert np.all(res.N > N) and res.theta.shape[1] == max(res.N) + 1  # raised, stored exactly
