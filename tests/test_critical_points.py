@@ -14,7 +14,7 @@ from references import FOLD1_PSTAR_170, FOLD2_PSTAR_170, assert_shooting_critica
 
 import hmdyn
 from hmdyn.physics import Beam
-from hmdyn.scenario import loads
+from hmdyn.scenario import ScenarioError, loads
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "scenarios" / "critical_points_alpha170.yaml"
@@ -133,3 +133,41 @@ def test_a_coarse_explicit_N_is_raised_along_the_locus_and_ends(N):
     res = hmdyn.run(loads(f"analysis: critical_points\nbeam: {{slenderness: 20.5}}\n"
                           f"field: {{alpha_deg: 170}}\nnumerics: {{N: {N}}}\n", "cp.yaml"))
     assert np.all(res.N > N) and res.theta.shape[1] == max(res.N) + 1  # raised, stored exactly
+
+
+def test_pitchforks_the_grid_does_not_resolve_are_refused():
+    """At 180 deg the n-th pitchfork's critical mode is sin((2n - 1) pi zeta / 2) (the
+    linearised Eq. 18b above); on the default N = 40 its Chebyshev tail passes
+    RESOLUTION_TOL (1e-8) at n = 13 (3e-8), and P then drifts from the closed form (8 % by
+    n = 24, where the list held repeated P). Refused, naming the N whose grid resolves the
+    14th mode by the same measure (48); at it every P is ((2n - 1) pi / 2)^2 of the
+    inextensible beam to 1e-12 relative (measured 2.9e-13)."""
+    text = ("analysis: critical_points\nbeam: {slenderness: 20.5, extensible: false}\n"
+            "field: {alpha_deg: 180}\ncritical_points: {count: 14}\n")
+    with pytest.raises(ScenarioError, match=r"^cp\.yaml: numerics\.N: the automatic 40 does "
+                       r"not resolve pitchfork 13 .* set numerics\.N: 48$"):
+        hmdyn.run(loads(text, "cp.yaml"))
+    r = hmdyn.run(loads(text + "numerics: {N: 48}\n", "cp.yaml"))
+    np.testing.assert_allclose(r.P, [((2 * n - 1) * math.pi / 2) ** 2 for n in range(1, 15)],
+                               rtol=1e-12)
+
+
+def test_two_families_ending_on_one_point_are_refused(tmp_path):
+    """Each family's fold locus is followed on its own, and two distinct families cannot share
+    a critical point at one angle; at 170 deg (L/h = 20.5) the loci of the 5th and 6th
+    families end on one fold at every N (P* = 0.1343958996), so a list of 6 would hold it
+    twice and miss the 6th family's own. Refused in one line (scenario and command), naming
+    the count below the repeat; 5 points are distinct (theta_L alternates in sign, as the
+    families born at the pitchforks alternate)."""
+    five = hmdyn.run(_scene(170, 5))
+    assert len(set(np.round(five.pstar, 8))) == 5
+    assert np.all(np.sign(five.theta_L) == [-1, 1, -1, 1, -1])
+    with pytest.raises(ScenarioError, match=r"^cp\.yaml: critical_points\.count: 6: points 5 "
+                       r"and 6 at alpha = 170 deg are one critical point .*lower "
+                       r"critical_points\.count to 4$"):
+        hmdyn.run(_scene(170, 6))
+    r = subprocess.run([*HMDYN, "folds", "--alpha", "170", "--slenderness", "20.5", "--count",
+                        "6"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stdout == "" and r.stderr.count("\n") == 1
+    assert r.stderr.startswith("hmdyn: error: --count 6: points 5 and 6") and (
+        r.stderr.rstrip().endswith("lower --count to 4"))

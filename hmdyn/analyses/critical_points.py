@@ -4,7 +4,9 @@ branches of Eq. 18 at one field angle, however large their P* (what ``hmdyn fold
 The families born in the pitchforks of Eq. 26 at 180 deg (n = 1, 3, 5, ...) are followed along
 their fold loci to the angle (:func:`hmdyn.statics.critical_points`); ``critical_points.count``
 says how many families. At 180 deg the points are the pitchforks themselves; at 0 deg the
-straight beam has none (its second variation is positive definite).
+straight beam has none (its second variation is positive definite). A list that is not the
+first ``count`` is refused (:func:`check`): a pitchfork whose critical mode the grid does not
+resolve, or two families whose loci end on one point.
 
 File layout (K points, ordered by P*; M + 1 Chebyshev nodes):
 
@@ -30,6 +32,7 @@ import numpy as np
 
 from .. import statics
 from ..cheb import BeamGrid, interp
+from ..errors import ScenarioError
 from ..geometry import centerline
 from ..physics import deg_text
 from ..scenario_type import Scenario
@@ -37,7 +40,8 @@ from ..yamlread import excerpt
 from ._checks import angles_given, refuse
 from ._static import WALL_TIME, check_resolution, fmt_cp, guarded, root_attrs
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "points"]
+__all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "points", "coincident",
+           "unresolved_modes"]
 
 
 def validate(sc: Scenario) -> None:
@@ -96,9 +100,73 @@ def _tree(cps, sc: Scenario, N: int) -> dict:
 
 
 def check(sc: Scenario, tree: dict, say=None) -> None:
-    """An explicit ``numerics.N`` must resolve the shapes (the locus raises N where they
-    outgrow it, so this holds by construction; checked as for every static analysis)."""
+    """No two points may be one (:func:`coincident`), and an explicit ``numerics.N`` must
+    resolve the shapes (the locus raises N where they outgrow it, so this holds by
+    construction; checked as for every static analysis)."""
+    g = tree["critical_points"]
+    why = unresolved_modes(g, "numerics.N", ": ")
+    if why:
+        auto = "" if sc.numerics.N else "the automatic "
+        raise ScenarioError(f"{sc.source}: numerics.N: {auto}{why}")
+    why = coincident(g, "critical_points.count")
+    if why:
+        raise ScenarioError(f"{sc.source}: critical_points.count: {why}")
     check_resolution(sc, tree, points, say)
+
+
+def unresolved_modes(g: dict, name: str, sep: str) -> str | None:
+    """Why a pitchfork of ``/critical_points`` (group ``g``, at 180 deg) is not resolved, or
+    None. There the shape is the straight beam, whose tail says nothing; what the grid must
+    resolve is the critical mode, sin((2n - 1) pi zeta / 2) for the n-th pitchfork (Eq. 18b
+    linearised: theta'' + (P - P^2/S) theta = 0, theta(0) = theta'(1) = 0). A mode with a
+    Chebyshev tail above ``hmdyn.statics.RESOLUTION_TOL`` on the degree it was located at
+    gives a wrong P (at N = 40: 2e-6 relative for the 18th, 8 % for the 24th). The text
+    names the N that resolves it as ``name`` (the scenario key or the flag) and ``sep``."""
+    tol = statics.RESOLUTION_TOL
+    forks = [(i, int(N)) for i, (kind, N) in enumerate(zip(g["kind"], g["N"], strict=True))
+             if kind == "pitchfork"]
+    for i, N in forks:
+        tail = _mode_tail(2 * i + 1, N)
+        if tail > tol:
+            top = 2 * forks[-1][0] + 1  # the highest mode asked for sets the N that resolves all
+            need = next((n for n in range(8, 513, 8) if _mode_tail(top, n) <= tol), None)
+            fix = f"set {name}{sep}{need}" if need else "lower the count"
+            mode = f"{2 * i + 1} pi" if i else "pi"
+            return (f"{N} does not resolve pitchfork {i + 1} (its critical mode sin({mode} zeta "
+                    f"/ 2) has Chebyshev tail {tail:.1e}; allowed: <= {tol:g}): {fix}")
+    return None
+
+
+def _mode_tail(mode: int, N: int) -> float:
+    """Chebyshev tail of the critical mode sin(mode pi zeta / 2) on the grid of degree N."""
+    grid = BeamGrid(N)
+    return grid.tail(np.sin(mode * np.pi * grid.zeta / 2.0))
+
+
+#: two located points closer than this in P (relative) and in shape (rad) are one point
+SAME_P, SAME_THETA = 1e-6, 1e-3
+
+
+def coincident(g: dict, name: str) -> str | None:
+    """Why the list ``/critical_points`` (group ``g``) is not the first ``count`` points, or
+    None: two of them are one critical point (P within :data:`SAME_P` relative, shapes within
+    :data:`SAME_THETA` rad). Each family's fold locus is followed on its own from its
+    pitchfork, and two distinct families cannot share a critical point at one angle, so a
+    repeated point means a continuation left its locus for another family's (measured at
+    170 deg, L/h = 20.5: families 9 and 11 end on one fold, P* = 0.1343958996, at every N):
+    that family's own point is missing and the list from the repeat on is not the first
+    ``count``. The text starts with the count and names the fix as ``name`` (the scenario
+    key or the command's flag)."""
+    P, theta = np.asarray(g["P"]), np.asarray(g["theta"])
+    count, alpha = g["@attrs"]["count"], deg_text(g["@attrs"]["alpha_deg"])
+    for i in range(1, len(P)):
+        if (abs(P[i] - P[i - 1]) <= SAME_P * abs(P[i])
+                and np.max(np.abs(theta[i] - theta[i - 1])) <= SAME_THETA):
+            return (f"{count}: points {i} and {i + 1} at alpha = {alpha} deg are one critical "
+                    f"point (P* = {g['pstar'][i]:.10f}, the same shape): the fold loci of two "
+                    f"families met, so the list from point {i} on is not the first {count}; "
+                    f"lower {name} to {max(1, i - 1)}")
+    return None
 
 
 def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
