@@ -10,14 +10,19 @@ from __future__ import annotations
 import time
 
 from .. import io, statics
-from ..scenario import Scenario
+from ..scenario_type import Scenario
+from ._checks import angles_given, refuse
 from ._static import WALL_TIME, check_resolution, fmt_cp, guarded, root_attrs
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "critical_points"]
+__all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
 
 
 def validate(sc: Scenario) -> None:
-    """Nothing beyond the schema and the pre-flight."""
+    """The angles, each in (0, 180] deg (the locus is continued from the pitchfork at 180)."""
+    angles_given(sc)
+    bad = [x for x in sc.alphas_deg if not 0.0 < x <= 180.0]
+    if bad:
+        refuse(sc, "field.alpha_deg", f"{bad[0]:g} is out of range (allowed: 0 < alpha <= 180)")
 
 
 def compute(sc: Scenario, say=None):
@@ -39,15 +44,6 @@ def _compute(sc: Scenario, say):
         summary.append(f"  alpha = {c.alpha_deg:7.2f} deg  " + fmt_cp(c))
     tree = {"@attrs": root_attrs(sc, N=N), "fold_locus": io.locus_tree(cps)}
     return tree, summary
-
-
-def critical_points(beam, alpha_deg: float, count: int, N: int | None = None):
-    """The first ``count`` critical points along B1 at one angle
-    (:func:`hmdyn.statics.critical_points`, at degree ``N`` or the default): what ``hmdyn
-    folds`` prints. It takes a beam and an angle, not a scenario: a fold_locus scenario's
-    angles are those of the locus (0 < alpha <= 180), while one angle's critical points exist
-    at any angle."""
-    return statics.critical_points(beam, alpha_deg, count, N=N or statics.DEFAULT_N)
 
 
 def check(sc: Scenario, tree: dict, say=None) -> None:
