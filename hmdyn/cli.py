@@ -511,6 +511,7 @@ def main(argv=None) -> int:
     from .outputs import (
         OutputFolderError,
         OutputWriteError,
+        interrupt_in,
         interrupts_raised,
         one_line,
         os_error_text,
@@ -539,6 +540,11 @@ def main(argv=None) -> int:
         return EXIT_WRITE
     except KeyboardInterrupt as exc:
         return _interrupted(args, exc)
+    except SystemError as exc:  # an interrupt that compiled code wrapped (outputs.interrupt_in)
+        intr = interrupt_in(exc)
+        if intr is None:
+            raise
+        return _interrupted(args, intr)
     except _solver_errors() as exc:
         msg = str(exc)
         if args.command in _STATIC_FLAGS and type(exc).__name__ == "ContinuationError":

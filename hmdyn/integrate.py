@@ -503,6 +503,11 @@ def _solve_checked(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, 
     except IntegrationError:
         raise
     except Exception as exc:  # a callback raised (e.g. a singular mass matrix)
+        from .outputs import interrupt_in
+
+        intr = interrupt_in(exc)
+        if intr is not None:  # an interrupt that compiled code wrapped: still an interrupt
+            raise intr from None
         fail(f"{type(exc).__name__}: {exc}", _watch_time(watch, t0), "CALLBACK")
     if not np.all(np.isfinite(ys)):
         fail("the state is no longer finite", float(ts[-1]), "NONFINITE")

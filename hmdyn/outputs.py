@@ -91,6 +91,20 @@ def _on_signal(signum, frame):
     raise Interrupted(signum)
 
 
+def interrupt_in(exc: BaseException | None) -> Interrupted | None:
+    """The :class:`Interrupted` an exception carries (itself, its cause or context), if any:
+    compiled code that is interrupted inside a call back into Python can turn the handler's
+    exception into a ``SystemError`` ("returned a result with an exception set", seen in h5py's
+    lock while the GIF read the result file) whose cause is the interrupt."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, Interrupted):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 def _redeliver(unraisable, hook):
     """An :class:`Interrupted` raised where Python can only print and drop it (a weakref
     callback, ``__del__``) would be lost: deliver the signal again instead of a traceback."""

@@ -563,3 +563,35 @@ def test_bench_output_folder_is_checked_before_the_study(tmp_path, capsys, monke
     assert rc == 2
     _one_error_line(err)
     assert "is a file, not a folder" in err and f.read_bytes() == b"keep"
+
+
+@pytest.mark.parametrize("where", ["figures", "integration"])
+def test_an_interrupt_wrapped_by_compiled_code_is_still_an_interrupt(tmp_path, capsys,
+                                                                     monkeypatch, where):
+    """Compiled code interrupted inside a call back into Python can hand the handler's
+    exception on as a SystemError whose cause is the interrupt (seen: h5py's FastRLock.__exit__
+    while the GIF read the result file, exit 1 with a traceback). It must end like any
+    interrupt: exit 130, one line, the earlier set unchanged."""
+    import hmdyn.analyses.branches as branches
+    import hmdyn.integrate as integrate
+
+    def wrapped(*a, **k):
+        try:
+            signal.raise_signal(signal.SIGINT)  # the command line's handler raises here
+        except Interrupted as exc:
+            raise SystemError("<method '__exit__' of 'FastRLock' objects> returned a result "
+                              "with an exception set") from exc
+
+    if where == "figures":
+        sc = _scenario(tmp_path, STATIC)
+        monkeypatch.setattr(branches, "draw", wrapped)
+    else:  # a solver callback: turned into a SystemError inside the integration
+        sc = _scenario(tmp_path)
+        monkeypatch.setattr(integrate, "_solve_piece", wrapped)
+    out = tmp_path / "o"
+    before = _earlier(out)
+    assert main(["run", str(sc), "-o", str(out), "-q"]) == 128 + signal.SIGINT
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == (f"hmdyn: interrupted by SIGINT; no partial output was written, {out} "
+                       "is unchanged")
+    assert _snapshot(out) == before
