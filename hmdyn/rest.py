@@ -25,11 +25,15 @@ import numpy as np
 from .continuation import ContinuationError
 from .model import BeamModel
 
-__all__ = ["REST_FRACTION", "Rest", "hold_rest", "roots"]
+__all__ = ["REST_FRACTION", "STABLE_MARGIN", "Rest", "hold_rest", "roots"]
 
 #: a hold is at rest when every state component is within this fraction of its tolerance
 #: (rtol |y_i| + atol_i) of the equilibrium
 REST_FRACTION = 0.01
+
+#: an equilibrium is stable when every eigenvalue's real part is below ``-STABLE_MARGIN
+#: max|lam|`` (a hundred times the relative round-off of double precision)
+STABLE_MARGIN = 100.0 * np.finfo(float).eps
 
 
 class Rest:
@@ -51,8 +55,14 @@ def hold_rest(model: BeamModel, P: float, alpha: float, y, rtol: float,
               atol) -> Rest | None:
     """The :class:`Rest` of a hold at field ``(P, alpha)`` from state y: Newton's equilibrium
     from y's theta (omega zero), when Newton converges and the equilibrium is linearly stable
-    (every eigenvalue of the first-order Jacobian with a negative real part); None otherwise
+    (every eigenvalue of the first-order Jacobian with a real part below ``-STABLE_MARGIN
+    max|lam|``; never for an undamped model, whose spectrum is imaginary); None otherwise
     (the hold is integrated to its end)."""
+    if model.second_order and model.c_visc == 0.0 and model.eta == 0.0:
+        # undamped (Eq. 16b with c = eta = 0): the spectrum is purely imaginary (energy is
+        # conserved), marginal by structure; the eigenvalues' real parts are then round-off
+        # (~1e-15 to 1e-9 by N) of either sign, and their sign must not decide the run
+        return None
     theta, _ = model.split(np.asarray(y, dtype=float))
     try:
         th_eq = model.equilibrium(np.array(theta), P, alpha)
@@ -60,7 +70,10 @@ def hold_rest(model: BeamModel, P: float, alpha: float, y, rtol: float,
         return None
     y_eq = model.pack(th_eq)
     lam = np.linalg.eigvals(model.rhs_jacobian(y_eq, P, alpha))
-    if not np.all(lam.real < 0.0):
+    # stable beyond the eigenvalues' round-off: measured up to 1.6 eps max|lam| on the undamped
+    # spectra (N = 4..128, full and translational inertia, both BLAS kernels), so 100 eps max|lam|;
+    # an equilibrium closer to marginal than that is integrated, which is always safe
+    if not np.all(lam.real < -STABLE_MARGIN * np.max(np.abs(lam))):
         return None
     return Rest(y_eq, rtol * np.abs(y_eq) + np.asarray(atol, dtype=float))
 

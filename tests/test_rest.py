@@ -98,3 +98,38 @@ def test_resting_costs_no_accuracy(flagship_pair):
     a_on, a_off = (dynamics.locate_snaps(m, prog, r)[0]["alpha_deg"] for r in (on, off))
     assert abs(a_on - a_off) < 1e-6
     assert np.max(np.abs(on.theta[-1] - off.theta[-1])) < 1e-12
+
+
+@pytest.mark.parametrize("inertia", ["full", "translational"])
+def test_an_undamped_hold_is_never_at_rest(paper_model, inertia):
+    """Without damping (c = eta = 0) Eq. 16b conserves energy: the linearised spectrum at any
+    equilibrium is purely imaginary, marginal, so no hold may end at rest (the module's rule).
+    The eigenvalues' real parts are round-off of either sign there (~1e-15 at N = 4); the sign
+    test alone let 61 of 984 such equilibria (N = 4 to 8, alpha 0 to 100 deg, P* 0 to 0.004)
+    count as stable on this machine's BLAS kernel and 23 on the Haswell one, so whether a run
+    was integrated flipped with round-off.
+    Checked on equilibria across alpha at two field strengths, N = 4 and 8."""
+    beam, _ = paper_model
+    for N in (4, 8):
+        m = BeamModel(beam, BeamGrid(N), inertia=inertia, c_visc=0.0, eta=0.0)
+        th = np.zeros(m.n)
+        for a in np.linspace(0.0, 100.0, 41):
+            for pstar in (0.001, 0.004):
+                P, alpha = beam.P(pstar), np.deg2rad(a)
+                th = m.equilibrium(th, P, alpha)
+                assert hold_rest(m, P, alpha, m.pack(th), 1e-8, 1e-10) is None, (N, a, pstar)
+
+
+def test_an_undamped_run_from_its_equilibrium_is_integrated(paper_model):
+    """End to end: the undamped beam (N = 4) on its equilibrium at alpha = 2.5 deg, P* = 0.004
+    under that constant field is integrated through the hold (it was skipped entirely,
+    0 steps, on this machine's BLAS kernel and integrated on the Haswell one), and stays put
+    (1e-8: the tolerance, no damping to pull it back)."""
+    beam, _ = paper_model
+    m = BeamModel(beam, BeamGrid(4), inertia="full", c_visc=0.0, eta=0.0)
+    P, alpha = beam.P(0.004), np.deg2rad(2.5)
+    th = m.equilibrium(np.zeros(m.n), P, alpha)
+    r = integrate(m, FieldProgram.constant(2.5, 0.004), th, tau_end=100.0, every=1.0,
+                  options=SolverOptions(rtol=1e-8, atol=1e-10))
+    assert r.rest_tau == 0.0 and r.n_steps > 10
+    assert np.max(np.abs(r.theta - m.full(th))) < 1e-8
