@@ -32,7 +32,7 @@ __all__ = ["REST_FRACTION", "STABLE_MARGIN", "Rest", "hold_rest", "roots"]
 REST_FRACTION = 0.01
 
 #: an equilibrium is stable when every eigenvalue's real part is below ``-STABLE_MARGIN
-#: max|lam|`` (a hundred times the relative round-off of double precision)
+#: max|Im lam|`` (a hundred times the relative round-off of double precision)
 STABLE_MARGIN = 100.0 * np.finfo(float).eps
 
 
@@ -56,7 +56,7 @@ def hold_rest(model: BeamModel, P: float, alpha: float, y, rtol: float,
     """The :class:`Rest` of a hold at field ``(P, alpha)`` from state y: Newton's equilibrium
     from y's theta (omega zero), when Newton converges and the equilibrium is linearly stable
     (every eigenvalue of the first-order Jacobian with a real part below ``-STABLE_MARGIN
-    max|lam|``; never for an undamped model, whose spectrum is imaginary); None otherwise
+    max|Im lam|``; never for an undamped model, whose spectrum is imaginary); None otherwise
     (the hold is integrated to its end)."""
     if model.second_order and model.c_visc == 0.0 and model.eta == 0.0:
         # undamped (Eq. 16b with c = eta = 0): the spectrum is purely imaginary (energy is
@@ -70,10 +70,12 @@ def hold_rest(model: BeamModel, P: float, alpha: float, y, rtol: float,
         return None
     y_eq = model.pack(th_eq)
     lam = np.linalg.eigvals(model.rhs_jacobian(y_eq, P, alpha))
-    # stable beyond the eigenvalues' round-off: measured up to 1.6 eps max|lam| on the undamped
-    # spectra (N = 4..128, full and translational inertia, both BLAS kernels), so 100 eps max|lam|;
-    # an equilibrium closer to marginal than that is integrated, which is always safe
-    if not np.all(lam.real < -STABLE_MARGIN * np.max(np.abs(lam))):
+    # stable beyond the eigenvalues' round-off, which sits on the oscillatory modes: measured
+    # up to 1.6 eps max|Im lam| on undamped spectra (N = 4..128, full and translational
+    # inertia, both BLAS kernels), so 100 eps max|Im lam| (max|lam| would be dominated by the
+    # overdamped stiff modes, real and ~1e13 at N = 128, translational: it rejected B2 decaying
+    # at 0.085 there); an equilibrium closer to marginal than that is integrated (always safe)
+    if not np.all(lam.real < -STABLE_MARGIN * np.max(np.abs(lam.imag))):
         return None
     return Rest(y_eq, rtol * np.abs(y_eq) + np.asarray(atol, dtype=float))
 

@@ -133,3 +133,16 @@ def test_an_undamped_run_from_its_equilibrium_is_integrated(paper_model):
                   options=SolverOptions(rtol=1e-8, atol=1e-10))
     assert r.rest_tau == 0.0 and r.n_steps > 10
     assert np.max(np.abs(r.theta - m.full(th))) < 1e-8
+
+
+def test_a_damped_stiff_model_still_rests(paper_model):
+    """The round-off margin must not reject a plainly stable equilibrium: B2 at alpha = 110 deg,
+    P* = 0.004 with Kelvin-Voigt damping only (c = 0, eta = 0.01), translational inertia, N = 128
+    decays at 0.085 (the first mode's eta-damping; the same at N = 16), while its overdamped
+    stiff modes are real and reach |lam| ~ 7e12, so a margin scaled by max|lam| (1.6e-1)
+    rejected it."""
+    beam, _ = paper_model
+    m = BeamModel(beam, BeamGrid(128), inertia="translational", c_visc=0.0, eta=0.01)
+    P, alpha = beam.P(0.004), np.deg2rad(110.0)
+    th = np.asarray(statics.equilibrium(beam, 110.0, 0.004, "B2", N=128))[1:-1]
+    assert hold_rest(m, P, alpha, m.pack(th), 1e-8, 1e-10) is not None
