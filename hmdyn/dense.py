@@ -187,8 +187,16 @@ class StepHistory:
         return np.concatenate([p[0] for p in self.pieces])
 
     def states(self, tq) -> tuple[np.ndarray, np.ndarray | None]:
-        """``(Y, YP)`` at times tq (sorted, inside the run) from each piece's interpolant."""
+        """``(Y, YP)`` at times tq (sorted, inside the run) from each piece's interpolant;
+        ValueError for times unsorted or outside the run (never garbage)."""
         tq = np.asarray(tq, dtype=float)
+        t_first, t_last = float(self.pieces[0][0][0]), float(self.pieces[-1][0][-1])
+        if tq.ndim != 1 or np.any(np.diff(tq) < 0):
+            raise ValueError("the times must be a sorted 1-d array")
+        if tq.size and not (t_first <= tq[0] and tq[-1] <= t_last):
+            # a time outside the run would be left unwritten (np.empty) or extrapolated
+            raise ValueError(f"times {float(tq[0])!r} .. {float(tq[-1])!r} reach outside the run "
+                             f"[{t_first!r}, {t_last!r}]")
         Y = np.empty((tq.size, self.pieces[0][1].shape[1]))
         YP = np.empty_like(Y) if self.yp_out else None
         lo = 0

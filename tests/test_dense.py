@@ -111,3 +111,19 @@ def test_piece_states_keep_the_layout(n):
     yp4 = np.concatenate([yps[:, :1], yps[:, :1], yps[:, 1:], yps[:, 1:]], axis=1)
     Y, YP = piece_states(ts, ys4, yp4, np.array([1.0, 9.0]), n)
     assert Y.shape == (2, 4) and YP.shape == (2, 4)
+
+
+def test_times_outside_the_run_are_refused():
+    """A time past the last step was left unwritten (np.empty: whatever the memory held, here
+    -1.9e94) and one before the first extrapolated (-3e25 rad for a beam bent 2.5 rad, at
+    tau = -1 through hmdyn.integrate.sample); unsorted times spanning two pieces were all
+    extrapolated from the later one. All three are ValueErrors now; the ends are inside."""
+    from hmdyn.dense import StepHistory
+
+    ts, ys, yps = _abrupt_history(0.0)
+    h = StepHistory(((ts[:5], ys[:5], yps[:5]), (ts[4:], ys[4:], yps[4:])), 1, True)
+    Y, _ = h.states(np.array([ts[0], 3.0, ts[-1]]))  # the ends themselves are inside
+    assert np.allclose(Y[:, 0], np.sin(0.05 * np.array([ts[0], 3.0, ts[-1]])), atol=1e-9)
+    for tq in ([1.0, ts[-1] + 0.5], [-0.5, 1.0], [9.0, 3.0]):
+        with pytest.raises(ValueError):
+            h.states(np.array(tq))
