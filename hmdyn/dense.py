@@ -93,8 +93,9 @@ _NEAR = 0.1
 
 def _stencil(t):
     """For each step k, five distinct steps around it: two on each side, skipping neighbours
-    closer than :data:`_NEAR` of the step on the far side of k; five consecutive steps holding
-    k near the ends. ``(idx, c)``: their indices (rows, sorted) and the column of k."""
+    closer than :data:`_NEAR` of the step on the far side of k; near the ends the missing ones
+    from the other side (:func:`_end_stencil`). ``(idx, c)``: their indices (rows, sorted) and
+    the column of k."""
     m = t.size
     k = np.arange(m)
     left = np.r_[np.inf, np.diff(t)]
@@ -108,13 +109,42 @@ def _stencil(t):
     a2 = np.minimum(np.searchsorted(t, t[a1c] - _NEAR * (t - t[a1c]), side="right") - 1, a1 - 1)
     b2 = np.maximum(np.searchsorted(t, t[b1c] + _NEAR * (t[b1c] - t), side="left"), b1 + 1)
     idx = np.stack([a2, a1, k, b1, b2], axis=1)
-    # near the ends (or where skipping left too few steps): five consecutive steps holding k
-    bad = (idx[:, 0] < 0) | (idx[:, 4] > m - 1)
-    if np.any(bad):
-        lo = np.clip(k[bad] - 2, 0, m - 5)
-        idx[bad] = lo[:, None] + np.arange(5)[None, :]
+    # near the ends (or where skipping left too few steps): the same skipping, the missing
+    # neighbours taken from the other side (a piece's last step can end a tiny gap after the
+    # one before, at a root or at tstop: five consecutive steps would hold that gap)
+    for j in np.nonzero((idx[:, 0] < 0) | (idx[:, 4] > m - 1))[0]:
+        idx[j] = _end_stencil(t, int(j))
     c = np.argmax(idx == k[:, None], axis=1)
     return idx, c
+
+
+def _side(t, k: int, step: int, near: float) -> list:
+    """Up to four steps after (step +1) or before (-1) k that :func:`_stencil` may use, nearest
+    first: the first at least ``near`` from k, each next at least _NEAR of its distance to k
+    beyond the previous."""
+    out, last, j = [], t[k], k + step
+    while 0 <= j < t.size and len(out) < 4:  # never more than four from one side
+        if abs(t[j] - last) >= (near if not out else _NEAR * abs(last - t[k])):
+            out.append(j)
+            last = t[j]
+        j += step
+    return out
+
+
+def _end_stencil(t, k: int) -> np.ndarray:
+    """Five steps for step k near an end of the piece, sorted: two on each side where there
+    are, else more on the other, skipping near neighbours as :func:`_stencil` does; five
+    consecutive steps where skipping leaves fewer than five."""
+    m = t.size
+    left = t[k] - t[k - 1] if k > 0 else 0.0
+    right = t[k + 1] - t[k] if k < m - 1 else 0.0
+    lo, hi = _side(t, k, -1, _NEAR * right), _side(t, k, +1, _NEAR * left)
+    n_lo = min(len(lo), max(2, 4 - len(hi)))
+    n_hi = 4 - n_lo
+    if n_hi > len(hi):
+        s = min(max(k - 2, 0), m - 5)
+        return np.arange(s, s + 5)
+    return np.sort(np.r_[lo[:n_lo], k, hi[:n_hi]]).astype(int)
 
 
 def _step_rates(ts, w):

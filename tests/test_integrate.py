@@ -452,3 +452,30 @@ def test_flagship_ramp_snaps_from_b3_to_b2(fd_main_ramp):
     b2 = m.equilibrium(r.theta[-1][1:-1], P, np.deg2rad(110.0))
     assert r.theta_L[-1] == pytest.approx(m.full(b2)[-1], abs=1e-9) and r.theta_L[-1] > 1.5
     assert r.kinetic[-1] < 1e-20
+
+
+@pytest.mark.parametrize("inertia", [True, False])
+@pytest.mark.parametrize("end", ["last", "first"])
+def test_dense_output_is_not_spoiled_by_a_tiny_step_at_a_piece_end(inertia, end):
+    """A piece's last step can end a tiny gap after the one before (a root of the hold at rest
+    or of the transient's onset, or tstop, lands anywhere in a step); likewise its first two.
+    A rate across that gap has the error of the restart above, and the stencil near an end took
+    five consecutive steps, gap included: with a gap of 1e-4 of the 0.05-tau steps, errors of
+    1e-10 in the steps gave 2.4e-9 (inertia) and 2.7e-7 (without) next to a last gap, 2.2e-9
+    and 8.1e-7 next to a first one. Bounds and reasons as in the restart test (measured now
+    1.9e-10 and 1.1e-8 at the end, 2.6e-10 and 1.1e-8 at the start; five seeds)."""
+    from hmdyn.dense import piece_states
+
+    h = 0.05
+    ts = np.arange(0.0, 10.0 + 1e-12, h)
+    ts = np.r_[ts, 10.0 + 1e-4 * h] if end == "last" else np.r_[0.0, 1e-4 * h, ts[1:]]
+    tq = np.linspace(10.0 - 4 * h, 10.0, 401) if end == "last" else np.linspace(0.0, 4 * h, 401)
+    worst = 0.0
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        th = np.sin(ts) + 1e-10 * rng.standard_normal(ts.size)
+        om = np.cos(ts) + 1e-10 * rng.standard_normal(ts.size)
+        ys = np.stack([th, om], axis=1) if inertia else th[:, None]
+        Y, _ = piece_states(ts, ys, None, tq, 1 if inertia else None)
+        worst = max(worst, np.max(np.abs(Y[:, 0] - np.sin(tq))))
+    assert worst < (1e-9 if inertia else 2.5e-8)
