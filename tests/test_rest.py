@@ -82,18 +82,28 @@ def test_a_hold_at_rest_is_its_equilibrium(flagship_pair):
 
 
 def test_resting_costs_no_accuracy(flagship_pair):
-    """Against the study's converged reference (N = 40, rtol 1e-12), the flagship with its holds
-    ended at rest is as accurate as without (the accuracy measure of hmdyn.workprecision within
-    10 %: measured 1.29e-7 both), its onset angle within 1e-6 deg of the run without (the
-    runs' own onset uncertainty is ~2e-6 deg; measured 1.3e-7: after the first hold the two
-    runs take slightly different steps), and both end on the same state (1e-12; measured
-    9e-16)."""
+    """Against the study's converged reference (N = 40, rtol 1e-12): where the flagship rests,
+    its tip angle is as accurate as the run that integrates those holds (the rest is within a
+    hundredth of the tolerance of the integrated state: 1e-10 here; measured equal, 8.2e-9
+    both, the N = 16 discretisation); over the whole run the accuracy measure of
+    hmdyn.workprecision is within 1.5 times the other's (the two runs take different steps
+    after the first hold, and that alone moves the measure: 0.76 to 1.38 times over five
+    configurations of both integrators, rtol 2.2e-8 to 1e-6; measured 1.29e-7 both here);
+    its onset angle within 1e-6 deg of the run without (the runs' own onset uncertainty is
+    ~2e-6 deg; measured 1.3e-7), and both end on the same state (1e-12; measured 9e-16)."""
     sc, on, off = flagship_pair
     prog = dynamics.field_program(sc)
     ref = wp.reference_run(sc, wp.Starts(sc), wp.Config("cvode", 40, 1e-12), 40, 1e-12, 5, 0.1)
     snaps = wp.reference_snaps(ref)
+    rested = np.zeros(on.tau.size, bool)
+    for ts, ys, _ in on.steps.pieces:  # the rest of a hold: two nodes, one state
+        if ts.size == 2 and np.array_equal(ys[0], ys[1]):
+            rested |= (on.tau > ts[0]) & (on.tau <= ts[1])
+    assert rested.sum() > 2000  # both holds, at 0.1-tau outputs
+    e_rest = [np.max(np.abs(r.theta_L - ref.theta_L)[rested]) for r in (on, off)]
+    assert e_rest[0] <= e_rest[1] + 1e-10
     e_on, e_off = (wp.errors(r, ref, prog, snaps)["accuracy"] for r in (on, off))
-    assert e_on < 1.1 * e_off
+    assert e_on < 1.5 * e_off
     m = BeamModel(sc.beam, BeamGrid(16))
     a_on, a_off = (dynamics.locate_snaps(m, prog, r)[0]["alpha_deg"] for r in (on, off))
     assert abs(a_on - a_off) < 1e-6
