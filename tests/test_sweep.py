@@ -331,3 +331,21 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, monkeypatch):
     msg = str(exc.value)
     assert msg.startswith("--scheduler tcp://127.0.0.1:9: cannot connect") and "\n" not in msg
     assert not (tmp_path / "out").exists()
+
+
+def test_summary_names_the_cells_that_missed_their_accuracy_target():
+    """A preset is measured on the flagship; a cell far from it can miss its target. The
+    summary counts the cells whose own estimate met ``numerics.accuracy`` and names those that
+    did not (cells without a target or without an estimate are not counted)."""
+    from hmdyn.sweep import _targets
+
+    nan = float("nan")
+    rows = [{"index": 0, "accuracy_target": 1e-6, "accuracy_estimate": 4e-7},
+            {"index": 1, "accuracy_target": 1e-6, "accuracy_estimate": 1.9e-6},
+            {"index": 2, "accuracy_target": nan, "accuracy_estimate": 1e-3},
+            {"index": 3, "accuracy_target": 1e-6, "accuracy_estimate": nan}]
+    (line,) = _targets(rows)
+    assert line.startswith("  accuracy target met by 1 of 2 cells (their own estimates); "
+                           "NOT met by cells 1 (worst: cell 1, 1.9e-06 rad for 1e-06;")
+    assert _targets(rows[:1]) == ["  accuracy target met by 1 of 1 cells (their own estimates)"]
+    assert _targets(rows[2:3]) == []

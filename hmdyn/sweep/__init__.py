@@ -348,6 +348,7 @@ def _summary(sw: Sweep, rows, n_run: int, wall: float, extra: dict) -> list[str]
         lags = [r["lag_deg"] for r in snapped if not math.isnan(r["lag_deg"])]
         if lags:
             lines.append(f"  lag behind the static fold: {min(lags):.3f} .. {max(lags):.3f} deg")
+    lines += _targets(done)
     if n_run and "cells_time" in extra:
         lines.append(f"  {extra.get('workers', 0)} workers; start-up (imports, compile) "
                      f"{extra['startup_time']:.1f} s, cells {extra['cells_time']:.1f} s "
@@ -357,6 +358,28 @@ def _summary(sw: Sweep, rows, n_run: int, wall: float, extra: dict) -> list[str]
     if len(failed) > 5:
         lines.append(f"  ... and {len(failed) - 5} more failed cells (see /cells/message)")
     return lines
+
+
+def _targets(done) -> list[str]:
+    """Whether the cells met their ``numerics.accuracy`` by their own estimates (a preset is
+    measured on the flagship; a cell far from it can miss its target, and says so here)."""
+    checked = [r for r in done if not (math.isnan(r["accuracy_target"])
+                                       or math.isnan(r["accuracy_estimate"]))]
+    if not checked:
+        return []
+    missed = sorted((r for r in checked if not r["accuracy_estimate"] <= r["accuracy_target"]),
+                    key=lambda r: r["index"])
+    line = (f"  accuracy target met by {len(checked) - len(missed)} of {len(checked)} cells "
+            "(their own estimates)")
+    if missed:
+        worst = max(missed, key=lambda r: r["accuracy_estimate"] / r["accuracy_target"])
+        some = ", ".join(str(r["index"]) for r in missed[:10]) + (" ..." if len(missed) > 10
+                                                                   else "")
+        line += (f"; NOT met by cells {some} (worst: cell {worst['index']}, "
+                 f"{worst['accuracy_estimate']:.1e} rad for {worst['accuracy_target']:g}; "
+                 "/cells/accuracy_estimate): set numerics N, rtol and atol for them, or a "
+                 "tighter numerics.accuracy")
+    return [line]
 
 
 def _fold_locus(sw: Sweep, rows) -> dict:

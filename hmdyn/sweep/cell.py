@@ -39,6 +39,7 @@ COLUMNS = {
     "settle_tau": "tau from which theta_L stays on the final branch (NaN: not settled)",
     "error_estimate": "a-posteriori error of theta_L, rad (/solver error_estimate)",
     "accuracy_estimate": "the accuracy measure of the estimate, rad",
+    "accuracy_target": "the cell's numerics.accuracy, rad (NaN: none)",
     "n_steps": "solver steps",
     "solve_time": "seconds in the integrator (first run)",
     "wall_time": "seconds of the whole cell on its worker",
@@ -81,6 +82,7 @@ def _record(sim, sc) -> dict:
                 "n_steps": int(r.n_steps), "solve_time": float(r.wall_time),
                 "error_estimate": float(sim.error_estimate),
                 "accuracy_estimate": float(sim.estimates.get("accuracy", np.nan)),
+                "accuracy_target": np.nan if sim.accuracy is None else float(sim.accuracy),
                 "snap_alpha_err_deg": float(sim.estimates.get("onset_alpha_deg", np.nan)),
                 "settle_tau": float(sim.settle["tau"]) if sim.settle else np.nan})
     if sim.snaps:
