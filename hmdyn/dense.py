@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["StepHistory", "hermite3", "hermite5", "piece_states"]
+__all__ = ["StepHistory", "hermite3", "hermite5", "piece_states", "step_derivatives"]
 
 
 def _locate(ts, tq):
@@ -181,27 +181,37 @@ def _step_rates(ts, w):
     return d[np.cumsum(keep) - 1]
 
 
+def step_derivatives(ts, ys, n: int | None) -> np.ndarray:
+    """The state's derivative at each step from the steps themselves (CVODE returns none): with
+    inertia ``(omega, accel)``, the accelerations :func:`_step_rates` of omega; without
+    (``n`` None) :func:`_step_rates` of theta. Computed once per piece of the history."""
+    if n is None:
+        return _step_rates(ts, ys)
+    omega = ys[:, n:]
+    return np.concatenate([omega, _step_rates(ts, omega)], axis=1)
+
+
 def piece_states(ts, ys, yps, tq, n: int | None):
     """``(Y, YP)`` at times tq inside one program piece from its steps ``(ts, ys, yps)``.
 
     With inertia (``n`` theta components, ``y = (theta, omega)``) the step-local
     :func:`hermite5`, with the accelerations of ``yps = (omega, accel)`` (IDA's own
-    derivative) or, when ``yps`` is None (CVODE), :func:`_step_rates` of omega; without
-    inertia (``n`` None) the step-local :func:`hermite3` with the rates of ``yps`` or
-    :func:`_step_rates` of theta.
+    derivative, or :func:`step_derivatives`, which stands in when ``yps`` is None); without
+    inertia (``n`` None) the step-local :func:`hermite3` with the rates of ``yps``.
     """
+    if yps is None:
+        yps = step_derivatives(ts, ys, n)
     if n is None:
-        return hermite3(ts, ys, _step_rates(ts, ys) if yps is None else yps, tq)
-    omega = ys[:, n:]
-    accel = _step_rates(ts, omega) if yps is None else yps[:, n:]
-    th, om, ac = hermite5(ts, ys[:, :n], omega, accel, tq)
+        return hermite3(ts, ys, yps, tq)
+    th, om, ac = hermite5(ts, ys[:, :n], ys[:, n:], yps[:, n:], tq)
     return np.concatenate([th, om], axis=1), np.concatenate([om, ac], axis=1)
 
 
 @dataclass(frozen=True)
 class StepHistory:
     """The solver's own steps, per program piece: ``pieces[k] = (tau, y, yp)`` (``yp`` the
-    state's derivative at each step: IDA's own; None for CVODE, which returns none).
+    state's derivative at each step: IDA's own; for CVODE, which returns none,
+    :func:`step_derivatives`, derived once when the piece is integrated).
     The dense output of :func:`sample` interpolates them within a piece, never across a
     breakpoint of the program. ``n``: the number of theta components of a state with inertia
     (None without); ``yp_out``: whether :meth:`states` returns the

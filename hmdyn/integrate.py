@@ -12,7 +12,7 @@ from collections.abc import Callable
 import numpy as np
 import sksundae
 
-from .dense import StepHistory
+from .dense import StepHistory, step_derivatives
 from .geometry import tip
 from .model import BeamModel
 from .rest import hold_rest, roots
@@ -450,11 +450,13 @@ def _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail):
         n_jac += njev
         if ctl is not None:
             relaxed += ctl.relaxed
+        if yps is None:  # CVODE returns no derivative: derive it once, not per interpolation
+            yps = step_derivatives(ts, ys, n_theta)
         pieces = [(ts, ys, yps)] if ts.size > 1 else []
-        if fill is not None:  # the rest of a hold at rest: its equilibrium
+        if fill is not None:  # the rest of a hold at rest: its equilibrium, with no motion
             t_s, y_eq = fill
             rest = np.array([y_eq, y_eq])
-            pieces.append((np.array([t_s, t1]), rest, np.zeros_like(rest) if is_ida else None))
+            pieces.append((np.array([t_s, t1]), rest, np.zeros_like(rest)))
             at_rest += t1 - t_s
         history += pieces
         # outputs in [t0, t1] (t0 only at the very start: later it closed the previous piece)
