@@ -223,12 +223,9 @@ def cmd_folds(args) -> int:
     orchestrator.prepare(sc)  # the checks hmdyn run makes before it starts
     tree, _ = critical_points.points(sc)  # a failure is hinted in this command's flags (main)
     g = tree["critical_points"]
-    why = critical_points.unresolved_modes(g, "--N", " ")
+    why = critical_points.refusal(g, bool(args.N), ("--N", " "), ("--count", " "))
     if why:
-        raise UserError(f"--N {why}" if args.N else f"--N: the automatic {why}")
-    why = critical_points.coincident(g, "--count")
-    if why:
-        raise UserError(f"--count {why}")
+        raise UserError(why)
     rows = [{"kind": kind, **{k: float(g[k][i]) for k in ("pstar", "P", "theta_L", "dx", "dy")}}
             for i, kind in enumerate(g["kind"])]
     if args.json:

@@ -103,15 +103,26 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
     """No two points may be one (:func:`coincident`), and an explicit ``numerics.N`` must
     resolve the shapes (the locus raises N where they outgrow it, so this holds by
     construction; checked as for every static analysis)."""
-    g = tree["critical_points"]
-    why = unresolved_modes(g, "numerics.N", ": ")
+    why = refusal(tree["critical_points"], bool(sc.numerics.N), ("numerics.N", ": "),
+                  ("critical_points.count", ": "))
     if why:
-        auto = "" if sc.numerics.N else "the automatic "
-        raise ScenarioError(f"{sc.source}: numerics.N: {auto}{why}")
-    why = coincident(g, "critical_points.count")
-    if why:
-        raise ScenarioError(f"{sc.source}: critical_points.count: {why}")
+        raise ScenarioError(f"{sc.source}: {why}")
     check_resolution(sc, tree, points, say)
+
+
+def refusal(g: dict, N_given: bool, N_name: tuple[str, str],
+            count_name: tuple[str, str]) -> str | None:
+    """Why the list ``/critical_points`` (group ``g``) is refused, or None: an unresolved
+    pitchfork mode (:func:`unresolved_modes`), then a repeated point (:func:`coincident`).
+    The text starts with the setting to change, ``(name, separator)`` for N and for the
+    count: the scenario's keys or the command's flags."""
+    name, sep = N_name
+    why = unresolved_modes(g, name, sep)
+    if why:
+        return f"{name}{sep if N_given else ': the automatic '}{why}"
+    name, sep = count_name
+    why = coincident(g, name)
+    return f"{name}{sep}{why}" if why else None
 
 
 def unresolved_modes(g: dict, name: str, sep: str) -> str | None:
