@@ -349,3 +349,24 @@ def test_summary_names_the_cells_that_missed_their_accuracy_target():
                            "NOT met by cells 1 (worst: cell 1, 1.9e-06 rad for 1e-06;")
     assert _targets(rows[:1]) == ["  accuracy target met by 1 of 1 cells (their own estimates)"]
     assert _targets(rows[2:3]) == []
+
+
+def test_a_table_from_before_a_new_column_resumes(tmp_path):
+    """A sweep table written before a column existed (accuracy_target is new) is resumed, not
+    refused with a KeyError: its finished cells keep their values and the new column reads as
+    not recorded (NaN)."""
+    import h5py
+
+    from hmdyn.sweep import _existing, _table_tree
+    from hmdyn.sweep.cell import _failed_row
+
+    sw = load_sweep(_sweep(tmp_path, "    field.program[*].pstar: [0.0039, 0.004]\n"))
+    rows = [dict(_failed_row("kept"), index=c.index, hash=c.hash, worker="w")
+            for c in sw.cells]
+    h5 = tmp_path / "sw.h5"
+    io.write_tree(h5, _table_tree(sw, rows, {}, {}))
+    with h5py.File(h5, "a") as f:
+        del f["cells/accuracy_target"]
+    back = _existing(h5, sw)
+    assert [r["message"] for r in back] == ["kept", "kept"]
+    assert all(np.isnan(r["accuracy_target"]) for r in back)

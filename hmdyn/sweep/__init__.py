@@ -152,6 +152,9 @@ def _existing(h5: Path, sw: Sweep) -> list[dict]:
     for j, h in enumerate(hashes):
         row = {}
         for c in COLUMNS:
+            if c not in cells and c not in _INT:  # a column newer than the table's version
+                row[c] = "" if c in _TEXT else math.nan  # (accuracy_target): not recorded
+                continue
             v = np.atleast_1d(cells[c])[j]
             row[c] = (str(v) if c in _TEXT else int(v) if c in _INT else float(v))
         row["index"] = mine[h].index  # the cell's place in this sweep's order
