@@ -4,8 +4,8 @@ The field program is read from scenarios/ramp_alpha.yaml: L/h = 20.5 (S = 5043),
 start on B3 (theta_L = -2.51 rad) at alpha = 180 deg, hold 50 tau, rotate the field to 110 deg
 over 500 tau, hold to tau = 750. The beam follows B3 to its fold near
 alpha = 125 deg, snaps to B2 (theta_L > 0) and rings down. Every solver integrates the same
-semi-discrete model (hmdyn.model.BeamModel, default damping) with the same tolerances; the error
-is the largest tip-angle difference on the output grid to a converged reference (N = 32,
+semi-discrete model (hmdyn.model.beam_model.BeamModel, default damping) with the same tolerances;
+the error is the largest tip-angle difference on the output grid to a converged reference (N = 32,
 rtol = 1e-9). Run ``python benchmarks/bench_dynamics.py`` (add ``--study`` for the BDF-order and
 damping study behind the defaults).
 """
@@ -22,11 +22,11 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
-from hmdyn.integrate import IntegrationError, SolverOptions, integrate  # noqa: E402
-from hmdyn.model import DEFAULT_N, BeamModel  # noqa: E402
-from hmdyn.physics import slenderness_to_S  # noqa: E402
+from hmdyn.dynamics.field import FieldProgram  # noqa: E402
+from hmdyn.dynamics.integrate import IntegrationError, SolverOptions, integrate  # noqa: E402
+from hmdyn.model.beam_model import DEFAULT_N, BeamModel  # noqa: E402
+from hmdyn.model.physics import slenderness_to_S  # noqa: E402
 from hmdyn.scenario import load  # noqa: E402
-from hmdyn.schedule import FieldProgram  # noqa: E402
 
 FLAGSHIP = load(Path(__file__).resolve().parent.parent / "scenarios" / "ramp_alpha.yaml")
 S = FLAGSHIP.beam.S

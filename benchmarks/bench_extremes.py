@@ -16,12 +16,13 @@ import timeit  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from hmdyn import dynamics, statics  # noqa: E402
-from hmdyn.integrate import IntegrationError, SolverOptions, integrate  # noqa: E402
-from hmdyn.model import BeamModel  # noqa: E402
-from hmdyn.physics import Beam, slenderness_to_S  # noqa: E402
+from hmdyn import statics  # noqa: E402
+from hmdyn.analyses import dynamic_run as dynamics  # noqa: E402
+from hmdyn.dynamics.field import FieldProgram  # noqa: E402
+from hmdyn.dynamics.integrate import IntegrationError, SolverOptions, integrate  # noqa: E402
+from hmdyn.model.beam_model import BeamModel  # noqa: E402
+from hmdyn.model.physics import Beam, slenderness_to_S  # noqa: E402
 from hmdyn.scenario import loads  # noqa: E402
-from hmdyn.schedule import FieldProgram  # noqa: E402
 
 S = slenderness_to_S(20.5)
 UNDAMPED = "model: {damping: {viscous: 0.0, kelvin_voigt: 0.0}}"

@@ -1,12 +1,11 @@
 """Performance floor of issue 5: the flagship ramp at 1e-3 and 1e-6 accuracy, on one core.
 
-For each target, the settings ``numerics: {accuracy: X}`` chooses (hmdyn.accuracy, from the
-committed study benchmarks/results/workprecision.json) are run on scenarios/ramp_alpha.yaml,
-best of three; the accuracy actually reached (max of the tip-angle error away from the snap, the
-snap angle in rad, the final state; hmdyn.workprecision.errors) is measured against a converged
-reference (N = 40, rtol = 1e-12, BDF 5) computed in the same run. Prints the wall time, the
-floor and their ratio.
-Run ``python benchmarks/bench_floor.py``.
+For each target, the settings ``numerics: {accuracy: X}`` chooses (hmdyn.dynamics.accuracy, from the
+committed study benchmarks/results/workprecision.json) are run on scenarios/ramp_alpha.yaml, best of
+three; the accuracy actually reached (max of the tip-angle error away from the snap, the snap angle
+in rad, the final state; hmdyn.analyses.workprecision.errors) is measured against a converged
+reference (N = 40, rtol = 1e-12, BDF 5) computed in the same run. Prints the wall time, the floor
+and their ratio. Run ``python benchmarks/bench_floor.py``.
 """
 
 import os
@@ -16,8 +15,8 @@ os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
 from pathlib import Path  # noqa: E402
 
-from hmdyn import accuracy  # noqa: E402
-from hmdyn import workprecision as wp  # noqa: E402
+from hmdyn.analyses import workprecision as wp  # noqa: E402
+from hmdyn.dynamics import accuracy  # noqa: E402
 from hmdyn.scenario import load  # noqa: E402
 
 FLOORS = {1e-3: 0.15, 1e-6: 0.5}  # target accuracy (rad) -> wall-time floor (s)

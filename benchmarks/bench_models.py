@@ -17,7 +17,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from hmdyn import dynamics  # noqa: E402
+from hmdyn.analyses import dynamic_run as dynamics  # noqa: E402
 from hmdyn.scenario import load, loads  # noqa: E402
 
 FLAGSHIP = Path(__file__).resolve().parent.parent / "scenarios" / "ramp_alpha.yaml"

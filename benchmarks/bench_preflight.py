@@ -1,4 +1,5 @@
-"""The pre-flight memory estimate (hmdyn.preflight) against the measured peak memory of runs.
+"""The pre-flight memory estimate (hmdyn.scenario.preflight) against the measured peak memory of
+runs.
 
 Each case is run by ``hmdyn run`` in a fresh process; its peak resident set (its own
 ru_maxrss) is compared with the estimate ``hmdyn check`` prints. The estimate must be above the

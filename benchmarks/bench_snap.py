@@ -1,19 +1,19 @@
 """What the snap costs and what the ring-down tolerance schedule buys, on the main job.
 
 For CVODE and IDA on the flagship (scenarios/ramp_alpha.yaml) at N = 16, rtol = 1e-8 and 1e-7
-and the rtol that ``numerics: {accuracy: 1e-6}`` picks for each (hmdyn.accuracy; atol =
+and the rtol that ``numerics: {accuracy: 1e-6}`` picks for each (hmdyn.dynamics.accuracy; atol =
 rtol / 100 as in the study), with and without the ring-down schedule
-(hmdyn.integrate.SolverOptions.relax), measured in one run against a tight reference computed
-here (N = 40, rtol = 1e-12, BDF 5: the study's reference). The issue's target: at most 3000
+(hmdyn.dynamics.integrate.SolverOptions.relax), measured in one run against a tight reference
+computed here (N = 40, rtol = 1e-12, BDF 5: the study's reference). The issue's target: at most 3000
 steps at an accuracy of at most 1e-6, the onset moved by less than 1e-4 deg by the schedule,
 the final state on the static B2 to 1e-8:
 
 - internal steps, in all and through the snap and its ring-down (tau 440..470), and the tau of
-  holds at rest (hmdyn.rest: not integrated);
-- the accuracy of hmdyn.workprecision.errors (max of the tip-angle error away from the snap window,
-  the snap angle in rad of alpha, the final state) and its parts;
-- the snap onset (hmdyn.dynamics.locate_snaps) in deg of alpha, against the reference's and
-  against the same integrator without the schedule;
+  holds at rest (hmdyn.dynamics.rest: not integrated);
+- the accuracy of hmdyn.analyses.workprecision.errors (max of the tip-angle error away from the snap
+  window, the snap angle in rad of alpha, the final state) and its parts;
+- the snap onset (hmdyn.analyses.dynamic_run.locate_snaps) in deg of alpha, against the reference's
+  and against the same integrator without the schedule;
 - the final state against the static equilibrium (Newton at the final field).
 
 Run ``python benchmarks/bench_snap.py`` (about 30 s on one core; step counts depend on the
@@ -30,11 +30,13 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from hmdyn import accuracy, dynamics, statics  # noqa: E402
-from hmdyn import workprecision as wp  # noqa: E402
-from hmdyn.cheb import BeamGrid  # noqa: E402
-from hmdyn.model import BeamModel  # noqa: E402
-from hmdyn.physics import pstar_to_P  # noqa: E402
+from hmdyn import statics  # noqa: E402
+from hmdyn.analyses import dynamic_run as dynamics  # noqa: E402
+from hmdyn.analyses import workprecision as wp  # noqa: E402
+from hmdyn.dynamics import accuracy  # noqa: E402
+from hmdyn.model.beam_model import BeamModel  # noqa: E402
+from hmdyn.model.cheb import BeamGrid  # noqa: E402
+from hmdyn.model.physics import pstar_to_P  # noqa: E402
 from hmdyn.scenario import load  # noqa: E402
 
 SC = load(Path(__file__).resolve().parent.parent / "scenarios" / "ramp_alpha.yaml")

@@ -17,8 +17,9 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from hmdyn import shooting, statics  # noqa: E402
-from hmdyn.physics import Beam, slenderness_to_S  # noqa: E402
+from hmdyn import statics  # noqa: E402
+from hmdyn.model.physics import Beam, slenderness_to_S  # noqa: E402
+from hmdyn.statics import shooting  # noqa: E402
 
 
 def best_of(fn, k=3):

@@ -1,11 +1,6 @@
 """hmdyn: statics and dynamics of hard-magnetic soft cantilevers."""
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("hmdyn")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.1.0+unknown"
+from .version import __version__
 
 __all__ = ["__version__", "load", "run", "open", "Result"]
 

@@ -26,7 +26,8 @@ __all__ = ["load", "run", "open", "Result"]
 def load(path_or_name: str | Path):
     """A validated :class:`~hmdyn.scenario.Scenario` (or :class:`~hmdyn.sweep.Sweep`) from a
     file, or from the shipped scenario of that name (``"ramp_alpha"``)."""
-    from . import scenario, shipped
+    from . import scenario
+    from .scenario import shipped
     from .sweep import is_sweep, load_sweep
 
     p, _ = shipped.resolve(path_or_name)
@@ -64,7 +65,7 @@ def run(sc, outdir: str | Path | None = None, *, progress=None, figures: bool = 
     if outdir is not None:
         out = orchestrator.run(sc, Path(outdir), progress=progress, figures=figures)
         return open(out.h5, summary=out.summary)
-    from . import io
+    from .results import io
 
     orchestrator.prepare(sc)  # the checks hmdyn run makes before it starts
     tree, summary = orchestrator.compute(sc, progress)
@@ -73,7 +74,7 @@ def run(sc, outdir: str | Path | None = None, *, progress=None, figures: bool = 
 
 def open(path: str | Path, *, summary=None) -> Result:  # noqa: A001 - hmdyn.open, like io.open
     """A :class:`Result` read back from a result file written by hmdyn."""
-    from . import io
+    from .results import io
 
     return Result(io.read_tree(path), path=Path(path), summary=summary)
 
@@ -167,7 +168,7 @@ class Result:
 
     def save(self, path: str | Path) -> Path:
         """Write the result to ``path`` (atomically), in the layout ``hmdyn run`` writes."""
-        from . import io
+        from .results import io
 
         return io.write_tree(path, self.tree)
 

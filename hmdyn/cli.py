@@ -3,7 +3,7 @@
 No physics here. User mistakes end in one line on stderr and exit code 2, a solver failure in
 3, a failed write of the results (a full disk, a read-only file system) in 4; SIGINT ends in exit
 code 130 and SIGTERM in 143 (128 + the signal number), with no partial output (``hmdyn run``
-commits its files as one set, hmdyn.outputs; every other file is written atomically).
+commits its files as one set, hmdyn.results.outputs; every other file is written atomically).
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ import signal
 import sys
 from pathlib import Path
 
-from . import __version__
 from .cliargs import (  # the flags' types: each checked like the scenario key it stands for
     _add_beam_args,
     _count,
@@ -25,6 +24,7 @@ from .cliargs import (  # the flags' types: each checked like the scenario key i
     _positive,
     _suffix,
 )
+from .version import __version__
 
 __all__ = ["main"]
 
@@ -38,9 +38,9 @@ def _say(msg: str):
 
 
 def cmd_check(args) -> int:
-    from .preflight import preflight
     from .scenario import load
-    from .shipped import resolve
+    from .scenario.preflight import preflight
+    from .scenario.shipped import resolve
     from .sweep import is_sweep, load_sweep
 
     for arg in args.scenario:
@@ -61,7 +61,7 @@ def cmd_check(args) -> int:
 def cmd_run(args) -> int:
     from .orchestrator import run
     from .scenario import load
-    from .shipped import resolve
+    from .scenario.shipped import resolve
     from .sweep import is_sweep
 
     path, shipped = resolve(args.scenario)
@@ -105,7 +105,7 @@ def _run_sweep(args) -> int:
 
 
 def cmd_scenarios(args) -> int:
-    from .shipped import describe, find, names
+    from .scenario.shipped import describe, find, names
 
     shipped = names()
     width = max((len(n) for n in shipped), default=0)
@@ -115,7 +115,7 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_init(args) -> int:
-    from .shipped import copy_out
+    from .scenario.shipped import copy_out
 
     target = copy_out(args.name, args.dir)
     print(f"wrote {target} (hmdyn run {target})")
@@ -123,7 +123,7 @@ def cmd_init(args) -> int:
 
 
 def _beam(args):
-    from .physics import Beam, slenderness_to_S
+    from .model.physics import Beam, slenderness_to_S
 
     if args.slenderness is None and args.S is None:
         raise UserError("give --slenderness L/h or --S")
@@ -142,9 +142,9 @@ def _beam(args):
 
 def _memory(N: int, flag: str):
     """Refuse a static command whose Chebyshev degree needs more memory than a scenario's
-    default limit (hmdyn.preflight.static_memory), naming the flag that drives it."""
-    from .preflight import GIB, static_memory
+    default limit (hmdyn.scenario.preflight.static_memory), naming the flag that drives it."""
     from .scenario import key
+    from .scenario.preflight import GIB, static_memory
 
     limit = key("limits.memory_gib").default
     need = static_memory(N)
@@ -173,9 +173,10 @@ def _scenario(analysis: str, beam, alpha: float, **sections):
 
 
 def cmd_branches(args) -> int:
-    from . import io, plots, statics
+    from . import statics
     from .analyses import branches
     from .analyses._static import with_N
+    from .results import io, plots
 
     beam = _beam(args)
     auto = statics.auto_N(beam.P(args.pstar_max))
@@ -184,7 +185,7 @@ def cmd_branches(args) -> int:
                    numerics={"N": args.N})
     tree, _ = branches.diagrams(sc)
     if args.N:  # an explicit N must resolve the diagram, as numerics.N must
-        from .accuracy import unresolved
+        from .dynamics.accuracy import unresolved
 
         def at(n):
             return branches.diagrams(with_N(sc, n))[0]
@@ -215,7 +216,7 @@ def cmd_branches(args) -> int:
 def cmd_folds(args) -> int:
     from . import orchestrator
     from .analyses import critical_points
-    from .physics import deg_text
+    from .model.physics import deg_text
 
     beam = _beam(args)
     sc = _scenario("critical_points", beam, args.alpha, critical_points={"count": args.count},
@@ -241,15 +242,15 @@ def cmd_folds(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    from . import stability
     from .analyses import verify
-    from .physics import deg_text
+    from .dynamics import perturbation as stability
+    from .model.physics import deg_text
 
     beam = _beam(args)
     if not args.pstar > 0:
         raise UserError(f"--pstar must be > 0, got {args.pstar}")
-    from .dynamics import rehint
-    from .integrate import IntegrationError
+    from .analyses.dynamic_run import rehint
+    from .dynamics.integrate import IntegrationError
 
     sc = _scenario("verify", beam, args.alpha, field={"pstar": args.pstar},
                    numerics={"N": args.N}, verify={"amplitude": args.amplitude})
@@ -282,9 +283,9 @@ MAX_FRAME_PIXELS = 4e7
 
 
 def cmd_animate(args) -> int:
-    from .animate import animate
-    from .preflight import GIB
+    from .results.animate import animate
     from .scenario import key
+    from .scenario.preflight import GIB
 
     size = (args.size[0], args.size[1]) if args.size else (6.0, 4.5)
     px = size[0] * args.dpi * size[1] * args.dpi
@@ -310,9 +311,9 @@ def cmd_animate(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .outputs import ResultSet
+    from .analyses.workprecision import check_scene, study, write
+    from .results.outputs import ResultSet
     from .scenario import load
-    from .workprecision import check_scene, study, write
 
     sc = load(args.scenario)
     say = None if args.quiet else _say
@@ -504,15 +505,10 @@ def _interrupted(args, exc: KeyboardInterrupt) -> int:
 
 def main(argv=None) -> int:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from .io import ResultFileError
-    from .outputs import (
-        OutputFolderError,
-        OutputWriteError,
-        interrupt_in,
-        interrupts_raised,
-        one_line,
-        os_error_text,
-    )
+    from .errors import one_line
+    from .interrupts import interrupt_in, interrupts_raised
+    from .results.io import ResultFileError
+    from .results.outputs import OutputFolderError, OutputWriteError, os_error_text
     from .scenario import ScenarioError
 
     ap = build_parser()
@@ -537,7 +533,7 @@ def main(argv=None) -> int:
         return EXIT_WRITE
     except KeyboardInterrupt as exc:
         return _interrupted(args, exc)
-    except SystemError as exc:  # an interrupt that compiled code wrapped (outputs.interrupt_in)
+    except SystemError as exc:  # an interrupt that compiled code wrapped (interrupts.interrupt_in)
         intr = interrupt_in(exc)
         if intr is None:
             raise
@@ -561,11 +557,11 @@ _STATIC_FLAGS = {
 
 
 def _solver_errors():
-    from .continuation import ContinuationError
+    from .statics.continuation import ContinuationError
 
     errs = [ContinuationError]
     try:
-        from .integrate import IntegrationError
+        from .dynamics.integrate import IntegrationError
 
         errs.append(IntegrationError)
     except ImportError:  # pragma: no cover

@@ -15,8 +15,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import analyses, io
-from .scenario_type import Scenario
+from . import analyses
+from .results import io
+from .scenario.scenario_type import Scenario
 
 __all__ = ["RunOutput", "run", "prepare", "compute", "draw", "analysis"]
 
@@ -42,9 +43,9 @@ def prepare(sc: Scenario, outdir: str | Path | None = None):
     """Everything :func:`run` checks before the work starts beyond the scenario's validation
     (:func:`hmdyn.scenario.loads` ran the schema and the analysis's own ``validate``), and
     nothing else: the pre-flight that ``hmdyn check`` makes too
-    (:func:`hmdyn.preflight.preflight`), so check says yes exactly when run would start.
-    Returns the run's :class:`~hmdyn.preflight.Estimate`."""
-    from .preflight import preflight
+    (:func:`hmdyn.scenario.preflight.preflight`), so check says yes exactly when run would start.
+    Returns the run's :class:`~hmdyn.scenario.preflight.Estimate`."""
+    from .scenario.preflight import preflight
 
     return preflight(sc)
 
@@ -64,7 +65,7 @@ def run(sc: Scenario, outdir: str | Path, *, progress: Callable[[str], None] | N
         figures: bool = True) -> RunOutput:
     """Run a scenario; write ``outdir/<name>.h5`` and its figures as one set.
 
-    The output folder is checked before the computation (:class:`hmdyn.outputs.ResultSet`):
+    The output folder is checked before the computation (:class:`hmdyn.results.outputs.ResultSet`):
     it must be a folder, or one that can be made, in which files can be written. The files are
     written into a staging folder inside it and moved into place together at the end, so an
     exception or an interrupt leaves ``outdir`` as it was.
@@ -81,12 +82,12 @@ def run(sc: Scenario, outdir: str | Path, *, progress: Callable[[str], None] | N
 
     Raises
     ------
-    hmdyn.outputs.OutputFolderError
+    hmdyn.results.outputs.OutputFolderError
         The output folder cannot be used (before any work).
-    hmdyn.outputs.OutputWriteError
+    hmdyn.results.outputs.OutputWriteError
         Writing failed (a full disk, a read-only file system, no permission).
     """
-    from . import outputs
+    from .results import outputs
 
     prepare(sc, outdir)  # the scenario's pre-flight (as hmdyn check), before the folder's
     with outputs.ResultSet(outdir, sc.name) as rs:

@@ -8,7 +8,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 import pytest  # noqa: E402
 
-from hmdyn.physics import Beam, slenderness_to_S  # noqa: E402
+from hmdyn.model.physics import Beam, slenderness_to_S  # noqa: E402
 
 #: the paper's beam (Secs. 3-4): L/h = 20.5
 PAPER_SLENDERNESS = 20.5

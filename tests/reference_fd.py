@@ -1,6 +1,7 @@
 """A second, independent discretisation of the dynamic Eq. 16b: finite differences in zeta.
 
-Written from the equations of the paper, not from ``hmdyn.model`` or ``hmdyn.kernels`` (it
+Written from the equations of the paper, not from ``hmdyn.model.beam_model`` or
+``hmdyn.model.kernels`` (it
 imports nothing from hmdyn), so that the Chebyshev collocation and its integrators can be held
 to a method that shares none of their code. Method of lines on a uniform grid
 ``zeta_j = j h``, ``j = 0..n``, unknowns ``theta_1..theta_n`` (``theta_0 = 0``: the clamp):

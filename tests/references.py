@@ -28,8 +28,8 @@ def assert_shooting_critical(beam, alpha_deg, cp):
     Independent of the collocation Jacobian whose null vector located the point."""
     import numpy as np
 
-    from hmdyn import shooting
-    from hmdyn.cheb import BeamGrid
+    from hmdyn.model.cheb import BeamGrid
+    from hmdyn.statics import shooting
 
     a = np.radians(alpha_deg)
     s0 = float(BeamGrid(len(cp.theta) - 1).D[0] @ cp.theta)

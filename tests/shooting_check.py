@@ -1,12 +1,12 @@
 """An independent check of a branch diagram: the paper's shooting method (RK4 + Newton, Eqs.
-19-21, :mod:`hmdyn.shooting`) finds every equilibrium at the top of the window, and the Jacobi
-field's focal points give each one's number of unstable eigenvalues. Neither uses the Chebyshev
-collocation or the continuation that build the diagram."""
+19-21, :mod:`hmdyn.statics.shooting`) finds every equilibrium at the top of the window, and the
+Jacobi field's focal points give each one's number of unstable eigenvalues. Neither uses the
+Chebyshev collocation or the continuation that build the diagram."""
 
 import numpy as np
 
-from hmdyn import shooting
-from hmdyn.physics import pstar_to_P
+from hmdyn.model.physics import pstar_to_P
+from hmdyn.statics import shooting
 
 #: two equilibria at one field are told apart to this (rad of theta_L): the closest distinct
 #: pair in the tested windows is B1 (4e-5 from straight at 0.001 deg from 180) and the straight

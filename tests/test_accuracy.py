@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from scenes import make_scene
 
-from hmdyn import accuracy, dynamics
+from hmdyn.analyses import dynamic_run as dynamics
+from hmdyn.analyses.workprecision import TARGETS, crossing_alpha
+from hmdyn.dynamics import accuracy
 from hmdyn.scenario import ScenarioError
-from hmdyn.workprecision import TARGETS, crossing_alpha
 
 STUDY = (Path(__file__).resolve().parent.parent / "benchmarks" / "results"
          / "workprecision.json")

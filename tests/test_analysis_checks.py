@@ -87,9 +87,10 @@ def test_each_analysis_refuses_its_own_keys_in_its_validate(text, edits, file, m
 
 
 def test_the_scenario_validation_names_no_analysis():
-    """The per-analysis rules live with the analyses: hmdyn/scenario.py holds no registered
-    analysis's name (a new analysis brings its checks in its own module)."""
-    tree = ast.parse((ROOT / "hmdyn" / "scenario.py").read_text())
+    """The per-analysis rules live apart from the loader: hmdyn/scenario/load.py holds no
+    registered analysis's name (a new analysis brings its checks as one function of
+    hmdyn/scenario/checks.py, which its module names as ``validate``)."""
+    tree = ast.parse((ROOT / "hmdyn" / "scenario" / "load.py").read_text())
     names = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)}
     assert not names & set(REGISTRY)
 

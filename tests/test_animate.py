@@ -1,4 +1,4 @@
-"""Animated GIFs of dynamic results (hmdyn.animate)."""
+"""Animated GIFs of dynamic results (hmdyn.results.animate)."""
 
 import os
 
@@ -9,8 +9,9 @@ import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 from scenes import make_scene  # noqa: E402
 
-from hmdyn import animate as anim  # noqa: E402
-from hmdyn import io, orchestrator  # noqa: E402
+from hmdyn import orchestrator  # noqa: E402
+from hmdyn.results import animate as anim  # noqa: E402
+from hmdyn.results import io  # noqa: E402
 
 #: the base scene (tests/scenes.py) rotated in 60 tau, held to 90 tau, at N = 12
 SCENE = {"field.program[1].tau": 60, "field.program[2].tau": 90, "numerics.N": 12,
@@ -91,7 +92,7 @@ def test_frames_follow_the_motion(h5, tree, tmp_path):
 
 def test_static_result_has_no_time_history(tmp_path):
     from hmdyn import statics
-    from hmdyn.physics import Beam, slenderness_to_S
+    from hmdyn.model.physics import Beam, slenderness_to_S
 
     p = tmp_path / "static.h5"
     d = statics.branch_diagram(Beam(slenderness_to_S(20.5)), 90.0, 0.004, N=12,

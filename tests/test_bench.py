@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scenes import make_scene
 
-from hmdyn import workprecision as bench
+from hmdyn.analyses import workprecision as bench
 from hmdyn.cli import main
 
 #: the base scene (tests/scenes.py) on the flagship's B3 at 180 deg, turned to 110 deg in

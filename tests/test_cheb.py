@@ -5,7 +5,7 @@ import pickle
 import numpy as np
 import pytest
 
-from hmdyn.cheb import BeamGrid, ccweights, chebpts, diffmat, interp, intmat
+from hmdyn.model.cheb import BeamGrid, ccweights, chebpts, diffmat, interp, intmat
 
 
 @pytest.mark.parametrize("N", [4, 9, 16, 33])

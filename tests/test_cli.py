@@ -9,7 +9,7 @@ import h5py
 import numpy as np
 import pytest
 
-from hmdyn.io import atomic_path
+from hmdyn.results.io import atomic_path
 
 HMDYN = [sys.executable, "-m", "hmdyn"]
 
@@ -184,8 +184,8 @@ def test_static_scenes_never_build_the_dynamic_operators(tmp_path):
         f"for f in ('fig6_alpha170_branches', 'fig8_fold_locus'):\n"
         f"    assert main(['run', f'scenarios/{{f}}.yaml', '-o', {str(tmp_path)!r}, '-q',"
         " '--no-plots']) == 0\n"
-        "bad = [m for m in ('hmdyn.model', 'hmdyn.integrate', 'hmdyn.kernels', 'sksundae',"
-        " 'numba') if m in sys.modules]\n"
+        "bad = [m for m in ('hmdyn.model.beam_model', 'hmdyn.dynamics.integrate',"
+        " 'hmdyn.model.kernels', 'sksundae', 'numba') if m in sys.modules]\n"
         "assert not bad, bad\n"
     )
     root = Path(__file__).resolve().parent.parent

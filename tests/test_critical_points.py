@@ -13,7 +13,7 @@ import pytest
 from references import FOLD1_PSTAR_170, FOLD2_PSTAR_170, assert_shooting_critical
 
 import hmdyn
-from hmdyn.physics import Beam
+from hmdyn.model.physics import Beam
 from hmdyn.scenario import ScenarioError, loads
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,9 +63,9 @@ def test_the_pitchforks_at_180_deg_are_those_of_the_linearised_eq18b(extensible)
 
 def test_the_mirror_angle_mirrors_the_points_and_zero_has_none():
     """Eq. 18b is odd under (alpha, theta) -> (360 deg - alpha, -theta): at 190 deg the points
-    of 170 deg with theta_L and dy negated (hmdyn.folds follows the 170-deg locus and mirrors
-    it, so they agree to round-off: this holds the angle's way through the scenario); at 0 deg
-    the straight beam is stable for every P (no critical point, empty arrays)."""
+    of 170 deg with theta_L and dy negated (hmdyn.statics.folds follows the 170-deg locus and
+    mirrors it, so they agree to round-off: this holds the angle's way through the scenario); at 0
+    deg the straight beam is stable for every P (no critical point, empty arrays)."""
     a, b = hmdyn.run(_scene(170)), hmdyn.run(_scene(190))
     assert b.kind == a.kind
     np.testing.assert_allclose(b.pstar, a.pstar, rtol=1e-14)

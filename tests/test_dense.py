@@ -1,12 +1,12 @@
-"""The dense output between the solver's steps (hmdyn.dense): exact where it must be, and no
-less accurate than the steps it interpolates."""
+"""The dense output between the solver's steps (hmdyn.dynamics.dense): exact where it must be, and
+no less accurate than the steps it interpolates."""
 
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from hmdyn.dense import hermite3, hermite5, piece_states
+from hmdyn.dynamics.dense import hermite3, hermite5, piece_states
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -79,10 +79,11 @@ def test_outputs_are_as_accurate_as_the_steps_on_the_flagship():
     both away from the snap window (measured: 1.24e-7 at the outputs, 1.38e-7 at the steps;
     with the old stencil and a one-period step cap, rtol 2.5e-8 measured 1.0e-6 at the
     outputs against 2.2e-7 at the steps)."""
-    from hmdyn import dynamics, integrate
-    from hmdyn import workprecision as wp
-    from hmdyn.cheb import BeamGrid
-    from hmdyn.model import BeamModel
+    from hmdyn.analyses import dynamic_run as dynamics
+    from hmdyn.analyses import workprecision as wp
+    from hmdyn.dynamics import integrate
+    from hmdyn.model.beam_model import BeamModel
+    from hmdyn.model.cheb import BeamGrid
     from hmdyn.scenario import load
 
     sc = load(ROOT / "scenarios" / "ramp_alpha.yaml")
@@ -116,9 +117,9 @@ def test_piece_states_keep_the_layout(n):
 def test_times_outside_the_run_are_refused():
     """A time past the last step was left unwritten (np.empty: whatever the memory held, here
     -1.9e94) and one before the first extrapolated (-3e25 rad for a beam bent 2.5 rad, at
-    tau = -1 through hmdyn.integrate.sample); unsorted times spanning two pieces were all
+    tau = -1 through hmdyn.dynamics.integrate.sample); unsorted times spanning two pieces were all
     extrapolated from the later one. All three are ValueErrors now; the ends are inside."""
-    from hmdyn.dense import StepHistory
+    from hmdyn.dynamics.dense import StepHistory
 
     ts, ys, yps = _abrupt_history(0.0)
     h = StepHistory(((ts[:5], ys[:5], yps[:5]), (ts[4:], ys[4:], yps[4:])), 1, True)

@@ -10,8 +10,9 @@ import pytest  # noqa: E402
 from references import FOLD_ALPHA  # noqa: E402  (the B3 fold at P* = 0.004, by shooting)
 from scenes import make_scene  # noqa: E402
 
-from hmdyn import cli, dynamics, orchestrator, statics  # noqa: E402
-from hmdyn.physics import pstar_to_P  # noqa: E402
+from hmdyn import cli, orchestrator, statics  # noqa: E402
+from hmdyn.analyses import dynamic_run as dynamics  # noqa: E402
+from hmdyn.model.physics import pstar_to_P  # noqa: E402
 from hmdyn.scenario import loads  # noqa: E402
 
 
@@ -58,7 +59,7 @@ def test_rings_down_onto_static_B2(sim, paper_beam):
     within dynamics.SETTLE_TOL of the moving B2) after the snap's peak and no later than
     mode 1 of B2 at 120 deg rings down from an amplitude of pi: ln(pi / tol) / (zeta omega)
     = 16.0 tau for zeta omega = 0.081 * 6.18 (measured: 11.0 tau after the peak)."""
-    from hmdyn.model import BeamModel
+    from hmdyn.model.beam_model import BeamModel
 
     fs = sim.final_static
     assert fs["branch"] == "B2" and fs["match"] < 1e-6
@@ -178,7 +179,7 @@ initial: {branch: B3}
 
 
 def test_solver_failure_reports_where_and_what_to_try(tmp_path, capsys, monkeypatch):
-    from hmdyn import integrate
+    from hmdyn.dynamics import integrate
 
     sc = tmp_path / "f.yaml"
     sc.write_text(near_fold(40.0).text)
@@ -197,7 +198,7 @@ def test_solver_failure_reports_where_and_what_to_try(tmp_path, capsys, monkeypa
 
 
 def test_scenario_defaults_are_the_model_defaults():
-    from hmdyn import model
+    from hmdyn.model import beam_model as model
 
     sc = near_fold()
     d = make_scene(numerics__N=12)
@@ -312,7 +313,7 @@ def test_snap_window_holds_dense_samples(tmp_path):
         assert np.max(np.abs(f["tip/theta_L"][k] - w["theta_L"][j])) < 1e-12
     # the figures and the GIF read one merged, strictly increasing history: every output and
     # every window sample, each once
-    from hmdyn import io, plots
+    from hmdyn.results import io, plots
 
     tree = io.read_tree(out.h5)
     h = plots.history(tree)
@@ -344,7 +345,7 @@ def test_ring_down_schedule_keeps_the_onset_and_the_settled_state():
     the ring-down settles on is the same to round-off (measured 5e-15 rad)."""
     from dataclasses import replace
 
-    from hmdyn.integrate import integrate
+    from hmdyn.dynamics.integrate import integrate
 
     sc = near_fold(**{"numerics.rtol": 1e-8, "numerics.atol": 1e-10})
     model, prog, opts, N = dynamics.build(sc)

@@ -11,9 +11,10 @@ from references import assert_shooting_critical  # noqa: E402
 from scenes import make_scene  # noqa: E402
 from shooting_check import assert_complete, assert_physical_labels  # noqa: E402
 
-from hmdyn import dynamics, statics  # noqa: E402
-from hmdyn.cheb import BeamGrid  # noqa: E402
-from hmdyn.physics import Beam, slenderness_to_S  # noqa: E402
+from hmdyn import statics  # noqa: E402
+from hmdyn.analyses import dynamic_run as dynamics  # noqa: E402
+from hmdyn.model.cheb import BeamGrid  # noqa: E402
+from hmdyn.model.physics import Beam, slenderness_to_S  # noqa: E402
 
 
 @pytest.mark.parametrize("slenderness", [3.0, 300.0])
@@ -28,7 +29,7 @@ def test_boundary_layers_at_large_pstar_are_resolved(paper_beam):
     """B2 at 90 deg up to P* = 0.1 (clamp boundary layer 1/sqrt(P) = 0.08): resolved (tail),
     and its end is an equilibrium of the paper's shooting with the same tip angle (to 1e-9;
     measured 1.1e-11), just below alpha (pi/2 - theta_L = 6.3e-6)."""
-    from hmdyn import shooting
+    from hmdyn.statics import shooting
 
     d = statics.branch_diagram(paper_beam, 90.0, 0.1, N=statics.auto_N(paper_beam.P(0.1)))
     b = d.branches["B2"]
@@ -137,7 +138,7 @@ def test_undamped_run_conserves_energy_to_the_spatial_accuracy():
 def test_undamped_long_run_is_refused_early_with_the_limit_named():
     """N = 32 without damping for 2000 tau would take ~4e7 steps: refused within 0.5 % of the
     run, naming max_total_steps, the projected count and what to try (exit code 3)."""
-    from hmdyn.integrate import IntegrationError
+    from hmdyn.dynamics.integrate import IntegrationError
 
     with pytest.raises(IntegrationError) as info:
         _run([(0, 170, 0.002), (2000, 170, 0.002)], N=32,
@@ -154,9 +155,9 @@ def test_an_early_burst_is_not_refused():
     N = 12, rtol 1e-10 takes ~11 000 steps in its first 20 tau, then 2e4 tau of hold cost
     ~57 000 more. Projected from the cumulative pace at 2 % of the run (1.1e6 evaluations)
     it would blow a 200 000-step budget; the recent pace does not."""
-    from hmdyn.integrate import SolverOptions, integrate
-    from hmdyn.model import BeamModel
-    from hmdyn.schedule import FieldProgram
+    from hmdyn.dynamics.field import FieldProgram
+    from hmdyn.dynamics.integrate import SolverOptions, integrate
+    from hmdyn.model.beam_model import BeamModel
 
     m = BeamModel.create(slenderness_to_S(20.5), 12, c_visc=0.3, eta=0.01)
     P = m.beam.P(0.004)
@@ -205,9 +206,9 @@ def test_lightly_damped_high_modes_keep_bdf_low():
     CVODE takes many times the steps (measured 12.6x on the SkylakeX kernel, 11.9x on
     Haswell; asserted > 4x). The automatic cap (auto_max_order) keeps the order at <= 3. (At
     c = 0.3 the ratio was 3.1x / 2.04x: too close to a bound of 2 to survive round-off.)"""
-    from hmdyn.integrate import SolverOptions, integrate
-    from hmdyn.model import BeamModel
-    from hmdyn.schedule import FieldProgram
+    from hmdyn.dynamics.field import FieldProgram
+    from hmdyn.dynamics.integrate import SolverOptions, integrate
+    from hmdyn.model.beam_model import BeamModel
 
     m = BeamModel.create(slenderness_to_S(20.5), 16, c_visc=0.15, eta=0.0)
     P = m.beam.P(0.004)

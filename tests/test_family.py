@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from hmdyn import shooting
+from hmdyn.model.physics import Beam
 from hmdyn.orchestrator import compute
-from hmdyn.physics import Beam
 from hmdyn.scenario import loads
+from hmdyn.statics import shooting
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -162,7 +162,7 @@ def test_fig9_b3_family_follows_the_papers_description():
 
 
 def _D0(N):
-    from hmdyn.cheb import BeamGrid
+    from hmdyn.model.cheb import BeamGrid
 
     return BeamGrid(N).D[0]
 

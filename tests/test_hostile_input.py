@@ -257,8 +257,8 @@ def test_numeric_settings_are_valid_exactly_when_the_solver_accepts_them(key, va
     """The solver's own constructors are the reference: SolverOptions checks rtol, atol and
     max_order, BeamGrid N; validation must agree on every value (``rtol: 1`` passed validation
     and was then rejected with a traceback)."""
-    from hmdyn.cheb import BeamGrid
-    from hmdyn.integrate import SolverOptions
+    from hmdyn.dynamics.integrate import SolverOptions
+    from hmdyn.model.cheb import BeamGrid
 
     for v in values:
         try:
@@ -284,10 +284,10 @@ def test_numeric_settings_are_valid_exactly_when_the_solver_accepts_them(key, va
     ("kelvin_voigt", [-1.0, 0.0, 0.01, 1e300, float("nan")]),
 ])
 def test_damping_is_valid_exactly_when_the_model_accepts_it(key, values):
-    """Reference: hmdyn.model.BeamModel, which takes c_visc and eta finite and >= 0."""
-    from hmdyn.cheb import BeamGrid
-    from hmdyn.model import BeamModel
-    from hmdyn.physics import Beam
+    """Reference: hmdyn.model.beam_model.BeamModel, which takes c_visc and eta finite and >= 0."""
+    from hmdyn.model.beam_model import BeamModel
+    from hmdyn.model.cheb import BeamGrid
+    from hmdyn.model.physics import Beam
 
     for v in values:
         try:
@@ -307,8 +307,8 @@ def test_damping_is_valid_exactly_when_the_model_accepts_it(key, values):
 
 @pytest.mark.parametrize("fps", [1e-300, 0.001, 0.0015, 0.01, 1.0, 20.0, 100.0, 101.0, 1e300])
 def test_gif_rates_are_valid_only_where_a_gif_can_store_them(tmp_path, fps):
-    """Reference: Pillow writing a GIF with the delay hmdyn.animate uses (max(10, 1000/fps) ms;
-    GIF delays are hundredths of a second in 16 bits): every rate validation accepts is one
+    """Reference: Pillow writing a GIF with the delay hmdyn.results.animate uses (max(10, 1000/fps)
+    ms; GIF delays are hundredths of a second in 16 bits): every rate validation accepts is one
     Pillow stores, and no faster rate than 100 fps (10 ms) is accepted, since it would play at
     100 fps (fps 1e-3 passed validation and failed after the whole run)."""
     from PIL import Image
@@ -452,7 +452,7 @@ def test_branches_that_match_nothing_are_refused(tmp_path, capsys, labels, lost)
 def test_angles_are_printed_with_the_digits_that_distinguish_them(tmp_path, capsys):
     """179.99999 deg has folds (Fig. 5 is the pitchfork case at exactly 180): the summary says
     179.99999, not 180."""
-    from hmdyn.physics import deg_text
+    from hmdyn.model.physics import deg_text
 
     assert deg_text(179.99999) == "179.99999"
     assert deg_text(180 - 1e-10) != deg_text(180.0)
@@ -568,7 +568,7 @@ def test_solver_hints_name_only_keys_the_user_can_set(status, extra, analysis):
     """Every dotted name in a hint is a key of the schema that the scenario's analysis uses and
     the scenario may set (with numerics.accuracy, N, rtol and atol are excluded); the solver's
     internal settings (max_num_steps, max_step, c_visc) are not named."""
-    from hmdyn.dynamics import scenario_hint
+    from hmdyn.analyses.dynamic_run import scenario_hint
 
     text = (DYN + extra if analysis == "dynamics" else
             "analysis: verify\nbeam: {slenderness: 20.5}\nfield: {alpha_deg: 170, pstar: 0.02}\n")

@@ -1,4 +1,5 @@
-"""Field programs (hmdyn.schedule) and time integration with CVODE / IDA (hmdyn.integrate)."""
+"""Field programs (hmdyn.dynamics.field) and time integration with CVODE / IDA
+(hmdyn.dynamics.integrate)."""
 
 import os
 
@@ -14,7 +15,8 @@ from references import FOLD_ALPHA  # noqa: E402
 from scipy.integrate import quad  # noqa: E402
 from scipy.interpolate import BarycentricInterpolator  # noqa: E402
 
-from hmdyn.integrate import (  # noqa: E402
+from hmdyn.dynamics.field import FieldProgram  # noqa: E402
+from hmdyn.dynamics.integrate import (  # noqa: E402
     DynamicResult,
     IntegrationError,
     SolverOptions,
@@ -23,9 +25,8 @@ from hmdyn.integrate import (  # noqa: E402
     radius_cap,
     stability_radius,
 )
-from hmdyn.model import BeamModel  # noqa: E402
-from hmdyn.physics import slenderness_to_S  # noqa: E402
-from hmdyn.schedule import FieldProgram  # noqa: E402
+from hmdyn.model.beam_model import BeamModel  # noqa: E402
+from hmdyn.model.physics import slenderness_to_S  # noqa: E402
 
 #: Euler-Bernoulli clamped-free first root, Blevins (1979), Table 8-1
 EB_BETA1 = 1.8751040687
@@ -155,7 +156,7 @@ def test_ringdown_order_falls_back_where_its_cap_would_crawl():
     viscous damping only, the highest mode (|lambda| ~ 1e4, zeta = c / (2 |lambda|) ~ 1e-5, on
     the imaginary axis) would cap every order above 3 at ~1e-4 tau, far below 1 % of the first
     mode's period, so the stages keep the base order."""
-    from hmdyn.integrate import _ringdown_options, _spectrum
+    from hmdyn.dynamics.integrate import _ringdown_options, _spectrum
 
     class Field:
         def __init__(self, P):
@@ -188,7 +189,7 @@ def test_dense_output_is_not_spoiled_by_a_restart(inertia):
     next to the restart with inertia (quintic: its own interpolation error at h = 0.05 is
     1.2e-11, the steps' errors 1e-10; measured 0.8-1.9e-10 over five seeds), within 2.5e-8
     without (cubic: 0.05^4 / 384 = 1.6e-8 of its own; measured 1.4e-8)."""
-    from hmdyn.dense import piece_states
+    from hmdyn.dynamics.dense import piece_states
 
     t_a = np.arange(0.0, 1.0 + 1e-12, 0.05)
     t_b = 1.0 + np.cumsum(1e-6 * 2.0 ** np.arange(16))  # a fresh solver's growing steps
@@ -464,7 +465,7 @@ def test_dense_output_is_not_spoiled_by_a_tiny_step_at_a_piece_end(inertia, end)
     1e-10 in the steps gave 2.4e-9 (inertia) and 2.7e-7 (without) next to a last gap, 2.2e-9
     and 8.1e-7 next to a first one. Bounds and reasons as in the restart test (measured now
     1.9e-10 and 1.1e-8 at the end, 2.6e-10 and 1.1e-8 at the start; five seeds)."""
-    from hmdyn.dense import piece_states
+    from hmdyn.dynamics.dense import piece_states
 
     h = 0.05
     ts = np.arange(0.0, 10.0 + 1e-12, h)

@@ -1,4 +1,5 @@
-"""The semi-discrete beam of Eq. 16b (hmdyn.model): Jacobians, mass operator, energies, modes."""
+"""The semi-discrete beam of Eq. 16b (hmdyn.model.beam_model): Jacobians, mass operator, energies,
+modes."""
 
 import os
 
@@ -10,9 +11,9 @@ import pickle  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from hmdyn.cheb import BeamGrid  # noqa: E402
-from hmdyn.model import INERTIA_LEVELS, BeamModel  # noqa: E402
-from hmdyn.physics import Beam, slenderness_to_S, torque  # noqa: E402
+from hmdyn.model.beam_model import INERTIA_LEVELS, BeamModel  # noqa: E402
+from hmdyn.model.cheb import BeamGrid  # noqa: E402
+from hmdyn.model.physics import Beam, slenderness_to_S, torque  # noqa: E402
 
 #: Euler-Bernoulli clamped-free roots beta_n (frequencies beta_n^2), Blevins (1979), Table 8-1
 EB_BETA = np.array([1.8751040687, 4.6940911330, 7.8547574382])
@@ -228,7 +229,7 @@ def test_static_equilibrium_and_energy_minimum():
     stable minimum of U*: positive Hessian spectrum, zero static force, and the equilibrium
     the paper's shooting finds (the only one at this field; theta_L to 1e-8, measured 3e-10,
     the N = 16 discretisation)."""
-    from hmdyn import shooting
+    from hmdyn.statics import shooting
 
     m = BeamModel(Beam(PAPER_S), BeamGrid(16))
     P = m.beam.P(0.004)

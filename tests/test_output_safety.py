@@ -20,9 +20,10 @@ from pathlib import Path
 import h5py
 import pytest
 
-from hmdyn import outputs
 from hmdyn.cli import main
-from hmdyn.outputs import Interrupted, ResultSet, interrupts_raised, name_problem
+from hmdyn.interrupts import Interrupted, interrupts_raised
+from hmdyn.results import outputs
+from hmdyn.results.outputs import ResultSet, name_problem
 
 HMDYN = [sys.executable, "-m", "hmdyn"]
 
@@ -290,7 +291,7 @@ def test_file_outside_a_run_on_a_read_only_file_system(tmp_path, capsys):
 
 def test_failed_run_removes_the_folders_it_made(tmp_path, capsys, monkeypatch):
     """-o new/sub did not exist: a run that fails to write leaves no empty folders behind."""
-    from hmdyn import io
+    from hmdyn.results import io
 
     def fail(tmp, data):
         raise OSError(28, os.strerror(28))
@@ -374,7 +375,7 @@ def test_failed_write_is_one_line(tmp_path, capsys, monkeypatch, code):
     set stays whole (the real full disk is the tmpfs test above)."""
     import errno
 
-    from hmdyn import io
+    from hmdyn.results import io
 
     def fail(tmp, data):
         raise OSError(getattr(errno, code), os.strerror(getattr(errno, code)))
@@ -551,7 +552,7 @@ def test_handlers_are_restored_after_main(tmp_path):
 
 def test_bench_output_folder_is_checked_before_the_study(tmp_path, capsys, monkeypatch):
     """``hmdyn bench`` studies for minutes: a file given as -o is refused before that."""
-    from hmdyn import workprecision as bench
+    from hmdyn.analyses import workprecision as bench
 
     def study(*a, **k):
         raise AssertionError("the study started")
@@ -573,7 +574,7 @@ def test_an_interrupt_wrapped_by_compiled_code_is_still_an_interrupt(tmp_path, c
     while the GIF read the result file, exit 1 with a traceback). It must end like any
     interrupt: exit 130, one line, the earlier set unchanged."""
     import hmdyn.analyses.branches as branches
-    import hmdyn.integrate as integrate
+    import hmdyn.dynamics.integrate as integrate
 
     def wrapped(*a, **k):
         try:

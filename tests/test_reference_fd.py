@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from reference_fd import richardson
 
-from hmdyn import dynamics
+from hmdyn.analyses import dynamic_run as dynamics
 from hmdyn.scenario import loads
 
 

@@ -1,5 +1,6 @@
-"""A hold at rest (hmdyn.rest): the integration of a hold stops once the beam rests on a stable
-equilibrium, and the samples there are that equilibrium; an unstable one never ends a hold."""
+"""A hold at rest (hmdyn.dynamics.rest): the integration of a hold stops once the beam rests on a
+stable equilibrium, and the samples there are that equilibrium; an unstable one never ends a
+hold."""
 
 from dataclasses import replace
 from pathlib import Path
@@ -7,14 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hmdyn import dynamics, statics
-from hmdyn import workprecision as wp
-from hmdyn.cheb import BeamGrid
-from hmdyn.integrate import SolverOptions, integrate
-from hmdyn.model import BeamModel
-from hmdyn.rest import hold_rest
+from hmdyn import statics
+from hmdyn.analyses import dynamic_run as dynamics
+from hmdyn.analyses import workprecision as wp
+from hmdyn.dynamics.field import FieldProgram
+from hmdyn.dynamics.integrate import SolverOptions, integrate
+from hmdyn.dynamics.rest import hold_rest
+from hmdyn.model.beam_model import BeamModel
+from hmdyn.model.cheb import BeamGrid
 from hmdyn.scenario import load
-from hmdyn.schedule import FieldProgram
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -86,7 +88,7 @@ def test_resting_costs_no_accuracy(flagship_pair):
     its tip angle is as accurate as the run that integrates those holds (the rest is within a
     hundredth of the tolerance of the integrated state: 1e-10 here; measured equal, 8.2e-9
     both, the N = 16 discretisation); over the whole run the accuracy measure of
-    hmdyn.workprecision is within 1.5 times the other's (the two runs take different steps
+    hmdyn.analyses.workprecision is within 1.5 times the other's (the two runs take different steps
     after the first hold, and that alone moves the measure: 0.76 to 1.38 times over five
     configurations of both integrators, rtol 2.2e-8 to 1e-6; measured 1.29e-7 both here);
     its onset angle within 1e-6 deg of the run without (the runs' own onset uncertainty is

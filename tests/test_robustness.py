@@ -16,8 +16,9 @@ import numpy as np
 import pytest
 from shooting_check import assert_complete, assert_physical_labels, shooting_equilibria
 
-from hmdyn import continuation, shooting, statics
-from hmdyn.physics import Beam, pstar_to_P, slenderness_to_S
+from hmdyn import statics
+from hmdyn.model.physics import Beam, pstar_to_P, slenderness_to_S
+from hmdyn.statics import continuation, shooting
 
 BEAM = Beam(slenderness_to_S(20.5))
 #: Eq. 26, n = 1 and 3 (the folds near 180 deg are within 1e-3 of them for tilts <= 1e-3 deg)

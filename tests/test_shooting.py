@@ -6,8 +6,9 @@ from references import FOLD1_PSTAR_170, FOLD2_PSTAR_170, FOLD_ALPHA
 from scipy.integrate import solve_bvp
 from scipy.optimize import fsolve
 
-from hmdyn import shooting, statics
-from hmdyn.physics import Beam, pstar_to_P, torque
+from hmdyn import statics
+from hmdyn.model.physics import Beam, pstar_to_P, torque
+from hmdyn.statics import shooting
 
 
 def _bvp(P, alpha, beam, theta_guess):

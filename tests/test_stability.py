@@ -11,8 +11,8 @@ import sys  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from hmdyn import stability  # noqa: E402
-from hmdyn.physics import Beam, slenderness_to_S  # noqa: E402
+from hmdyn.dynamics import perturbation as stability  # noqa: E402
+from hmdyn.model.physics import Beam, slenderness_to_S  # noqa: E402
 
 FIELDS = [(180.0, 0.004), (170.0, 0.004), (180.0, 0.016)]  # before/after the 2nd bifurcation
 
@@ -111,8 +111,8 @@ def test_predicted_rate_of_the_overdamped_unloaded_beam(paper_beam):
     modes sin((2k + 1) pi zeta / 2), d2 -> -mu; the slowest, mu = (pi/2)^2, decays at
     -mu / (c + eta mu). N = 16 resolves mu to ~1e-12; rel 1e-9 is that with margin. (The
     first-order case of the damped linearisation: M = 0, eigenvalues of -C^-1 K.)"""
-    from hmdyn.cheb import BeamGrid
-    from hmdyn.model import BeamModel
+    from hmdyn.model.beam_model import BeamModel
+    from hmdyn.model.cheb import BeamGrid
 
     c, eta = 3.0, 0.01
     m = BeamModel(paper_beam, BeamGrid(16), inertia="none", c_visc=c, eta=eta)

@@ -7,8 +7,9 @@ import pytest
 from references import assert_shooting_critical
 from shooting_check import ACCURACY, assert_complete, assert_physical_labels, shooting_equilibria
 
-from hmdyn import shooting, statics
-from hmdyn.physics import Beam, P_to_pstar, pstar_to_P, slenderness_to_S
+from hmdyn import statics
+from hmdyn.model.physics import Beam, P_to_pstar, pstar_to_P, slenderness_to_S
+from hmdyn.statics import shooting
 
 
 def _shot_tips(beam, alpha_deg, pstar):

@@ -33,7 +33,10 @@ def _imports(name: str, path: Path, known) -> set[str]:
                 mod = ".".join(base + ([node.module] if node.module else []))
             else:
                 mod = node.module or ""
-            candidates = [mod] + [f"{mod}.{a.name}" for a in node.names]
+            subs = [f"{mod}.{a.name}" for a in node.names]
+            # ``from pkg import sub`` names the submodule, not the package's __init__ (which
+            # every submodule depends on implicitly, as every module on hmdyn itself)
+            candidates = subs + ([mod] if any(s not in known for s in subs) else [])
         elif isinstance(node, ast.Import):
             candidates = [a.name for a in node.names]
         else:
@@ -95,7 +98,7 @@ def test_the_import_graph_sees_deferred_imports():
     """The graph holds imports made inside functions (the one from preflight to dynamics is
     deferred), so a cycle cannot hide behind one."""
     g = import_graph()
-    assert "hmdyn.dynamics" in g["hmdyn.preflight"]
+    assert "hmdyn.scenario.resolve" in g["hmdyn.scenario.preflight"]
 
 
 def test_no_import_cycle_in_hmdyn():
@@ -117,14 +120,9 @@ def test_every_registered_analysis_supplies_the_interface():
         assert "``/" in (mod.__doc__ or ""), name
 
 
-#: modules held to the size rules of issue 11 (modules under about 600 lines, functions under
-#: about 80); the rest of the package is to follow
-SIZED = ("statics", "collocation", "diagram", "tracing", "folds", "equilibria", "continuation",
-         "model", "cheb", "physics", "shooting", "geometry", "orchestrator", "api", "keypath",
-         "sweep/__init__", "sweep/spec", "sweep/cell", "integrate", "solver_options",
-         "step_policy", "step_budget", "dense", "events", "workprecision", "dynamics",
-         "animate", "scenario", "scenario_type", "schema", "yamlread", "sections", "cli",
-         "cliargs", "analyses/_checks", "analyses/critical_points")
+#: every module of hmdyn is held to the size rules of issue 11 (modules under about 600 lines,
+#: functions under about 80)
+SIZED = sorted(str(p.relative_to(PACKAGE).with_suffix("")) for p in PACKAGE.rglob("*.py"))
 MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 
@@ -141,8 +139,12 @@ def test_rooms_are_small(name):
 
 
 def test_the_statics_facade_exports_what_it_lists():
-    from hmdyn import collocation, diagram, equilibria, folds, statics, tracing
+    from hmdyn import statics
+    from hmdyn.model import collocation
+    from hmdyn.statics import diagram, folds, tracing
 
+    # the facade's function equilibria shadows the submodule's name on the package
+    equilibria = importlib.import_module("hmdyn.statics.equilibria")
     for name in statics.__all__:
         assert hasattr(statics, name), name
     # the facade re-exports, it does not redefine
@@ -151,6 +153,104 @@ def test_the_statics_facade_exports_what_it_lists():
     assert statics.fold_locus is folds.fold_locus
     assert statics.equilibria is equilibria.equilibria
     assert statics.Collocation is collocation.Collocation
+
+
+# --- the layering (issue 17) -------------------------------------------------------------------
+#: the rooms of hmdyn and, for each, the rooms it may import (besides its own). A subpackage is a
+#: room; so is each module directly in hmdyn/. Lower rooms first: the model knows nothing of
+#: scenarios or files, the results nothing of solvers; the scenario may reach down to the
+#: solvers (the pre-flight's estimates) and the results (output names), the analyses tie them
+#: together, and the entry points sit on top.
+LEAVES = {"errors", "interrupts", "registry", "version"}
+ALLOWED = {
+    "errors": set(), "interrupts": set(), "registry": set(), "version": set(),
+    "model": {"errors"},
+    "statics": {"model", "errors"},
+    "dynamics": {"model", "statics", "errors", "interrupts"},
+    "results": {"model"} | LEAVES,
+    "scenario": {"model", "statics", "dynamics", "results"} | LEAVES,
+    "analyses": {"model", "statics", "dynamics", "results", "scenario"} | LEAVES,
+    "sweep": {"model", "statics", "dynamics", "results", "scenario", "analyses"} | LEAVES,
+    "orchestrator": {"results", "scenario", "analyses"} | LEAVES,
+    "cliargs": {"scenario"} | LEAVES,
+    "api": {"results", "scenario", "analyses", "sweep", "orchestrator"} | LEAVES,
+    "cli": {"model", "statics", "dynamics", "results", "scenario", "analyses", "sweep",
+            "orchestrator", "cliargs"} | LEAVES,
+    "__main__": {"cli"},
+    "hmdyn": {"api", "version"},  # the package's facade
+}
+#: the subpackages (each with its __init__ docstring) and the most modules left in hmdyn/
+SUBPACKAGES = ("model", "statics", "dynamics", "results", "scenario", "analyses", "sweep")
+MAX_TOP_LEVEL = 10
+
+
+def room(module: str) -> str:
+    """``hmdyn.statics.diagram`` -> ``statics``; ``hmdyn.cli`` -> ``cli``; ``hmdyn`` ->
+    ``hmdyn``."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "hmdyn"
+
+
+def layering_violations(graph) -> list[str]:
+    """Every import from one room into another that :data:`ALLOWED` does not list."""
+    return sorted(f"{a} -> {b}" for a, bs in graph.items() for b in bs
+                  if room(a) != room(b) and room(b) not in ALLOWED[room(a)])
+
+
+def test_the_layering_checker_finds_an_upward_import():
+    """The checker itself, on edges written by hand: the model reaching up to the scenario and
+    the figures reaching up to a solver are violations; the statics reading the model is not."""
+    g = {"hmdyn.model.physics": {"hmdyn.scenario.schema"},
+         "hmdyn.results.plots": {"hmdyn.dynamics.integrate"},
+         "hmdyn.statics.diagram": {"hmdyn.model.physics", "hmdyn.statics.shooting"}}
+    assert layering_violations(g) == ["hmdyn.model.physics -> hmdyn.scenario.schema",
+                                      "hmdyn.results.plots -> hmdyn.dynamics.integrate"]
+
+
+def test_imports_only_go_down_the_layers():
+    """Every import between rooms is one the table allows (deferred imports included)."""
+    graph = import_graph()
+    assert set(map(room, graph)) <= set(ALLOWED), sorted(set(map(room, graph)) - set(ALLOWED))
+    assert layering_violations(graph) == []
+
+
+def test_the_house_has_rooms_with_their_rules():
+    """At least five subpackages, each ``__init__`` with a docstring that says what lives there,
+    what it may import and what it must not; at most ten modules directly in hmdyn/."""
+    for name in SUBPACKAGES:
+        doc = ast.get_docstring(ast.parse((PACKAGE / name / "__init__.py").read_text())) or ""
+        assert "May import" in doc and "Must not import" in doc, name
+    top = [p.name for p in PACKAGE.glob("*.py")]
+    assert len(top) <= MAX_TOP_LEVEL, sorted(top)
+    folders = {p.parent.name for p in PACKAGE.glob("*/__init__.py")}
+    assert folders == set(SUBPACKAGES), sorted(folders)
+
+
+def test_the_low_rooms_do_not_load_the_heavy_libraries():
+    """Reading a scenario does not load the solvers' or the figures' libraries: the model's,
+    the solvers' and the results' ``__init__`` import nothing, so ``hmdyn.scenario`` pulls in
+    neither SUNDIALS, nor matplotlib, nor h5py, nor numba (checked in a fresh interpreter)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, hmdyn.scenario as s; s.load('ramp_alpha.yaml'); "
+            "print(' '.join(m for m in ('sksundae', 'matplotlib', 'h5py', 'numba', 'dask') "
+            "if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=PACKAGE.parent / "scenarios")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "", r.stdout
+
+
+def test_every_analysis_has_its_checks():
+    """Each registered analysis has its function in hmdyn.scenario.checks, and its module names
+    that function as ``validate`` (one definition, run by the loader)."""
+    from hmdyn.analyses import REGISTRY
+    from hmdyn.scenario.checks import VALIDATORS
+
+    assert set(VALIDATORS) == set(REGISTRY)
+    for name in REGISTRY:
+        assert importlib.import_module(f"hmdyn.analyses.{name}").validate is VALIDATORS[name]
 
 
 BENCHMARKS = PACKAGE.parent / "benchmarks"
@@ -191,7 +291,7 @@ def test_the_benchmark_checker_finds_what_it_forbids():
     passes."""
     assert _benchmark_violations("from test_accuracy import _nosnap")
     assert _benchmark_violations("import sys\nsys.path.insert(0, str(ROOT / 'tests'))")
-    assert _benchmark_violations("from hmdyn.integrate import _spectrum")
+    assert _benchmark_violations("from hmdyn.dynamics.integrate import _spectrum")
     assert _benchmark_violations("from hmdyn import workprecision as wp\nwp._run(1)")
     assert _benchmark_violations("from hmdyn import workprecision as wp\nwp.run_cell(1)") == []
 
@@ -200,3 +300,51 @@ def test_the_benchmark_checker_finds_what_it_forbids():
 def test_benchmarks_import_no_tests_and_no_private_names(path):
     """Benchmarks (issue 11) use hmdyn's public functions only and no test code."""
     assert _benchmark_violations(path.read_text()) == []
+
+
+# --- the names the docs use ------------------------------------------------------------------
+DOC_FILES = sorted([*(PACKAGE.parent / "docs").glob("*.md"), PACKAGE.parent / "README.md",
+                    *BENCHMARKS.glob("*.py"), *PACKAGE.rglob("*.py"),
+                    *(PACKAGE.parent / "tests").glob("*.py")])
+
+
+def _resolves(dotted: str) -> bool:
+    """``hmdyn.a.b.C.d``: the longest importable module prefix, then attributes."""
+    parts = dotted.split(".")
+    for k in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:k]))
+        except ImportError:
+            continue
+        for name in parts[k:]:
+            if not hasattr(obj, name):
+                fields = getattr(obj, "__dataclass_fields__", {})
+                if name not in fields:
+                    return False
+                obj = None
+                break
+            obj = getattr(obj, name)
+        return True
+    return False
+
+
+def test_every_module_the_docs_and_docstrings_name_exists():
+    """Every ``hmdyn/<path>.py`` and dotted ``hmdyn.<module>[.<name>]`` named in the docs, the
+    README, the benchmarks, the tests and hmdyn's own docstrings and comments exists (issue 17:
+    after the move, a reference to an old module is a broken map)."""
+    import re
+
+    missing = []
+    for f in DOC_FILES:
+        text = f.read_text()
+        if f.name == "test_structure.py":  # this file names made-up modules on purpose
+            continue
+        for m in re.finditer(r"(?<![\w./])hmdyn/([\w/]+\.py)", text):
+            if not (PACKAGE / m.group(1)).is_file():
+                missing.append(f"{f.name}: hmdyn/{m.group(1)}")
+        for m in re.finditer(r"(?<![\w./-])(hmdyn(?:\.\w+)+)(?![\w<])", text):
+            name = m.group(1).rstrip(".")
+            # hmdyn.scenarios is the shipped YAML files' package (data, mapped on install)
+            if name != "hmdyn.scenarios" and not _resolves(name):
+                missing.append(f"{f.name}: {name}")
+    assert not missing, sorted(set(missing))

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hmdyn import dynamics, io
+from hmdyn.analyses import dynamic_run as dynamics
+from hmdyn.results import io
 from hmdyn.scenario import ScenarioError, loads
 from hmdyn.sweep import load_sweep, loads_sweep, run_sweep
 

@@ -7,10 +7,11 @@ from __future__ import annotations
 import copy
 import dataclasses
 
-from .. import io, statics
+from .. import statics
 from ..errors import ScenarioError
-from ..physics import deg_text
-from ..scenario_type import Scenario
+from ..model.physics import deg_text
+from ..results import io
+from ..scenario.scenario_type import Scenario
 
 __all__ = ["N_of", "root_attrs", "fmt_cp", "static_failure", "guarded", "check_resolution",
            "with_N", "diagrams_tree", "WALL_TIME"]
@@ -79,12 +80,12 @@ def with_N(sc: Scenario, N: int | None) -> Scenario:
 
 def check_resolution(sc: Scenario, tree: dict, compute, progress=None):
     """Refuse a static result whose explicit ``numerics.N`` does not resolve it
-    (:func:`hmdyn.accuracy.unresolved`), naming an N that does; ``compute(sc, say)`` is the
+    (:func:`hmdyn.dynamics.accuracy.unresolved`), naming an N that does; ``compute(sc, say)`` is the
     analysis's own computation. Nothing is checked when N is automatic."""
     if not sc.numerics.N:
         return
-    from ..accuracy import unresolved
-    from ..preflight import static_N, window_max
+    from ..dynamics.accuracy import unresolved
+    from ..scenario.preflight import static_N, window_max
 
     def tree_at(n):
         return guarded(compute, with_N(sc, n), lambda msg: None)[0]

@@ -11,7 +11,7 @@ File layout (one angle):
   ("fold" or "pitchfork") ordered by P*, and the branches that meet there.
 
 With several angles the same groups sit under ``/diagrams/d00, d01, ...`` (attribute
-``alpha_deg``). Root attributes: provenance (:func:`hmdyn.io.provenance`), ``name, analysis,
+``alpha_deg``). Root attributes: provenance (:func:`hmdyn.results.io.provenance`), ``name, analysis,
 source, S, slenderness, extensible, time_scale_s, N, wall_time``.
 """
 
@@ -21,17 +21,13 @@ import time
 
 from .. import statics
 from ..errors import ScenarioError
-from ..physics import deg_text, pstar_to_P
-from ..scenario_type import Scenario
-from ._checks import field_window
+from ..model.physics import deg_text, pstar_to_P
+from ..scenario.checks import branches as validate  # its keys' checks, run by the loader
+from ..scenario.scenario_type import Scenario
 from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, fmt_cp, guarded, root_attrs
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "diagrams"]
 
-
-def validate(sc: Scenario) -> None:
-    """A P* window and the angles (:func:`~hmdyn.analyses._checks.field_window`)."""
-    field_window(sc)
 
 
 def compute(sc: Scenario, say=None):
@@ -101,7 +97,7 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
 def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     """``outdir/<name>_<plot>.png``: theta_L, dx, dy, energy, min_eig against the load,
     the shapes, the tip path."""
-    from .. import plots
+    from ..results import plots
 
     tree, labels = plots.read_tree(h5), sc.get("branches")
     axis, dpi = sc.output.axis, sc.output.dpi

@@ -31,27 +31,17 @@ import time
 import numpy as np
 
 from .. import statics
-from ..cheb import BeamGrid, interp
 from ..errors import ScenarioError
-from ..geometry import centerline
-from ..physics import deg_text
-from ..scenario_type import Scenario
-from ..yamlread import excerpt
-from ._checks import angles_given, refuse
+from ..model.cheb import BeamGrid, interp
+from ..model.geometry import centerline
+from ..model.physics import deg_text
+from ..scenario.checks import critical_points as validate  # its keys' checks, run by the loader
+from ..scenario.scenario_type import Scenario
 from ._static import WALL_TIME, check_resolution, fmt_cp, guarded, root_attrs
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "points", "coincident",
            "unresolved_modes"]
 
-
-def validate(sc: Scenario) -> None:
-    """One angle (any: it is taken modulo 360 deg, and 180 < alpha < 360 mirrors
-    360 - alpha)."""
-    angles_given(sc)
-    if len(sc.alphas_deg) != 1:
-        refuse(sc, "field.alpha_deg", f"{excerpt(list(sc.alphas_deg))} is not allowed "
-               "(allowed: one angle; the first fold over several angles is analysis "
-               "fold_locus)")
 
 
 def compute(sc: Scenario, say=None):
@@ -183,7 +173,7 @@ def coincident(g: dict, name: str) -> str | None:
 def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     """``outdir/<name>_theta_L.png``: theta_L of each point against P* (or P, ``output.axis``);
     ``outdir/<name>_shapes.png``: the critical shapes."""
-    from .. import plots
+    from ..results import plots
 
     g = plots.read_tree(h5)["critical_points"]
     axis, dpi = sc.output.axis, sc.output.dpi
@@ -193,7 +183,7 @@ def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
 
 def _figure(g: dict, which: str, axis: str):
     """One figure of the ``/critical_points`` group ``g``: ``"theta_L"`` or ``"shapes"``."""
-    from ..plots import YLABEL, _xlabel, plt
+    from ..results.plots import YLABEL, _xlabel, plt
 
     fig, ax = plt.subplots(figsize=(5.6, 4.2))
     kinds = list(np.atleast_1d(g["kind"]))

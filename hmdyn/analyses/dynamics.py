@@ -1,5 +1,5 @@
 """``analysis: dynamics``: the beam's motion under a field program (Eq. 16b), its snaps
-between static branches and their checks (:mod:`hmdyn.dynamics`).
+between static branches and their checks (:mod:`hmdyn.analyses.dynamic_run`).
 
 File layout (n_t output times, N + 1 Chebyshev nodes):
 
@@ -29,54 +29,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import io
-from ..dynamics import SETTLE_TOL, Simulation, _progress_bar, simulate, summary
-from ..scenario_type import Scenario
-from ._checks import refuse
+from ..results import io
+from ..scenario.checks import dynamics as validate  # its keys' checks, run by the loader
+from ..scenario.scenario_type import Scenario
+from .dynamic_run import SETTLE_TOL, Simulation, _progress_bar, simulate, summary
 
 __all__ = ["validate", "compute", "check", "draw", "tree", "WALL_TIME"]
 
 #: the root attribute that receives the run's wall time (s)
 WALL_TIME = "wall_time_total"
 
-
-def validate(sc: Scenario) -> None:
-    """A field program; exactly one start (``initial``); an accuracy target instead of N and
-    tolerances, and one the work-precision study validated; damping where the model has no
-    inertia. (The pre-flight reads the file of ``initial.from``.)"""
-    if not sc.field.program:
-        refuse(sc, "field.program", "missing required key (a list of {tau, alpha_deg, pstar})")
-    ini = sc.data["initial"]
-    given = [k for k in ("branch", "imperfection", "from") if ini.get(k) is not None]
-    if len(given) != 1:
-        refuse(sc, "initial", "give exactly one of branch, imperfection, from"
-               + (f" (got {', '.join(given)})" if given else ""))
-    if given[0] != "branch" and (ini.get("alpha_deg") is not None or
-                                 ini.get("pstar") is not None):
-        refuse(sc, "initial", "alpha_deg and pstar go with initial.branch only")
-    _check_accuracy(sc)
-    dmp = sc.model.damping
-    if sc.model.inertia == "none" and dmp.viscous <= 0 and dmp.kelvin_voigt <= 0:
-        refuse(sc, "model.damping.viscous", "inertia: none (overdamped) needs viscous > 0")
-
-
-def _check_accuracy(sc: Scenario) -> None:
-    """``numerics.accuracy`` chooses N, rtol and atol (hmdyn.accuracy.PRESETS): neither given
-    with it, nor a target tighter than the presets."""
-    num = sc.numerics
-    if num.accuracy is None:
-        return
-    from ..accuracy import PRESETS
-
-    both = [k for k in ("N", "rtol", "atol") if getattr(num, k) is not None]
-    if both:
-        refuse(sc, "numerics.accuracy", f"chooses N, rtol and atol; remove numerics.{both[0]} "
-               "or numerics.accuracy")
-    lo = min(PRESETS[num.integrator])
-    if num.accuracy < lo * (1 - 1e-12):
-        refuse(sc, "numerics.accuracy", f"{num.accuracy:g} is tighter than the work-precision "
-               f"study validated for {num.integrator} (allowed: {lo:g} .. 0.1); give numerics "
-               "N, rtol and atol yourself")
 
 
 def compute(sc: Scenario, say=None):
@@ -93,12 +55,12 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
 def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     """``outdir/<name>_<plot>.png`` through each snap from its dense window samples, and with
     ``output.gif.enabled`` ``outdir/<name>.gif``."""
-    from .. import plots
+    from ..results import plots
 
     out = plots.draw_dynamic(h5, outdir, name, which, dpi=sc.output.dpi)
     gif = sc.output.gif
     if gif.enabled:
-        from ..animate import animate
+        from ..results.animate import animate
 
         if say is not None:
             say(f"rendering {gif.frames} GIF frames")

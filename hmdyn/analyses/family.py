@@ -11,21 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import io, statics
-from ..physics import Beam, P_to_pstar, deg_text, pstar_to_P, slenderness_to_S
-from ..scenario_type import Scenario
-from ._checks import field_window, refuse
+from .. import statics
+from ..model.physics import Beam, P_to_pstar, deg_text, pstar_to_P, slenderness_to_S
+from ..results import io
+from ..scenario.checks import family as validate  # its keys' checks, run by the loader
+from ..scenario.scenario_type import Scenario
 from ._static import WALL_TIME, N_of, check_resolution, guarded, root_attrs
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
 
-
-def validate(sc: Scenario) -> None:
-    """A P* window (none with ``family.stop_fraction``) and the angles; one angle with
-    ``family.slenderness``."""
-    field_window(sc, open_ended=sc.family.stop_fraction > 0)
-    if sc.family.slenderness and len(sc.alphas_deg) != 1:
-        refuse(sc, "field.alpha_deg", "with family.slenderness give one angle")
 
 
 def compute(sc: Scenario, say=None):
@@ -90,7 +84,7 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
 def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     """``outdir/<name>_<plot>.png``: theta_L, dy, dx of every curve against the load, the
     tip paths."""
-    from .. import plots
+    from ..results import plots
 
     tree = plots.read_tree(h5)
     axis, dpi = sc.output.axis, sc.output.dpi

@@ -9,20 +9,14 @@ from __future__ import annotations
 
 import time
 
-from .. import io, statics
-from ..scenario_type import Scenario
-from ._checks import angles_given, refuse
+from .. import statics
+from ..results import io
+from ..scenario.checks import fold_locus as validate  # its keys' checks, run by the loader
+from ..scenario.scenario_type import Scenario
 from ._static import WALL_TIME, check_resolution, fmt_cp, guarded, root_attrs
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
 
-
-def validate(sc: Scenario) -> None:
-    """The angles, each in (0, 180] deg (the locus is continued from the pitchfork at 180)."""
-    angles_given(sc)
-    bad = [x for x in sc.alphas_deg if not 0.0 < x <= 180.0]
-    if bad:
-        refuse(sc, "field.alpha_deg", f"{bad[0]:g} is out of range (allowed: 0 < alpha <= 180)")
 
 
 def compute(sc: Scenario, say=None):
@@ -54,7 +48,7 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
 
 def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     """``outdir/<name>_<plot>.png``: theta_L, dy or P* of the fold against the angle."""
-    from .. import plots
+    from ..results import plots
 
     tree = plots.read_tree(h5)
     axis, dpi = sc.output.axis, sc.output.dpi

@@ -1,5 +1,5 @@
 """``analysis: verify``: the branch diagram, and its stability labels checked by perturbation
-(each sampled equilibrium is perturbed and integrated; hmdyn.stability).
+(each sampled equilibrium is perturbed and integrated; hmdyn.dynamics.perturbation).
 
 File layout: the branch diagram as for :mod:`hmdyn.analyses.branches`, plus
 ``/verify/{branch, alpha_deg, pstar, theta_L, min_eig, hessian_stable, predicted_rate,
@@ -9,29 +9,21 @@ perturbation, rate, ends_on, agree, marginal}``: one row per perturbed equilibri
 
 from __future__ import annotations
 
-from .. import io, stability, statics
-from ..dynamics import rehint, scenario_hint
-from ..integrate import IntegrationError
-from ..physics import deg_text, pstar_to_P
-from ..scenario_type import Scenario
-from ._checks import field_window, refuse
+from .. import statics
+from ..dynamics import perturbation as stability
+from ..dynamics.integrate import IntegrationError
+from ..model.physics import deg_text, pstar_to_P
+from ..results import io
+from ..scenario.checks import verify as validate  # its keys' checks, run by the loader
+from ..scenario.scenario_type import Scenario
 from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, guarded, root_attrs
+from .dynamic_run import rehint, scenario_hint
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "at_field", "FIELD_N"]
 
 #: Chebyshev degree of :func:`at_field` when ``numerics.N`` is not given
 FIELD_N = 16
 
-
-def validate(sc: Scenario) -> None:
-    """A P* window and the angles, and every ``verify.pstar`` inside the window."""
-    field_window(sc)
-    if sc.verify.pstar:
-        hi = sc.pstar_window()[1]
-        out = [x for x in sc.verify.pstar if not 0 < x <= hi]
-        if out:
-            refuse(sc, "verify.pstar", f"{out[0]:g} is outside the diagram's window (allowed: "
-                   f"0 < P* <= {hi:g}, the upper end of field.pstar)")
 
 
 def compute(sc: Scenario, say=None):
@@ -74,7 +66,7 @@ def _compute(sc: Scenario, say):
 def at_field(sc: Scenario):
     """Every equilibrium at the scenario's one field (``field.alpha_deg``, the upper end of
     ``field.pstar``) perturbed by ``verify.amplitude`` and integrated
-    (:func:`hmdyn.stability.verify_field`, at ``numerics.N`` or :data:`FIELD_N`): what
+    (:func:`hmdyn.dynamics.perturbation.verify_field`, at ``numerics.N`` or :data:`FIELD_N`): what
     ``hmdyn verify`` prints. Integration failures keep the integrator's own hint."""
     lo, hi = sc.pstar_window()
     return stability.verify_field(sc.beam, sc.alphas_deg[0], hi,
@@ -89,7 +81,7 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
 
 def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
     """``outdir/<name>_verified.png``: the diagram with the verdicts marked."""
-    from .. import plots
+    from ..results import plots
 
     tree = plots.read_tree(h5)
     axis, dpi = sc.output.axis, sc.output.dpi

@@ -7,13 +7,18 @@ each ``sweep.zip`` group is one more axis whose keys move together. Every cell i
 scenario, validated like a file before anything runs, and identified by a hash of its
 normalised key tree, so a rerun skips the cells it already has.
 
-A cell is exactly ``hmdyn run`` of its scenario (:func:`hmdyn.dynamics.simulate`), reduced to
-one row of the sweep table (:data:`COLUMNS`). Cells run as Dask tasks: on a local cluster of
-one process per core by default, or on any scheduler given by address (an HPC queue through
+A cell is exactly ``hmdyn run`` of its scenario (:func:`hmdyn.analyses.dynamic_run.simulate`),
+reduced to one row of the sweep table (:data:`COLUMNS`). Cells run as Dask tasks: on a local cluster
+of one process per core by default, or on any scheduler given by address (an HPC queue through
 dask-jobqueue). Worker processes live for the whole sweep, so imports and the compiled kernels
 are paid once per worker, not once per cell. Only the client process writes: the table
 ``OUTDIR/<name>.h5`` (and its CSV) is rewritten atomically as cells finish, so an interrupt
-keeps every finished cell and a crash loses at most the last second of them."""
+keeps every finished cell and a crash loses at most the last second of them.
+
+Lives here: the sweep file (:mod:`.spec`), one cell (:mod:`.cell`) and the sweep's driver and
+table (this module). May import everything below it: the analyses (a cell is the dynamic
+analysis's run), the scenario, the results, the solvers and the shared leaves. Must not import
+the orchestrator, the API or the command line, which call it."""
 
 from __future__ import annotations
 
@@ -30,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
 from ..scenario import ScenarioError
+from ..version import __version__
 from .cell import _INT, _TEXT, COLUMNS, Cell, _failed_row, run_cell, warm_up
 from .spec import Sweep, is_sweep, load_sweep, loads_sweep
 
@@ -70,7 +75,7 @@ class SweepOutput:
 
 
 def _table_tree(sw: Sweep, rows: list[dict], extra: dict, static: dict) -> dict:
-    from .. import io
+    from ..results import io
 
     rows = sorted(rows, key=lambda r: r["index"])
     by_index = {c.index: c for c in sw.cells}
@@ -112,7 +117,7 @@ def _table_tree(sw: Sweep, rows: list[dict], extra: dict, static: dict) -> dict:
 def _write_csv(path: Path, sw: Sweep, rows: list[dict]):
     import csv
 
-    from .. import io
+    from ..results import io
 
     rows = sorted(rows, key=lambda r: r["index"])
     by_index = {c.index: c for c in sw.cells}
@@ -129,7 +134,7 @@ def _write_csv(path: Path, sw: Sweep, rows: list[dict]):
 
 def _existing(h5: Path, sw: Sweep) -> list[dict]:
     """Finished rows of an earlier run of this sweep in ``h5`` (matched by cell hash)."""
-    from .. import io
+    from ..results import io
 
     if not h5.exists():
         return []
@@ -227,8 +232,8 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
     retry_failed : bool
         Run again the cells an earlier run recorded as failed.
     """
-    from .. import io
-    from ..outputs import ResultSet
+    from ..results import io
+    from ..results.outputs import ResultSet
 
     say = say or (lambda m: None)
     outdir = Path(outdir)
@@ -270,7 +275,7 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
                       summary=_summary(sw, rows, len(cells), wall, extra),
                       timing={"startup": extra.get("startup_time", 0.0),
                               "cells": extra.get("cells_time", 0.0), "total": wall})
-    from .. import plots
+    from ..results import plots
 
     out.figures = [plots.draw_sweep(h5, outdir / f"{sw.name}_map.png")]
     return out
@@ -279,7 +284,7 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
 def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
     from distributed import as_completed
 
-    from ..io import ResultFileError
+    from ..results.io import ResultFileError
 
     t_start = time.perf_counter()
     client, cluster = _client(workers, scheduler, say)
@@ -388,7 +393,7 @@ def _targets(done) -> list[str]:
 def _fold_locus(sw: Sweep, rows) -> dict:
     """The static first-fold locus (Fig. 8) over the angles the snaps span."""
     from .. import statics
-    from ..physics import Beam
+    from ..model.physics import Beam
 
     a = [r[c] for r in rows for c in ("fold_alpha_deg", "snap_alpha_deg")
          if not math.isnan(r[c])]

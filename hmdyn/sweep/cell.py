@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
-from ..keypath import short
 from ..scenario import ScenarioError, loads
+from ..scenario.keypath import short
+from ..version import __version__
 
 __all__ = ["COLUMNS", "Cell", "run_cell", "warm_up"]
 
@@ -100,9 +100,9 @@ def _record(sim, sc) -> dict:
 
 
 def _user_errors():
-    from ..continuation import ContinuationError
-    from ..integrate import IntegrationError
-    from ..io import ResultFileError
+    from ..dynamics.integrate import IntegrationError
+    from ..results.io import ResultFileError
+    from ..statics.continuation import ContinuationError
 
     return (ScenarioError, ContinuationError, IntegrationError, ResultFileError)
 
@@ -114,7 +114,7 @@ def run_cell(cell: Cell) -> dict:
     returns a row with status "failed" and the message; it does not raise, so the sweep goes
     on and the scheduler's retries stay for workers that die.
     """
-    from .. import dynamics
+    from ..analyses import dynamic_run as dynamics
 
     t0 = time.perf_counter()
     row = {"index": cell.index, "hash": cell.hash, "status": "done", "message": "",
@@ -145,9 +145,10 @@ def _failed_row(message: str) -> dict:
 
 def _run_and_save(sc, cell: Cell):
     """Simulate and write the cell's own result file (and figures), as ``hmdyn run`` would."""
-    from .. import dynamics, io
-    from ..analyses import REGISTRY
+    from ..analyses import dynamic_run as dynamics
     from ..analyses import dynamics as analysis
+    from ..registry import REGISTRY
+    from ..results import io
 
     sim = dynamics.simulate(sc)
     h5 = io.write_tree(Path(cell.save_dir) / f"{sc.name}.h5", analysis.tree(sim, sc))
@@ -169,7 +170,7 @@ def warm_up() -> str:
     loaded before the first cell (and the first cell costs what the others cost)."""
     import sys
 
-    from .. import dynamics
+    from ..analyses import dynamic_run as dynamics
 
     sys.setswitchinterval(SWITCH_INTERVAL)
     text = ("schema: 1\nanalysis: dynamics\nbeam: {slenderness: 20.5}\n"

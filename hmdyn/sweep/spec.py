@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .. import keypath
-from ..keypath import fail, short
-from ..preflight import preflight
-from ..scenario import SCHEMA, ScenarioError, _closest, loads, parse_yaml, read_text
+from ..errors import closest as _closest
+from ..scenario import SCHEMA, ScenarioError, keypath, loads, parse_yaml, read_text
+from ..scenario.keypath import fail, short
+from ..scenario.preflight import preflight
 from .cell import _TEXT, COLUMNS, Cell
 
 __all__ = ["Sweep", "load_sweep", "loads_sweep", "is_sweep", "MAX_CELLS"]
@@ -114,7 +114,7 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
     nm = raw.get("name") or name or Path(source).stem
     if not isinstance(nm, str):
         fail(source, "name", f"{short(nm)} must be a non-empty string")
-    from ..outputs import name_problem
+    from ..results.outputs import name_problem
 
     bad = name_problem(nm)
     if bad:  # the table's file names are built from it: one plain file name only

@@ -1,0 +1,277 @@
+"""The dynamic run of a scenario: scenario -> model, field program, options and initial state ->
+integrator -> events -> :class:`~hmdyn.dynamics.simulation.Simulation`.
+
+:func:`simulate` is a pure function of a validated scenario (picklable, no global state); it
+returns the integrator's :class:`~hmdyn.dynamics.solver_options.DynamicResult` together with the
+events found in it (snaps between static branches, settling) and the static branches followed
+along the field program (:mod:`hmdyn.dynamics.simulation`). Not an analysis of its own: the
+``dynamics`` analysis (:mod:`hmdyn.analyses.dynamics`) writes what it returns, ``verify`` and
+the sweeps' cells use it too, and its failures name the scenario's keys (:func:`scenario_hint`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from .. import statics
+from ..dynamics.events import (
+    SETTLE_TOL,
+    SNAP_FRACTION,
+    WINDOW_BEFORE,
+    WINDOW_FRACTION,
+    crossing,
+    detect_snaps,
+    locate_snaps,
+    motion,
+    running_max,
+    snap_windows,
+    step_motion,
+)
+from ..dynamics.simulation import (
+    Simulation,
+    dense_windows,
+    estimate,
+    identify_events,
+    space_error,
+)
+from ..errors import ScenarioError
+from ..model.cheb import BeamGrid, interp
+from ..model.physics import deg_text
+from ..scenario.resolve import DEFAULTS, N_MAX, TAIL_FRACTION, field_program, numerics
+from ..scenario.scenario_type import Scenario
+
+__all__ = ["simulate", "build", "initial_state", "summary", "rehint", "scenario_hint",
+           # re-exported from where they live (hmdyn.scenario.resolve, hmdyn.dynamics.simulation
+           # and hmdyn.dynamics.events)
+           "DEFAULTS", "N_MAX", "TAIL_FRACTION", "numerics", "field_program", "Simulation",
+           "dense_windows", "space_error", "SETTLE_TOL", "SNAP_FRACTION", "WINDOW_BEFORE",
+           "WINDOW_FRACTION", "crossing", "detect_snaps", "locate_snaps", "motion",
+           "running_max", "snap_windows", "step_motion"]
+
+
+def build(sc: Scenario, N: int | None = None):
+    """``(model, program, options, N)`` of a dynamic scenario (N overrides the scenario's)."""
+    from ..dynamics.integrate import SolverOptions
+    from ..model.beam_model import BeamModel
+
+    num = sc.numerics
+    N0, rtol, atol = numerics(sc)
+    N = int(N or N0)  # default = hmdyn.model.beam_model.DEFAULT_N (tests check they agree)
+    dmp = sc.model.damping
+    model = BeamModel(sc.beam, BeamGrid(N), inertia=sc.model.inertia,
+                      c_visc=float(dmp.viscous), eta=float(dmp.kelvin_voigt))
+    prog = field_program(sc)
+    relax = 1.0
+    if num.accuracy is not None:  # the study's ring-down schedule, where it chose one
+        from ..dynamics import accuracy
+
+        relax = accuracy.relax_for(float(num.accuracy), num.integrator)
+    opts = SolverOptions(integrator=num.integrator, rtol=rtol, atol=atol,
+                         max_order=num.max_order or DEFAULTS["max_order"], relax=relax)
+    return model, prog, opts, N
+
+
+def initial_state(sc: Scenario, N: int):
+    """``(theta_full, omega_full, description)`` on the grid of degree N."""
+    ini = sc.initial
+    z = BeamGrid(N).zeta
+    if ini.branch:
+        a, p = ini.alpha_deg, ini.pstar  # as given, else the program's first breakpoint's
+        try:
+            th = statics.equilibrium(sc.beam, a, p, ini.branch, N=N)
+        except ValueError as exc:
+            raise ScenarioError(f"{sc.source}: initial.branch: {exc}") from None
+        return th, np.zeros(N + 1), (f"static {ini.branch} at alpha = {deg_text(a)} deg, "
+                                     f"P* = {p:g}")
+    if ini.imperfection is not None:
+        amp = float(ini.imperfection)
+        # first clamped-free mode shape of the rotation: theta(0) = 0, theta'(1) = 0
+        return amp * np.sin(0.5 * np.pi * z), np.zeros(N + 1), f"straight, tip imperfection {amp:g}"
+    from ..scenario.restart import restart_state
+
+    src = Path(ini.from_path)
+    th, om, zeta, tau = restart_state(sc)  # each kind of bad file is its own one-line error
+    if len(zeta) != N + 1:  # another resolution: interpolate the Chebyshev data
+        th, om = interp(th, z), interp(om, z)
+    return th, om, f"last state of {src.name} (tau = {tau:g} there)"
+
+
+def rehint(exc, hint: str):
+    """The :class:`~hmdyn.dynamics.integrate.IntegrationError` ``exc`` with another hint (what to
+    try, in the settings the caller's user can change)."""
+    return type(exc)(exc.reason, exc.integrator, exc.tau, exc.alpha_deg, exc.pstar, exc.status,
+                     hint)
+
+
+def scenario_hint(status, sc: Scenario, max_order: int | None = None) -> str:
+    """What to try after a failed integration, naming only keys of the scenario ``sc``: a
+    dynamic scenario's numerics, damping, output and program (numerics.accuracy, when given,
+    stands for N, rtol and atol, which it excludes); a verify scenario's numerics.N and
+    verify.amplitude."""
+    if sc.analysis != "dynamics":
+        return ("raise numerics.N, or change verify.amplitude (the perturbation) or the field "
+                "(field.alpha_deg, field.pstar)")
+    acc = sc.numerics.accuracy is not None
+    tol = "numerics.accuracy" if acc else "numerics.rtol and numerics.atol"
+    N = "numerics.accuracy (it sets N)" if acc else "numerics.N"
+    damp = "model.damping.viscous, or model.damping.kelvin_voigt for the stiff high modes"
+    if status in (-3, -4):  # repeated error-test or convergence failures
+        mo = max_order or 5
+        cap = (f"set numerics.max_order: 2 (BDF 3-5 are unstable for lightly damped modes; this "
+               f"run used {mo}), " if mo > 2 else "")
+        return f"{cap}add damping ({damp}), tighten or loosen {tol}, or lower {N}"
+    if status == -2:
+        return f"loosen {tol} (they are below what double precision can deliver)"
+    if status in (-1, "TOO_MUCH_WORK"):
+        return f"add damping ({damp}), lower {N}, or output more often (smaller output.every)"
+    if status == "PROJECTED_TOO_MUCH_WORK":
+        return ("add Kelvin-Voigt damping (model.damping.kelvin_voigt: 0.01 overdamps every "
+                f"mode above omega = 2/eta = 200), lower {N} (the highest mode grows like "
+                f"N^2), loosen {tol}, or shorten field.program")
+    if status == "NONFINITE":
+        return f"tighten {tol}, add damping ({damp}), or raise {N}"
+    return (f"check initial and field.program; tighten {tol}, add damping ({damp}), or raise "
+            f"{N}")
+
+
+def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | None = None,
+             say: Callable[[str], None] | None = None,
+             integrated: Callable[[], None] | None = None) -> Simulation:
+    """Run a dynamic scenario and find its events (no files written).
+
+    ``progress(tau, alpha_deg, pstar)`` is called during the integration, ``integrated()`` once
+    it is over (the CLI closes its progress bar there), ``say(text)`` for status lines.
+    """
+    from ..dynamics.integrate import IntegrationError, integrate
+
+    say = say or (lambda m: None)
+    model, prog, opts, N = build(sc)
+    th0, om0, desc = initial_state(sc, N)
+    target = sc.numerics.accuracy
+    if target is not None:
+        # the presets come from the flagship; a scene with sharper shapes needs a larger N
+        while space_error(th0, model.grid) > TAIL_FRACTION * target and N < N_MAX:
+            N = min(N_MAX, int(np.ceil(1.5 * N / 2) * 2))
+            model, prog, opts, N = build(sc, N)
+            th0, om0, desc = initial_state(sc, N)
+        say(f"accuracy {target:g}: N = {N}, rtol = {opts.rtol:g}, atol = {opts.atol:g}")
+    tau_end = float(prog.breakpoints[-1])
+    if tau_end <= 0:
+        raise ScenarioError(f"{sc.source}: field.program: the last breakpoint must be at tau > 0")
+    say(f"integrating {tau_end:g} tau with {opts.integrator.upper()}, N = {N}")
+
+    def run(options, progress=None):
+        try:
+            return integrate(model, prog, th0[1:-1],
+                             omega0=None if model.inertia == "none" else om0[1:-1],
+                             tau_end=tau_end, every=float(sc.output.every),
+                             options=options, progress=progress)
+        except IntegrationError as exc:  # hints in the scenario's own keys
+            raise rehint(exc, scenario_hint(exc.status, sc, options.max_order)) from None
+
+    try:
+        res = run(opts, progress)
+    finally:
+        if integrated is not None:
+            integrated()
+    sim = Simulation(result=res, initial=desc, accuracy=target,
+                     model_desc=f"inertia {model.inertia}, c = {model.c_visc:g}, "
+                                f"eta = {model.eta:g}, extensible {sc.beam.extensible}")
+    say("identifying events against the static branches")
+    identify_events(sim, sc.beam, prog, N, model, known=sc.initial.branch)
+    sim.windows = dense_windows(model, prog, res, sim.snaps, sim.final_static)
+    if sc.numerics.error_estimate:
+        say("estimating the error (rerun at rtol / 10)")
+        tight = replace(opts, rtol=max(opts.rtol / 10.0, 1e-14), atol=opts.atol / 10.0,
+                        atol_omega=None if opts.atol_omega is None else opts.atol_omega / 10.0)
+        res2 = run(tight)
+        sim.estimates = estimate(res, res2, model.grid, sim.snaps,
+                                  locate_snaps(model, prog, res2))
+        sim.error_estimate = sim.estimates["error_estimate"]
+    return sim
+
+
+def summary(sim: Simulation, sc: Scenario) -> list[str]:
+    """Human-readable lines: the accuracy and its verdict first, then the solver work, each snap
+    (with its timing uncertainty) next to the static fold, settling."""
+    r = sim.result
+    e = sim.estimates
+    lines = [f"{sc.name}: {r.integrator.upper()}, N = {r.N}, rtol = {r.rtol:g}, atol = {r.atol:g},"
+             f" max order {r.max_order}; {sim.model_desc}"]
+    if e:
+        verdict = ""
+        if sim.accuracy is not None:
+            verdict = (f"; accuracy target {sim.accuracy:g} rad: met"
+                       if e["accuracy"] <= sim.accuracy
+                       else f"; accuracy target {sim.accuracy:g} rad: NOT met; set numerics N "
+                            "and rtol yourself (raise N if the spatial part dominates, else "
+                            "lower rtol)")
+        lines.append(f"  accuracy {e['accuracy']:.1e} rad (a-posteriori: rerun at rtol / 10 and "
+                     f"the Chebyshev tail){verdict}")
+        snap = {"alpha": f", snap angle {e['snap']:.1e} rad of alpha",
+                "pointwise": f", snap window (constant alpha) {e['snap']:.1e}",
+                "none": ""}.get(e["snap_measure"], f", snaps {e['snap']:.1e}")
+        lines.append(f"    its parts: away from the snaps {e['smooth']:.1e}{snap}, final state "
+                     f"{e['final']:.1e}, spatial {e['space']:.1e} rad")
+        if e["snap_measure"] == "alpha":
+            lines.append(f"    inside a snap window theta_L differs by up to "
+                         f"{e['time_max']:.1e} rad: the snap's timing uncertainty times the "
+                         "tip speed, not an accuracy")
+    elif sim.accuracy is not None:
+        lines.append(f"  accuracy target {sim.accuracy:g} rad: not checked "
+                     "(numerics.error_estimate is off)")
+    lines += [f"  start: {sim.initial}",
+              f"  integrated tau 0..{r.tau[-1]:g} in {r.wall_time:.3f} s ({r.n_steps} steps, "
+              f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"
+              + (f"; tolerances relaxed up to {r.relax:g}x through {r.relaxed_tau:.1f} tau of "
+                 "ring-down" if r.relax > 1.0 else "")
+              + (f"; at rest on a stable equilibrium through {r.rest_tau:.1f} tau of holds "
+                 "(not integrated)" if r.rest_tau > 0 else "")]
+    def pm(key):  # the onset's uncertainty in one quantity, shown where it moves
+        d = e.get(key, float("nan"))
+        return f" +- {d:.1e}" if np.isfinite(d) and (d > 0 or key == "onset_tau") else ""
+
+    for s in sim.snaps:
+        line = (f"  snap {s['branch_from']} -> {s['branch_to']} at tau = {s['tau']:.4f}"
+                f"{pm('onset_tau')}: alpha = {s['alpha_deg']:.5f}{pm('onset_alpha_deg')} deg, "
+                f"P* = {s['pstar']:.6g}{pm('onset_pstar')}")
+        tr = sim.tracks.get(s["branch_from"])
+        if tr is not None and tr.fold is not None:
+            f = tr.fold
+            line += (f"; static fold of {s['branch_from']} at alpha = {f['alpha_deg']:.3f} deg,"
+                     f" P* = {f['pstar']:.6g} (tau = {f['tau']:.2f}); the snap lags the fold by "
+                     f"{s['tau'] - f['tau']:.2f} tau")
+        lines.append(line)
+    if not sim.snaps:
+        lines.append("  no snap (the kinetic energy never rose above its quasi-static level)")
+    if sim.final_static is not None:
+        fs = sim.final_static
+        st = f"settled by tau = {sim.settle['tau']:.2f}" if sim.settle else "NOT settled"
+        lines.append(f"  {st} on {fs['branch']}: final state vs the static equilibrium "
+                     f"{fs['error']:.2e} rad (nodal max)")
+    return lines
+
+
+def _progress_bar(sc: Scenario, enabled: bool):
+    """A tqdm bar over tau with the current field; it appears only after 2 s."""
+    if not enabled:
+        return None, lambda: None
+    from tqdm import tqdm
+
+    tau_end = sc.field.program[-1].tau
+    # leave=True: closing the bar ends its line, so the next message starts on a line of its
+    # own (a cleared bar left the cursor inside a line that a wrapped bar had overrun)
+    bar = tqdm(total=tau_end, unit="tau", delay=2.0, leave=True, dynamic_ncols=True,
+               bar_format="{l_bar}{bar}| tau {n:.1f}/{total:.0f} [{elapsed}<{remaining}] "
+                          "{postfix}")
+
+    def tick(tau, alpha_deg, pstar):
+        bar.n = min(float(tau), tau_end)
+        bar.set_postfix_str(f"alpha={alpha_deg:.2f} deg P*={pstar:.5g}", refresh=False)
+        bar.update(0)  # draws only once the delay has passed (close() draws the final state)
+
+    return tick, bar.close

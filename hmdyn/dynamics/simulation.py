@@ -1,0 +1,215 @@
+"""What a dynamic run found: the :class:`Simulation` record, the events identified against the
+static branches, the dense windows through each snap, and the a-posteriori error estimate.
+
+Scenario-free: it takes the model, the field program and the integrator's
+:class:`~hmdyn.dynamics.solver_options.DynamicResult`; the dynamic run of a scenario
+(:mod:`hmdyn.analyses.dynamic_run`) builds those and calls it. The events are located on the
+solver's own steps and their interpolant (:func:`hmdyn.dynamics.events.locate_snaps`), never
+on the output grid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import statics
+from ..model.cheb import BeamGrid
+from ..model.physics import pstar_to_P
+from .events import accuracy_parts, locate_snaps, settle_time, snap_windows
+
+__all__ = ["Simulation", "identify_events", "dense_windows", "estimate", "space_error",
+           "branch_before", "DENSE_PER_PERIOD"]
+
+
+@dataclass
+class Simulation:
+    """A dynamic run and what hmdyn found in it."""
+
+    result: object  # hmdyn.dynamics.integrate.DynamicResult
+    snaps: list[dict] = field(default_factory=list)
+    settle: dict | None = None
+    final_static: dict | None = None
+    tracks: dict = field(default_factory=dict)  # label -> statics.ProgramTrack
+    initial: str = ""
+    model_desc: str = ""
+    error_estimate: float = float("nan")  # max over the run of |theta_L - theta_L(rtol/10)|
+    # or the Chebyshev tail if larger, rad
+    estimates: dict = field(default_factory=dict)  # the parts of the estimate (see _estimate)
+    accuracy: float | None = None  # numerics.accuracy, when the scenario gave one
+    windows: list[dict] = field(default_factory=list)  # dense samples through each snap
+
+
+def space_error(theta, grid) -> float:
+    """Spatial truncation estimate (rad): the largest of the last three Chebyshev coefficients
+    of theta, over all rows (times) given."""
+    c = np.abs(np.atleast_2d(np.asarray(theta)) @ grid.Vinv.T)
+    return float(np.max(c[:, -3:]))
+
+
+#: dense output through a snap: at least this many samples per period of the first mode of
+#: the state it settles on, on top of the solver's own steps
+DENSE_PER_PERIOD = 64
+
+
+def dense_windows(model, prog, res, snaps, final=None) -> list[dict]:
+    """Dense samples of each snap window (:func:`snap_windows`): the solver's own steps inside
+    it, plus uniform samples at 1/DENSE_PER_PERIOD of the first-mode period of the final
+    state (of the initial one when the run ends away from equilibrium), all from the solver's
+    interpolant; one dict per window with the keys of :func:`hmdyn.dynamics.integrate.sample` and
+    ``spacing`` (the largest gap between samples)."""
+    from ..dynamics.integrate import sample
+
+    if not snaps or res.steps is None:
+        return []
+    th = final["theta"] if final is not None else res.theta[0]
+    P, a = res.pstar[-1] * res.S / 3.0, np.radians(res.alpha_deg[-1])
+    try:
+        w = model.frequencies(th[1:-1], P, a)
+        w1 = float(np.min(w[np.isfinite(w) & (w > 0)]))
+    except Exception:  # noqa: BLE001 - no oscillatory mode (overdamped flow): steps only
+        w1 = float("nan")
+    ts_all = np.unique(res.steps.tau)
+    out = []
+    for t0, t1 in snap_windows(res, snaps):
+        t0, t1 = max(t0, float(res.tau[0])), min(t1, float(res.tau[-1]))
+        ts = ts_all[(ts_all >= t0) & (ts_all <= t1)]
+        if np.isfinite(w1):
+            h = 2.0 * np.pi / w1 / DENSE_PER_PERIOD
+            ts = np.union1d(ts, np.linspace(t0, t1, int(np.ceil((t1 - t0) / h)) + 1))
+        d = sample(model, prog, res, ts)
+        d["spacing"] = float(np.max(np.diff(ts))) if ts.size > 1 else 0.0
+        out.append(d)
+    return out
+
+
+def estimate(res, res2, grid, snaps, snaps2=None) -> dict:
+    """A-posteriori error of run ``res`` from ``res2`` (the same run at tolerances ten times
+    tighter) and the Chebyshev tail of its states; ``snaps`` are the transitions of ``res``,
+    ``snaps2`` those of ``res2`` (:func:`locate_snaps`).
+
+    Returns a dict (rad):
+
+    ``smooth``
+        the tip-angle difference outside the snap windows (:func:`snap_windows`);
+    ``snap``
+        for each snap under a turning field, the difference in alpha (rad) at which theta_L
+        crosses halfway between its levels before and after; under a constant alpha (a P*
+        ramp, a jump, a hold) no angle measures the snap, and the pointwise difference inside
+        its window stands in (the conservative choice); the largest over the snaps;
+        under a turning field it also covers the onset angle, ``onset_alpha_deg``;
+    ``snap_measure``
+        ``"alpha"``, ``"pointwise"`` or ``"none"`` (no snap);
+    ``onset_tau``, ``onset_alpha_deg``, ``onset_pstar``
+        the largest difference of the snap onsets (:func:`locate_snaps`) between the two
+        runs, in tau, degrees of alpha and P*: the uncertainty of the reported snap instant
+        (inf when the runs do not snap alike, nan without ``snaps2``);
+    ``final``, ``space`` (:func:`space_error` outside the windows), ``time_max`` (the
+    difference over the whole run), ``windows`` (how many);
+    ``error_estimate``
+        ``max(time_max, space)``;
+    ``accuracy``
+        ``max(smooth, snap, final, space)``: the measure ``numerics.accuracy`` targets, and the
+        one the work-precision study (hmdyn.analyses.workprecision) measures against a converged
+        reference.
+    """
+    parts = accuracy_parts(res, res2, snaps)
+    d, off, e_snap, measures, wins = (parts[k] for k in ("d", "off", "snap", "measures",
+                                                         "windows"))
+    d_tau = d_alpha = d_pstar = float("nan")
+    if snaps2 is not None:
+        if len(snaps2) != len(snaps):
+            d_tau = d_alpha = d_pstar = float("inf")
+        else:
+            pairs = list(zip(snaps, snaps2, strict=True))
+            d_tau, d_alpha, d_pstar = (max((abs(a[k] - b[k]) for a, b in pairs), default=0.0)
+                                       for k in ("tau", "alpha_deg", "pstar"))
+        if "alpha" in measures:
+            e_snap = max(e_snap, float(np.radians(d_alpha)))
+    # the tail inside a snap window is the snap's transient shape, not the accuracy measure
+    space = space_error(res.theta[off] if off.any() else res.theta[-1:], grid)
+    out = {"smooth": parts["smooth"], "snap": e_snap,
+           "snap_measure": "+".join(sorted(measures)) or "none", "final": parts["final"],
+           "space": space, "time_max": float(d.max()), "windows": len(wins),
+           "onset_tau": d_tau, "onset_alpha_deg": d_alpha, "onset_pstar": d_pstar}
+    out["error_estimate"] = max(out["time_max"], space)
+    out["accuracy"] = max(out["smooth"], e_snap, out["final"], space)
+    return out
+
+
+def branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
+    """The branch the beam was on before output ``k0``: walk back until the state matches one.
+
+    Near a fold the state lags behind the vanished branch, so the output just before a snap
+    may match nothing; earlier outputs do.
+    """
+    if known:
+        return known, 0.0
+    back = 1
+    best = ("", np.inf)
+    while k0 - back >= 0 and back <= 512:
+        k = k0 - back
+        lab, d = statics.closest_branch(beam, float(res.alpha_deg[k]), float(res.pstar[k]),
+                                        res.theta[k])
+        if d < tol:
+            return lab, d
+        best = min(best, (lab, d), key=lambda x: x[1])
+        back *= 2
+    return best
+
+
+def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | None = None):
+    """Find the events of the run ``sim.result`` against the static branches of ``beam``: the
+    static equilibrium it settles on, each snap between branches (``known``: the branch the run
+    starts on, when it starts on one), the branches followed along the program, settling."""
+    res = sim.result
+    start = known
+    pts = prog.points
+    # the settled state: the discrete equilibrium at the final field nearest the final state
+    aF, pF = float(res.alpha_deg[-1]), float(res.pstar[-1])
+    grid = BeamGrid(N)
+    sysF = statics.Collocation(beam, grid, alpha=np.radians(aF), param="P")
+    try:
+        uF = statics.newton(sysF, res.theta[-1][1:-1], pstar_to_P(pF, beam.S))
+        labF, dF = statics.closest_branch(beam, aF, pF, grid.full(uF))
+        sim.final_static = {"branch": labF, "theta": grid.full(uF),
+                            "error": float(np.max(np.abs(res.theta[-1] - grid.full(uF)))),
+                            "theta_L": float(grid.E[-1] @ uF), "match": dF}
+    except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
+        sim.final_static = None
+    for ev in locate_snaps(model, prog, res):
+        k0, kp, k1 = ev["k"]
+        lab_from, d_from = branch_before(beam, res, k0, known)
+        ke = min(k1 + 1, len(res.tau) - 1)
+        lab_to, d_to = statics.closest_branch(beam, float(res.alpha_deg[ke]),
+                                              float(res.pstar[ke]), res.theta[ke])
+        if d_from > 0.05:  # the run started away from every equilibrium: no branch was left
+            lab_from = "none"
+        if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap
+            continue
+        sim.snaps.append({"tau": ev["tau"], "alpha_deg": ev["alpha_deg"], "pstar": ev["pstar"],
+                          "tau_peak": ev["tau_peak"], "branch_from": lab_from,
+                          "branch_to": lab_to, "match_from": d_from, "match_to": d_to})
+        known = lab_to
+    # static branches followed along the program: the one left and the one settled on
+    if start and len(pts) > 1:
+        lab = start
+        try:
+            sim.tracks[lab] = statics.track_program(beam, N, pts, res.theta[0])
+        except statics.ContinuationError:
+            pass
+    if sim.final_static is not None and len(pts) > 1:
+        lab = sim.final_static["branch"]
+        if lab not in sim.tracks:
+            try:
+                sim.tracks[lab] = statics.track_program(beam, N, pts, sim.final_static["theta"],
+                                                        reverse=True)
+            except statics.ContinuationError:
+                pass
+    # settling: from when on theta_L stays within SETTLE_TOL of the branch it ends on (followed
+    # along the program, so a beam that rings down while the field still moves counts as
+    # settled once it rides the moving equilibrium)
+    if sim.final_static is not None:
+        sim.settle = settle_time(model, prog, res, sim.final_static,
+                             sim.tracks.get(sim.final_static["branch"]))

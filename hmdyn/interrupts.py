@@ -1,0 +1,119 @@
+"""SIGINT and SIGTERM as exceptions: what the command line, the integrator and the result sets
+share about interrupts.
+
+:func:`interrupts_raised` turns both signals into :class:`Interrupted` inside a block (the
+command line's handlers), so the stack unwinds and every temporary is removed on the way out;
+:func:`signals_deferred` holds them back around a block that must not be split (a commit's
+renames); :func:`interrupt_in` finds an interrupt that compiled code wrapped in another
+exception. Imports nothing of hmdyn: every layer may use it.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from contextlib import contextmanager
+
+__all__ = ["Interrupted", "interrupts_raised", "interrupt_in", "signals_deferred"]
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM (``signum``) arrived: raised by the handlers of the command line."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+#: signals caught by :func:`interrupts_raised` and not yet acted on (process-wide, as signals)
+_PENDING: list[int] = []
+_TIMERS: list[threading.Timer] = []
+
+
+def _on_signal(signum, frame):
+    _PENDING.append(signum)
+    raise Interrupted(signum)
+
+
+def interrupt_in(exc: BaseException | None) -> Interrupted | None:
+    """The :class:`Interrupted` an exception carries (itself, its cause or context), if any:
+    compiled code that is interrupted inside a call back into Python can turn the handler's
+    exception into a ``SystemError`` ("returned a result with an exception set", seen in h5py's
+    lock while the GIF read the result file) whose cause is the interrupt."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, Interrupted):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
+def _redeliver(unraisable, hook):
+    """An :class:`Interrupted` raised where Python can only print and drop it (a weakref
+    callback, ``__del__``) would be lost: deliver the signal again instead of a traceback."""
+    if isinstance(unraisable.exc_value, Interrupted):
+        # from another thread, a moment later: the handler then runs in the main thread's
+        # ordinary code, not again inside this hook or the callback that dropped it
+        t = threading.Timer(0.01, signal.raise_signal, (unraisable.exc_value.signum,))
+        t.daemon = True
+        _TIMERS.append(t)
+        t.start()
+        return
+    hook(unraisable)
+
+
+@contextmanager
+def interrupts_raised():
+    """SIGINT and SIGTERM raise :class:`Interrupted` in the block (the command line's handlers).
+
+    Both unwind the stack, so every temporary is removed on the way out. A signal handler runs
+    between any two bytecodes, also inside garbage collection, where its exception would be
+    dropped: such a drop re-delivers the signal, and :meth:`ResultSet.commit` refuses to commit
+    while a caught signal is pending, so an interrupted run never writes its files.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    import functools
+    import sys
+
+    old = {}
+    old_hook = sys.unraisablehook
+    _PENDING.clear()
+    try:
+        for s in (signal.SIGINT, signal.SIGTERM):
+            old[s] = signal.signal(s, _on_signal)
+        sys.unraisablehook = functools.partial(_redeliver, hook=old_hook)
+        yield
+    finally:
+        for t in _TIMERS:  # a signal already acted on is not delivered again
+            t.cancel()
+        _TIMERS.clear()
+        sys.unraisablehook = old_hook
+        for s, h in old.items():
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+        _PENDING.clear()
+
+
+@contextmanager
+def signals_deferred():
+    """Hold SIGINT and SIGTERM back until the block ends, then deliver the first that came.
+
+    A block that must not be split (the commit's renames) runs whole; the signal then takes
+    its usual course. Only the main thread can change handlers: elsewhere the block runs as is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got: list[int] = []
+    old = {}
+    try:  # a signal between the two swaps still finds both handlers restored
+        for s in (signal.SIGINT, signal.SIGTERM):
+            old[s] = signal.signal(s, lambda n, f: got.append(n))
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+        if got:
+            signal.raise_signal(got[0])

@@ -1,0 +1,17 @@
+"""The results: HDF5 files, the set of files a run writes, figures and animations.
+
+- :mod:`.io`: HDF5 trees written atomically and read back, with provenance (the only module
+  that imports h5py);
+- :mod:`.outputs`: the files of one run written as one set (:class:`~.outputs.ResultSet`), the
+  rules of output names and paths, and the one-line text of an operating system's error;
+- :mod:`.plots`: every figure, drawn from a result file's tree (never from the model);
+- :mod:`.animate`: the animated GIF of a dynamic run, from its result file.
+
+May import: :mod:`hmdyn.model` (the grid and the geometry to draw a beam), the shared leaves
+:mod:`hmdyn.errors`, :mod:`hmdyn.interrupts`, :mod:`hmdyn.registry` and :mod:`hmdyn.version`.
+Must not import: the statics, the time integration, the scenario or anything above them: the
+results know nothing of solvers, and the figures are drawn from files alone.
+
+This ``__init__`` imports nothing (h5py and matplotlib load only where a file or a figure is
+made).
+"""

@@ -1,0 +1,176 @@
+"""Pre-flight: everything about a validated scenario that can be checked before the work starts.
+
+:func:`preflight` is the one path that ``hmdyn check`` and ``hmdyn run`` (and
+:func:`hmdyn.orchestrator.run`) share, so ``check`` says yes exactly when ``run`` would start.
+It estimates the memory and the output size a run needs, from the sizes that dominate them
+(dense Chebyshev operators and stored shapes for the statics, the stored state history for a
+dynamic run, the GIF frames), and refuses above ``limits.memory_gib`` / ``limits.output_gib``,
+naming the key that drives the size; and it reads the restart file of ``initial.from``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import ScenarioError, one_line
+from ..model.physics import pstar_to_P, slenderness_to_S
+from .restart import restart_state
+from .scenario_type import Scenario
+from .yamlread import excerpt
+
+__all__ = ["Estimate", "preflight", "estimate", "restart_state", "static_N", "window_max",
+           "static_memory", "static_output", "GIB"]
+
+GIB = 2.0**30
+#: dense (N+1)^2 float64 matrices alive at once in the statics (Vandermonde and its inverse,
+#: D, D2, the boundary extension, the Jacobian and its LU, the bordered continuation system and
+#: the eigenproblem of the second variation), with a margin
+STATIC_DENSE = 16
+#: stored points per branch (continuation points; 120 nominal, more through folds) and the
+#: most branches a diagram labels (B1..B9)
+STATIC_POINTS, STATIC_BRANCHES = 400, 9
+#: bytes per output time of a dynamic run: DYNAMIC_COPIES float64 values per node (the
+#: integrator's states and rates, theta and theta_tau of the result, the same for the rerun at
+#: rtol/10 of the error estimate, the temporaries of the events and of the HDF5 write) plus
+#: DYNAMIC_SERIES per-time values (field, tip, energies, envelopes). Measured peak RSS above the
+#: interpreter's (benchmarks/bench_preflight.py): 13 per node and 137 per time; the estimate
+#: keeps 1.25x over that
+DYNAMIC_COPIES, DYNAMIC_SERIES = 16, 200
+#: the interpreter with numpy, scipy, numba and the solvers loaded (measured: 215 MB)
+BASE = 256 * 2**20
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What a run will need: bytes of memory and of output, and the key that drives each."""
+
+    memory: float
+    output: float
+    N: int
+    what: str  # the dominant size in words (for the messages)
+    key: str  # the scenario key that drives the size
+
+
+def static_N(sc: Scenario, pstar_max: float | None = None) -> int:
+    """Chebyshev degree a static analysis uses: numerics.N, else the automatic one."""
+    from .. import statics
+
+    if sc.numerics.N:
+        return int(sc.numerics.N)
+    if sc.analysis == "fold_locus" or pstar_max is None:
+        return statics.DEFAULT_N
+    P = float(pstar_to_P(pstar_max, sc.beam.S))
+    if not math.isfinite(P):
+        return 2**62
+    return statics.auto_N(P)
+
+
+def static_memory(N: int, n_curves: int = 1) -> float:
+    """Bytes a static computation at Chebyshev degree N holds: the dense operators and the
+    stored shapes of up to nine branches per curve."""
+    n = float(N + 1)
+    return (BASE + STATIC_DENSE * n * n * 8.0 + static_output(N, n_curves))
+
+
+def static_output(N: int, n_curves: int = 1) -> float:
+    """Bytes of the stored shapes (theta, x, y per point) of a static result."""
+    return n_curves * STATIC_BRANCHES * STATIC_POINTS * float(N + 1) * 3 * 8.0
+
+
+def window_max(sc: Scenario) -> float | None:
+    """Upper end of a static scenario's P* window, None when it gives none (a family that
+    stops at a fraction of its limit, a fold locus)."""
+    if sc.field.window or (sc.physical is not None and sc.physical.Ba):
+        return sc.pstar_window()[1]
+    return None
+
+
+def _static(sc: Scenario) -> Estimate:
+    pmax = window_max(sc)
+    N = static_N(sc, pmax)
+    sl = sc.family.slenderness if sc.family is not None else None
+    if sc.analysis == "family" and (sl or pmax is None):
+        # each curve takes its own N (from its slenderness), 80 without a window (run.py)
+        S_max = max(slenderness_to_S(s) for s in sl) if sl else sc.beam.S
+        if not sc.numerics.N:
+            from .. import statics
+
+            P = 80.0 if pmax is None else float(pstar_to_P(pmax, S_max))
+            N = statics.auto_N(P) if math.isfinite(P) else 2**62
+    n_curves = max(1, len(sc.alphas_deg))
+    if sl:
+        n_curves = len(sl)
+    memory, output = static_memory(N, n_curves), static_output(N, n_curves)
+    if sc.numerics.N:
+        key = "numerics.N"
+    elif sc.field.window:
+        key = f"field.{sc.field.window}"
+    elif sc.physical is not None:
+        key = "beam.physical"
+    else:
+        key = "beam"
+    return Estimate(memory, output, N, f"Chebyshev degree N = {N:.6g}", key)
+
+
+def _dynamic(sc: Scenario) -> Estimate:
+    from .resolve import N_MAX, numerics
+
+    N, _, _ = numerics(sc)
+    if sc.numerics.accuracy is not None:
+        N = max(N, N_MAX)  # an accuracy target may raise N up to N_MAX (hmdyn.scenario.resolve)
+    tau_end = sc.field.program[-1].tau
+    every = float(sc.output.every)
+    n_out = math.floor(tau_end / every * (1 + 1e-12)) + 2.0
+    state = n_out * (N + 1) * 8.0
+    memory = BASE + DYNAMIC_COPIES * state + DYNAMIC_SERIES * n_out * 8.0
+    output = 2 * state + 16 * n_out * 8.0  # theta, theta_tau; the per-time series
+    key = "numerics.N" if N + 1 > n_out else "output.every"
+    what = f"{n_out:.6g} output times of {N + 1} nodes"
+    gif = sc.output.gif
+    if gif.enabled:
+        px = (6.0 * gif.dpi) * (4.5 * gif.dpi)
+        frames = gif.frames * px  # one byte per pixel, before compression
+        memory += 4 * px * 8  # a few RGBA frames at a time
+        if frames > output:
+            key, what = "output.gif.frames", (f"{gif.frames} GIF frames of "
+                                              f"{px / 1e6:.3g} Mpixel")
+        output += frames
+    return Estimate(memory, output, N, what, key)
+
+
+def estimate(sc: Scenario) -> Estimate:
+    """Memory and output size (bytes) of a run of ``sc``, before anything is built."""
+    return _dynamic(sc) if sc.analysis == "dynamics" else _static(sc)
+
+
+def _gib(b: float) -> str:
+    return f"{b / GIB:.3g} GiB"
+
+
+def _check_limits(sc: Scenario, est: Estimate):
+    lim = sc.limits
+    for kind, need, limit in (("memory", est.memory, lim.memory_gib),
+                              ("output", est.output, lim.output_gib)):
+        if need > limit * GIB:
+            value = sc.get(est.key)
+            shown = f" = {excerpt(value)}" if isinstance(value, int | float) else ""
+            extra = (", shorten field.program" if est.key == "output.every" else "")
+            if est.key.startswith("field.") and sc.analysis != "dynamics":
+                extra += " or the beam's slenderness (N grows like sqrt(P), P = S P*/3)"
+            if est.key == "output.gif.frames":
+                extra += " or output.gif.dpi"
+            raise ScenarioError(one_line(
+                f"{sc.source}: {est.key}{shown}: the run needs about {_gib(need)} of {kind} "
+                f"({est.what}), above the limit of {limit:g} GiB: change {est.key}{extra}, "
+                f"or raise limits.{kind}_gib"))
+
+
+def preflight(sc: Scenario) -> Estimate:
+    """Check what can be checked before the work starts; raise :class:`ScenarioError` (one line)
+    or return the :class:`Estimate` of the run."""
+    est = estimate(sc)
+    _check_limits(sc, est)
+    if sc.analysis == "dynamics" and sc.initial.from_path is not None:
+        restart_state(sc)
+    return est

@@ -1,0 +1,203 @@
+"""Labelled equilibria at one field, and the equilibrium followed along a field program.
+
+:func:`equilibrium` and :func:`equilibria` read the branches of
+:func:`hmdyn.statics.diagram.branch_diagram`
+at one P* and polish them by Newton; :func:`track_program` follows one equilibrium along the
+piecewise-linear field program to where it folds (the quasi-static prediction of a snap);
+:func:`closest_branch` names the equilibrium nearest to a state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.cheb import BeamGrid, interp
+from ..model.collocation import (
+    DEFAULT_N,
+    Collocation,
+    PathSystem,
+    normalize_alpha_deg,
+)
+from ..model.physics import Beam, deg_text, pstar_to_P
+from .branches import (
+    StaticBranch,
+    _system,
+)
+from .continuation import ContinuationError, newton, stability, trace
+from .diagram import branch_diagram
+
+__all__ = ["equilibrium", "equilibria", "ProgramTrack", "track_program", "closest_branch"]
+
+
+def _brackets(b: StaticBranch, pstar: float) -> np.ndarray:
+    """Indices ``k`` where the points ``k`` and ``k + 1`` of ``b`` bracket ``pstar`` (or one of
+    them is at it), in order along the branch."""
+    ps = b.pstar
+    return np.nonzero((ps[:-1] - pstar) * (ps[1:] - pstar) <= 0)[0]
+
+
+def _polish(sys_: Collocation, b: StaticBranch, k: int, pstar: float) -> np.ndarray:
+    """The equilibrium at ``pstar`` by Newton from the linear interpolation (in P*) between the
+    points ``k`` and ``k + 1`` of ``b``: theta at the interior nodes."""
+    ps = b.pstar
+    f = (pstar - ps[k]) / (ps[k + 1] - ps[k]) if ps[k + 1] != ps[k] else 0.0
+    guess = b.theta[k] + f * (b.theta[k + 1] - b.theta[k])
+    return newton(sys_, guess[1:-1], pstar_to_P(pstar, b.S))
+
+
+def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: int = DEFAULT_N,
+                pstar_max: float | None = None) -> np.ndarray:
+    """theta at all N + 1 nodes of the equilibrium on ``branch`` at ``(alpha, P*)``.
+
+    The branch is traced with :func:`branch_diagram` up to ``max(pstar, pstar_max)`` and the
+    point at ``pstar`` is polished by Newton.
+
+    Raises
+    ------
+    ValueError
+        If the branch does not exist at that field (the message lists those that do).
+    """
+    top = max(pstar * 1.05, pstar_max or 0.0)
+    d = branch_diagram(beam, alpha_deg, top, N=N)
+    if branch not in d.branches:
+        raise ValueError(
+            f"branch {branch} does not exist at alpha={deg_text(alpha_deg)} deg for P* <= {top:g}; "
+            f"found {', '.join(d.labels()) or 'none'}"
+        )
+    b = d.branches[branch]
+    i = _brackets(b, pstar)
+    if i.size == 0:
+        raise ValueError(
+            f"branch {branch} at alpha={deg_text(alpha_deg)} deg spans P* in "
+            f"[{b.pstar.min():.6g}, {b.pstar.max():.6g}]; {pstar:g} is outside"
+        )
+    sys_ = _system(beam, N, np.radians(normalize_alpha_deg(alpha_deg)), pstar_to_P(top, beam.S))
+    return sys_.full(_polish(sys_, b, int(i[0]), pstar))
+
+
+def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N):
+    """Every equilibrium at one field, labelled: ``[(label, theta_full), ...]`` by theta_L.
+
+    From :func:`branch_diagram` up to just above ``pstar`` (checked there against shooting).
+
+    Raises
+    ------
+    ContinuationError
+        When the diagram is incomplete, or when a branch's point at ``pstar`` polishes onto
+        another branch's equilibrium (one equilibrium under two labels) other than at a
+        critical point, where two branches meet.
+    """
+    d = branch_diagram(beam, alpha_deg, pstar * 1.0000001 if pstar > 0 else 1e-9, N=N)
+    sys_ = _system(beam, N, np.radians(normalize_alpha_deg(alpha_deg)), 1.0)
+    out = []
+    for lab in d.labels():
+        b = d.branches[lab]
+        for k in _brackets(b, pstar):
+            u = _polish(sys_, b, k, pstar)
+            th = sys_.full(u)
+            same = [lb for lb, t in out if np.max(np.abs(th - t)) < 1e-8]
+            # two labels meet only at a critical point (a fold or pitchfork exactly at pstar)
+            if same and same[0] != lab and abs(stability(sys_, u, pstar_to_P(
+                    pstar, beam.S))[0]) > 1e-6 * max(1.0, pstar_to_P(pstar, beam.S)):
+                raise ContinuationError(
+                    f"at alpha = {deg_text(d.alpha_deg)} deg, P* = {pstar:.8g} the equilibria of "
+                    f"{same[0]} and {lab} coincide (theta_L = {th[-1]:+.6g}); try a larger N")
+            if not same:
+                out.append((lab, th))
+    return sorted(out, key=lambda x: x[1][-1])
+
+
+@dataclass
+class ProgramTrack:
+    """The static equilibrium followed along a field program from a given state.
+
+    ``tau``, ``alpha_deg``, ``pstar``, ``theta_L``, ``theta`` along the path (theta at all
+    nodes); ``fold`` is ``None`` when the branch survives the whole program, else a dict with
+    ``tau``, ``alpha_deg``, ``pstar``, ``theta_L`` where it ends in a fold.
+    """
+
+    tau: np.ndarray
+    alpha_deg: np.ndarray
+    pstar: np.ndarray
+    theta_L: np.ndarray
+    theta: np.ndarray
+    fold: dict | None
+
+
+def track_program(beam: Beam, N: int, points, theta_full, *, reverse: bool = False,
+                  points_per_segment: int = 200) -> ProgramTrack:
+    """Follow the equilibrium through ``theta_full`` along the breakpoints ``points``.
+
+    Parameters
+    ----------
+    points : sequence of (tau, alpha_deg, pstar)
+        The field program's breakpoints (piecewise linear in between).
+    theta_full : array (N + 1,)
+        A state near the equilibrium at the program's first (``reverse``: last) field; it is
+        polished by Newton first.
+    reverse : bool
+        Follow the program backwards in time (from its end), e.g. the branch a run settled on.
+    """
+    pts = [tuple(map(float, p)) for p in points]
+    grid = BeamGrid(N)
+    segs = list(zip(pts[:-1], pts[1:], strict=True))
+    if reverse:
+        segs = [(b, a) for a, b in reversed(segs)]
+    start = pts[-1] if reverse else pts[0]
+    sys0 = Collocation(beam, grid, alpha=np.radians(start[1]), param="P")
+    u = newton(sys0, np.asarray(theta_full, float)[1:-1], pstar_to_P(start[2], beam.S))
+    out = {"tau": [start[0]], "alpha_deg": [start[1]], "pstar": [start[2]], "u": [u]}
+    fold = None
+    for (t0, a0, p0), (t1, a1, p1) in segs:
+        if a0 == a1 and p0 == p1:  # a hold: the equilibrium does not move
+            for k, v in zip(("tau", "alpha_deg", "pstar", "u"), (t1, a1, p1, u), strict=True):
+                out[k].append(v)
+            continue
+        ps = PathSystem(beam, grid, a0=np.radians(a0), da=np.radians(a1 - a0),
+                        P0=pstar_to_P(p0, beam.S), dP=pstar_to_P(p1 - p0, beam.S))
+        cur = trace(ps, u, 0.0, (np.zeros(grid.n), 1.0), lam_min=0.0, lam_max=1.0,
+                    h0=0.2 / points_per_segment, h_max=2.0 / points_per_segment,
+                    max_points=20 * points_per_segment)
+        folds = [c for c in cur.critical if c["kind"] == "fold"]
+        stop = folds[0]["index"] if folds else len(cur.points)
+        for p in cur.points[1:stop]:
+            s = p.lam
+            out["tau"].append(t0 + s * (t1 - t0))
+            out["alpha_deg"].append(a0 + s * (a1 - a0))
+            out["pstar"].append(p0 + s * (p1 - p0))
+            out["u"].append(p.u)
+        if folds:
+            s = folds[0]["lam"]
+            fold = {"tau": t0 + s * (t1 - t0), "alpha_deg": a0 + s * (a1 - a0),
+                    "pstar": p0 + s * (p1 - p0),
+                    "theta_L": float(grid.E[-1] @ folds[0]["u"])}
+            for k, v in zip(("tau", "alpha_deg", "pstar", "u"),
+                            (fold["tau"], fold["alpha_deg"], fold["pstar"], folds[0]["u"]),
+                            strict=True):
+                out[k].append(v)
+            break
+        u = cur.points[-1].u
+    th = np.array([grid.full(v) for v in out["u"]])
+    order = np.argsort(out["tau"], kind="stable")
+    return ProgramTrack(np.asarray(out["tau"])[order], np.asarray(out["alpha_deg"])[order],
+                        np.asarray(out["pstar"])[order], th[order, -1], th[order], fold)
+
+
+def closest_branch(beam: Beam, alpha_deg: float, pstar: float, theta_full, *,
+                   N: int = DEFAULT_N) -> tuple[str, float]:
+    """Label of the static equilibrium at ``(alpha, P*)`` nearest to a state, and the distance.
+
+    The distance is the largest nodal difference of theta (rad), after interpolating the state
+    to the statics grid.
+    """
+    th = np.asarray(theta_full, float)
+    if len(th) != N + 1:
+        th = interp(th, BeamGrid(N).zeta)
+    best = ("", np.inf)
+    for lab, eq in equilibria(beam, alpha_deg, pstar, N=N):
+        d = float(np.max(np.abs(eq - th)))
+        if d < best[1]:
+            best = (lab, d)
+    return best
