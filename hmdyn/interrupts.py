@@ -32,7 +32,34 @@ _TIMERS: list[threading.Timer] = []
 
 def _on_signal(signum, frame):
     _PENDING.append(signum)
+    if _inside_redelivery(frame):
+        # raised here, the exception would leave sys.unraisablehook and be dropped with it (a
+        # redelivered signal that arrives before Thread.start() has returned in _redeliver, on
+        # a slow machine): deliver it once more, later, instead of losing it
+        _deliver_later(signum)
+        return
     raise Interrupted(signum)
+
+
+def _inside_redelivery(frame) -> bool:
+    """Whether ``frame`` (where a handler runs) is inside :func:`_redeliver`: the frame chain
+    says so whatever the timing, where a flag set and cleared around the hook would leave a
+    window of a few bytecodes at its ends."""
+    while frame is not None:
+        if frame.f_code is _redeliver.__code__:
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _deliver_later(signum: int) -> None:
+    """Raise ``signum`` again from another thread a moment later: its handler then runs in the
+    main thread's ordinary code (or, if it lands inside :func:`_redeliver` again, comes back
+    once more)."""
+    t = threading.Timer(0.01, signal.raise_signal, (signum,))
+    t.daemon = True
+    _TIMERS.append(t)
+    t.start()
 
 
 def interrupt_in(exc: BaseException | None) -> Interrupted | None:
@@ -54,11 +81,9 @@ def _redeliver(unraisable, hook):
     callback, ``__del__``) would be lost: deliver the signal again instead of a traceback."""
     if isinstance(unraisable.exc_value, Interrupted):
         # from another thread, a moment later: the handler then runs in the main thread's
-        # ordinary code, not again inside this hook or the callback that dropped it
-        t = threading.Timer(0.01, signal.raise_signal, (unraisable.exc_value.signum,))
-        t.daemon = True
-        _TIMERS.append(t)
-        t.start()
+        # ordinary code, not again inside this hook or the callback that dropped it (if the
+        # timer fires before start() returns here, _on_signal sees it and defers once more)
+        _deliver_later(unraisable.exc_value.signum)
         return
     hook(unraisable)
 

@@ -528,19 +528,57 @@ def test_an_interrupt_python_dropped_still_stops_the_commit(tmp_path):
     assert _snapshot(out) == before
 
 
+def _wait_for_interrupt(limit=10.0):
+    """Ordinary code in the main thread, for up to ``limit`` s: where a redelivered signal's
+    handler raises (the wait ends as soon as it does; the limit only bounds a failure)."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < limit:
+        time.sleep(0.005)
+
+
 def test_dropped_interrupt_is_delivered_again(tmp_path):
-    """Outside a commit, the dropped interrupt comes back within moments in ordinary code."""
+    """Outside a commit, the dropped interrupt comes back in ordinary code."""
 
     class Drops:
         def __del__(self):
             signal.raise_signal(signal.SIGTERM)
 
-    t0 = time.monotonic()
     with pytest.raises(Interrupted) as info, interrupts_raised():
         Drops()
-        while time.monotonic() - t0 < 5:
-            time.sleep(0.01)
-    assert info.value.signum == signal.SIGTERM and time.monotonic() - t0 < 1.0
+        _wait_for_interrupt()
+    assert info.value.signum == signal.SIGTERM
+
+
+def test_a_redelivery_that_lands_inside_the_hook_is_not_lost(monkeypatch):
+    """The race of a slow machine made certain: the redelivering timer fires before
+    ``Thread.start()`` has returned inside sys.unraisablehook, so the handler runs in the hook,
+    where its exception would be dropped for good (issue 21: the suite lost it under load).
+    The first timer here delivers inside its own start(); later timers are real. Before the fix
+    the wait ran to its end with no interrupt."""
+    import threading
+
+    from hmdyn import interrupts
+
+    real_start, early = threading.Timer.start, []
+
+    def start(self):
+        if not early:  # the first: the signal arrives while the hook is still in start()
+            early.append(self)
+            self.function(*self.args)
+            return
+        real_start(self)
+
+    monkeypatch.setattr(threading.Timer, "start", start)
+
+    class Drops:
+        def __del__(self):
+            signal.raise_signal(signal.SIGTERM)
+
+    with pytest.raises(Interrupted) as info, interrupts_raised():
+        Drops()
+        _wait_for_interrupt()
+    assert info.value.signum == signal.SIGTERM
+    assert len(early) == 1 and interrupts._TIMERS == []  # all cancelled on the way out
 
 
 def test_handlers_are_restored_after_main(tmp_path):
