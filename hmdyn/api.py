@@ -73,10 +73,15 @@ def run(sc, outdir: str | Path | None = None, *, progress=None, figures: bool = 
 
 
 def open(path: str | Path, *, summary=None) -> Result:  # noqa: A001 - hmdyn.open, like io.open
-    """A :class:`Result` read back from a result file written by hmdyn."""
+    """A :class:`Result` read back from a result file written by hmdyn.
+
+    The file's structure is checked against the layout its ``analysis`` attribute claims before
+    anything is read (:func:`hmdyn.results.io.read_tree`): a file hmdyn did not write, a damaged
+    one or one too large to read whole raises :class:`~hmdyn.results.io.ResultFileError` naming
+    the file and the part."""
     from .results import io
 
-    return Result(io.read_tree(path), path=Path(path), summary=summary)
+    return Result(io.read_tree(path, layout=True), path=Path(path), summary=summary)
 
 
 def _leaves(tree: dict, prefix: str = ""):

@@ -92,7 +92,11 @@ def _check_options(frames, fps, size, dpi):
 def _load(path: Path) -> dict:
     from .plots import history
 
-    tree = history(io.read_tree(path))  # the snap windows' dense samples on the time axis
+    # held to the layout it claims (a static result is named as such below); then the snap
+    # windows' dense samples on the time axis
+    tree = io.read_tree(path, layout=True)
+    if tree["@attrs"].get("analysis") == "dynamics":
+        tree = history(tree)
     attrs = tree.get("@attrs", {})
     analysis = attrs.get("analysis")
     if analysis != "dynamics" or "state" not in tree or "theta" not in tree["state"]:

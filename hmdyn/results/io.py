@@ -184,13 +184,33 @@ def roundtrip(tree: dict) -> dict:
         return _read(f)
 
 
-def read_tree(path: str | Path) -> dict:
-    """The whole file as a nested dict (datasets as numpy arrays, attributes under ``@attrs``)."""
+def read_tree(path: str | Path, layout: str | bool | None = None) -> dict:
+    """The whole file as a nested dict (datasets as numpy arrays, attributes under ``@attrs``).
+
+    Before anything is read, the file's structure is checked (:func:`.layout.survey`: no links,
+    no dataset that declares values it does not hold, at most ``READ_LIMIT`` bytes in all);
+    with ``layout`` (True: any analysis; a name: that analysis) it must also hold the layout
+    its ``analysis`` attribute claims (:func:`.layout.check_layout`).
+
+    Raises
+    ------
+    ResultFileError
+        Naming the file and the missing or wrong part.
+    """
+    from .layout import check_layout, survey
+
     p = Path(path)
     if not p.exists():
         raise ResultFileError(f"{p}: no such file")
+    if p.is_dir():
+        raise ResultFileError(f"{p}: is a folder, not a result file")
     try:
         with h5py.File(p, "r") as f:
+            why = survey(f)
+            if why is None and layout:
+                why = check_layout(f, None if layout is True else layout)
+            if why:
+                raise ResultFileError(f"{p}: {why}")
             return _read(f)
     except OSError as exc:
         raise ResultFileError(f"{p}: not a readable HDF5 file ({exc})") from None
@@ -210,9 +230,14 @@ def read_last(path: str | Path, names) -> dict:
     p = Path(path)
     if not p.exists():
         raise ResultFileError(f"{p}: no such file")
+    from .layout import survey
+
     out: dict = {}
     try:
         with h5py.File(p, "r") as f:
+            why = survey(f, limit=float("inf"))  # only the last rows are read
+            if why:
+                raise ResultFileError(f"{p}: {why}")
             for name in names:
                 ds = f.get(name)
                 if not isinstance(ds, h5py.Dataset):

@@ -38,9 +38,11 @@ def restart_state(sc: Scenario):
     names = ("state/theta", "state/theta_tau", "grid/zeta", "time/tau")
     try:
         got = io.read_last(src, names)
-    except io.ResultFileError:
-        raise ScenarioError(f"{where}: not an HDF5 file, or a truncated one (it cannot be "
-                            "opened)") from None
+    except io.ResultFileError as exc:
+        why = str(exc).removeprefix(f"{src}: ")
+        if why.startswith("not a readable HDF5 file"):
+            why = "not an HDF5 file, or a truncated one (it cannot be opened)"
+        raise ScenarioError(one_line(f"{where}: {why}")) from None
     try:
         if any(got[k] is None for k in names):
             raise ValueError

@@ -35,15 +35,54 @@ def _kfmt(k) -> str:
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads YAML 1.2 floats such as ``101e3`` (PyYAML's 1.1 takes them as text)."""
+    """SafeLoader with the YAML 1.2 core schema's plain scalars (``101e3`` a float, dates and
+    ``=`` text) and every form that a YAML 1.1 reader takes otherwise refused (see
+    :data:`AMBIGUOUS`): the same file must not mean two things to two readers."""
 
 
+_TAG = "tag:yaml.org,2002:"
+#: the tag of a plain scalar that YAML 1.1 and 1.2 read differently (refused by _check_nodes)
+AMBIGUOUS_TAG = "tag:hmdyn,2026:ambiguous"
+#: plain scalars whose meaning differs between YAML 1.1 (PyYAML's default, most older tools)
+#: and YAML 1.2, with what each reads: refused with the reason, never guessed
+AMBIGUOUS = [
+    (re.compile(r"[-+]?0[0-9_]+"), "YAML 1.1 reads a leading zero as octal, YAML 1.2 as "
+     "decimal", "write it without the leading zero"),
+    (re.compile(r"[-+]?0o[0-7_]+|[-+]?0b[01_]+"), "YAML 1.1 and 1.2 read this base prefix "
+     "differently", "write it in decimal"),
+    (re.compile(r"[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?"), "YAML 1.1 reads it as a "
+     "base-60 number (1:20 = 80), YAML 1.2 as text", "write the number it means"),
+    (re.compile(r"[-+]?(?:[0-9][0-9_]*)?_[0-9_.]*(?:[eE][-+]?[0-9]+)?|[-+]?[0-9]+\.[0-9]*_[0-9_]*"
+                r"(?:[eE][-+]?[0-9]+)?"), "YAML 1.1 reads a number with underscores, YAML 1.2 "
+     "text", "write it without underscores"),
+    (re.compile(r"yes|Yes|YES|no|No|NO|on|On|ON|off|Off|OFF"), "YAML 1.1 reads it as a "
+     "boolean, YAML 1.2 as text", "write true or false (or quote it for text)"),
+]
+_CORE = [  # the YAML 1.2 core schema (its ints, floats, booleans and null)
+    (_TAG + "bool", r"true|True|TRUE|false|False|FALSE", "tTfF"),
+    (_TAG + "null", r"~|null|Null|NULL|", ["~", "n", "N", ""]),
+    (_TAG + "int", r"[-+]?(?:0|[1-9][0-9]*)|0x[0-9a-fA-F]+", "-+0123456789"),
+    (_TAG + "float", r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+     r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN)", "-+0123456789."),
+]
+# 1.1's implicit resolvers out (ints, floats, booleans, null, dates, '='), 1.2's and the
+# refusal in; the merge key '<<' stays
+_Loader.yaml_implicit_resolvers = {
+    ch: [(tag, rx) for tag, rx in rs if tag == _TAG + "merge"]
+    for ch, rs in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 _Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^[-+]?(?:[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?|[0-9][0-9_]*[eE][-+]?[0-9]+
-    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?|\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."),
-)
+    AMBIGUOUS_TAG, re.compile("^(?:" + "|".join(rx.pattern for rx, _, _ in AMBIGUOUS) + ")$"),
+    list("-+0123456789yYnNoO"))
+for _tag, _rx, _first in _CORE:
+    _Loader.add_implicit_resolver(_tag, re.compile(f"^(?:{_rx})$"), list(_first))
+
+
+def _ambiguity(value: str) -> str:
+    """Why the plain scalar ``value`` is refused and what to write instead."""
+    for rx, why, fix in AMBIGUOUS:
+        if rx.fullmatch(value):
+            return f"{why}; {fix}"
+    return "YAML 1.1 and 1.2 read it differently"  # pragma: no cover - the tag came from above
 
 
 #: most nodes that YAML aliases may add to a document beyond those written out: a scenario
@@ -81,6 +120,9 @@ def _check_nodes(source: str, root) -> None:
         if depth > DEPTH_LIMIT:
             fail(path, f"nested deeper than {DEPTH_LIMIT} levels")
         busy.add(id(node))
+        if isinstance(node, yaml.ScalarNode) and node.tag == AMBIGUOUS_TAG:
+            fail(path, f"{node.value} is ambiguous: {_ambiguity(node.value)} (at "
+                 f"{_where(node)}; quoted, it is text)")
         n = 1
         if isinstance(node, yaml.SequenceNode):
             for i, item in enumerate(node.value):
