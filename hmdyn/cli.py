@@ -22,6 +22,7 @@ from .cliargs import (  # the flags' types: each checked like the scenario key i
     _number,
     _Parser,
     _positive,
+    _scheduler,
     _suffix,
 )
 from .version import __version__
@@ -91,6 +92,11 @@ def _run_sweep(args) -> int:
     if args.workers is not None and args.scheduler is not None:
         raise UserError("give --workers (a local cluster) or --scheduler (an existing one), "
                         "not both")
+    cores = os.cpu_count() or 1
+    if args.workers is not None and args.workers > cores:
+        raise UserError(f"--workers {args.workers}: this machine has {cores} cores (allowed: "
+                        f"1 to {cores}; a cell runs on one core, so more workers only share "
+                        "the cores and each takes its own memory)")
     sw = load_sweep(args.scenario)
     out = run_sweep(sw, Path(args.outdir), workers=args.workers, scheduler=args.scheduler,
                     say=None if args.quiet else _say, bar=not args.quiet,
@@ -140,6 +146,17 @@ def _beam(args):
     return Beam(S=S, extensible=not args.inextensible)
 
 
+def _writable(flag: str, path) -> None:
+    """Refuse an output file flag whose path cannot take the file, before any work."""
+    if path is None:
+        return
+    from .results.outputs import file_target_problem
+
+    why = file_target_problem(path)
+    if why:
+        raise UserError(f"{flag} {path}: {why}")
+
+
 def _memory(N: int, flag: str):
     """Refuse a static command whose Chebyshev degree needs more memory than a scenario's
     default limit (hmdyn.scenario.preflight.static_memory), naming the flag that drives it."""
@@ -158,9 +175,8 @@ def _memory(N: int, flag: str):
 def _scenario(analysis: str, beam, alpha: float, **sections):
     """The scenario of a static command's flags: a generated YAML text read and validated by
     :func:`hmdyn.scenario.loads`, exactly as a file would be."""
-    import yaml
-
     from .scenario import loads
+    from .scenario.yamlread import dump_yaml
 
     doc = {"analysis": analysis, "beam": {"S": beam.S, "extensible": beam.extensible},
            "field": {"alpha_deg": alpha}}
@@ -168,7 +184,7 @@ def _scenario(analysis: str, beam, alpha: float, **sections):
         given = {k: v for k, v in keys.items() if v is not None}
         if given:
             doc.setdefault(sec, {}).update(given)
-    return loads(yaml.safe_dump(doc, sort_keys=False), source=f"hmdyn {analysis}",
+    return loads(dump_yaml(doc), source=f"hmdyn {analysis}",
                  name=analysis)
 
 
@@ -178,6 +194,8 @@ def cmd_branches(args) -> int:
     from .analyses._static import with_N
     from .results import io, plots
 
+    _writable("-o", args.output)
+    _writable("--plot", args.plot)
     beam = _beam(args)
     auto = statics.auto_N(beam.P(args.pstar_max))
     _memory(args.N or auto, "--N" if args.N else "--pstar-max")
@@ -217,8 +235,13 @@ def cmd_folds(args) -> int:
     from . import orchestrator
     from .analyses import critical_points
     from .model.physics import deg_text
+    from .scenario.checks import families_problem
 
     beam = _beam(args)
+    why = families_problem(beam.S, beam.extensible, args.count)
+    if why:  # named in this command's flags, before the scenario's own check
+        flag = "--slenderness" if args.slenderness is not None else "--S"
+        raise UserError(f"--count {args.count} {why}: lower --count, or give a larger {flag}")
     sc = _scenario("critical_points", beam, args.alpha, critical_points={"count": args.count},
                    numerics={"N": args.N})
     orchestrator.prepare(sc)  # the checks hmdyn run makes before it starts
@@ -242,6 +265,7 @@ def cmd_folds(args) -> int:
 
 
 def cmd_verify(args) -> int:
+    from . import statics
     from .analyses import verify
     from .dynamics import perturbation as stability
     from .model.physics import deg_text
@@ -249,6 +273,7 @@ def cmd_verify(args) -> int:
     beam = _beam(args)
     if not args.pstar > 0:
         raise UserError(f"--pstar must be > 0, got {args.pstar}")
+    _memory(args.N or statics.auto_N(beam.P(args.pstar)), "--N" if args.N else "--pstar")
     from .analyses.dynamic_run import rehint
     from .dynamics.integrate import IntegrationError
 
@@ -287,6 +312,7 @@ def cmd_animate(args) -> int:
     from .scenario import key
     from .scenario.preflight import GIB
 
+    _writable("-o", args.output)
     size = (args.size[0], args.size[1]) if args.size else (6.0, 4.5)
     px = size[0] * args.dpi * size[1] * args.dpi
     limit = key("limits.output_gib").default
@@ -393,7 +419,7 @@ def _add_file_commands(sub):
     p.add_argument("--workers", type=_count("--workers"), default=None,
                    help="sweeps: worker processes of the local Dask cluster (default: one per "
                         "core)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+    p.add_argument("--scheduler", type=_scheduler, default=None, metavar="ADDRESS",
                    help="sweeps: run on an existing Dask scheduler (tcp://host:8786)")
     p.add_argument("--retry-failed", action="store_true",
                    help="sweeps: run again the cells an earlier run recorded as failed")

@@ -81,6 +81,43 @@ def _suffix(*suffixes):
     return conv
 
 
+#: largest scheduler file read (Dask's is a few hundred bytes of JSON)
+SCHEDULER_FILE_BYTES = 2**20
+
+
+def _scheduler(s):
+    """argparse type: a Dask scheduler's address (``tcp://host:8786``, ``host:8786``) or a
+    scheduler file (JSON with its ``address``, as ``dask scheduler --scheduler-file`` writes),
+    checked before the sweep: an empty text, an empty or foreign file is one line."""
+    import json
+
+    allowed = ("(allowed: a scheduler address such as tcp://host:8786, or the file of "
+               "dask scheduler --scheduler-file)")
+    if not s.strip():
+        raise argparse.ArgumentTypeError(f"{s!r} is empty {allowed}")
+    p = Path(s)
+    if p.is_dir():
+        raise argparse.ArgumentTypeError(f"{s} is a folder {allowed}")
+    if p.is_file():
+        if p.stat().st_size > SCHEDULER_FILE_BYTES:
+            raise argparse.ArgumentTypeError(f"{s}: {p.stat().st_size} bytes, too large for a "
+                                             f"scheduler file {allowed}")
+        try:
+            info = json.loads(p.read_text(encoding="utf-8") or "null")
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise argparse.ArgumentTypeError(f"{s}: not a scheduler file ({type(exc).__name__}"
+                                             f") {allowed}") from None
+        if not (isinstance(info, dict) and isinstance(info.get("address"), str)
+                and info["address"].strip()):
+            what = "an empty file" if p.stat().st_size == 0 else "no address in it"
+            raise argparse.ArgumentTypeError(f"{s}: not a scheduler file ({what}) {allowed}")
+        return s
+    if "://" not in s and ":" not in s:
+        raise argparse.ArgumentTypeError(f"{s}: neither a file nor an address with a port "
+                                         f"{allowed}")
+    return s
+
+
 def _add_beam_args(p):
     p.add_argument("--slenderness", type=_positive("--slenderness"), help="aspect ratio L/h")
     p.add_argument("--S", type=_positive("--S"), help="slenderness ratio A L^2/I instead")

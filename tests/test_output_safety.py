@@ -278,14 +278,22 @@ def test_unwritable_output_folder_injected(tmp_path, capsys, monkeypatch, code):
     assert _snapshot(out) == before
 
 
-def test_file_outside_a_run_on_a_read_only_file_system(tmp_path, capsys):
-    """``branches -o`` writes one file, atomically: on a read-only mount, one line and exit 4
-    (the results could not be written), no traceback."""
+def test_file_outside_a_run_on_a_read_only_file_system(tmp_path, capsys, monkeypatch):
+    """``branches -o`` writes one file, atomically: on a read-only mount it is refused before
+    the diagram is computed (issue 21: found only after the work, exit 4), exit 2, one line
+    naming the path given and the system's reason."""
+    from hmdyn.analyses import branches
+
+    def diagrams(*a, **k):
+        raise AssertionError("the diagram was computed")
+
+    monkeypatch.setattr(branches, "diagrams", diagrams)
     with _tmpfs(tmp_path / "ro", "64k", ro=True) as ro:
         rc, err = _main(capsys, "branches", "--alpha", "170", "--slenderness", "20.5",
                         "--pstar-max", "0.003", "-o", ro / "d.h5")
-        assert rc == 4, err
+        assert rc == 2, err
         _one_error_line(err)
+        assert f"-o {ro / 'd.h5'}: cannot write in the folder {ro}" in err
         assert "Read-only file system (EROFS)" in err and list(ro.iterdir()) == []
 
 

@@ -37,6 +37,7 @@ __all__ = [
     "OutputWriteError",
     "ResultSet",
     "name_problem",
+    "file_target_problem",
     "check_scenario_paths",
     "member_names",
     "os_error_text",
@@ -126,6 +127,43 @@ def name_problem(name, name_max: int = NAME_MAX) -> str | None:
     if n + _longest_suffix() > name_max:
         return (f"{_clip(name)} is {n} bytes long in UTF-8, too long for a file name with its "
                 f"suffixes ({allowed})")
+    return None
+
+
+def file_target_problem(path) -> str | None:
+    """Why a single output file (``hmdyn branches -o/--plot``, ``hmdyn animate -o``) cannot be
+    written at ``path``, or None: checked before the work, as a run's folder is
+    (:class:`ResultSet`), so a path that cannot take the file is refused at once, naming it.
+
+    The file is written as a temporary next to it and renamed (io.atomic_path), so its name
+    plus the temporary's overhead must fit NAME_MAX, and the nearest folder that exists must be
+    a writable folder (the missing ones are made)."""
+    text = str(path)
+    bad = _bad_char(text, separators="")
+    if bad:
+        return f"contains {_char_word(bad[1])} at position {bad[0]} (allowed: printable characters)"
+    if text.endswith(("/", os.sep)) or not text:
+        return "names a folder (it ends with a separator); give a file name"
+    p = Path(text)
+    if len(os.fsencode(os.path.abspath(p))) > PATH_MAX:
+        return f"is longer than {PATH_MAX} bytes as a full path"
+    if p.is_dir():
+        return "is a folder; give a file name"
+    n = len(os.fsencode(p.name))
+    if n + _TEMP_OVERHEAD > NAME_MAX:
+        return (f"its name is {n} bytes (allowed: at most {NAME_MAX - _TEMP_OVERHEAD}, the "
+                "file-name limit less the temporary's suffix)")
+    q = p.absolute().parent
+    while not q.exists():
+        q = q.parent
+    if not q.is_dir():
+        return f"{q} is a file, so nothing can be written under it"
+    try:  # a file can be made there (a read-only mount, a folder without write permission)
+        fd, probe = tempfile.mkstemp(prefix=".hmdyn-probe-", suffix=".tmp", dir=q)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        return f"cannot write in the folder {q}: {os_error_text(exc)}"
     return None
 
 
@@ -239,7 +277,7 @@ class ResultSet:
 
     # --- pre-flight ---------------------------------------------------------------------------
     def _refuse(self, msg: str):
-        raise OutputFolderError(f"-o {self.outdir}: {msg}")
+        raise OutputFolderError(one_line(f"-o {self.outdir}: {msg}"))
 
     def __enter__(self) -> ResultSet:
         try:
@@ -251,6 +289,13 @@ class ResultSet:
 
     def _preflight(self):
         out = self.outdir
+        bad = _bad_char(str(out), separators="")
+        if bad or not str(out):
+            self._refuse(f"contains {_char_word(bad[1])} at position {bad[0]}, so it cannot "
+                         "name a folder (allowed: a path of printable characters)" if bad else
+                         "is empty (give a folder for the results)")
+        if len(os.fsencode(os.path.abspath(out))) > PATH_MAX:
+            self._refuse(f"is longer than {PATH_MAX} bytes as a full path")
         if out.exists() and not out.is_dir():
             self._refuse("is a file, not a folder (give a folder for the results)")
         missing = []

@@ -17,7 +17,7 @@ from ..errors import ScenarioError, one_line
 from .yamlread import excerpt
 
 __all__ = ["refuse", "angles_given", "field_window", "VALIDATORS", "branches", "fold_locus",
-           "family", "dynamics", "verify", "critical_points"]
+           "family", "dynamics", "verify", "critical_points", "families", "families_problem"]
 
 
 def refuse(sc, path: str, msg: str):
@@ -129,12 +129,39 @@ def verify(sc) -> None:
 
 def critical_points(sc) -> None:
     """One angle (any: it is taken modulo 360 deg, and 180 < alpha < 360 mirrors
-    360 - alpha)."""
+    360 - alpha), and no more families than the beam has (:func:`families_problem`)."""
     angles_given(sc)
     if len(sc.alphas_deg) != 1:
         refuse(sc, "field.alpha_deg", f"{excerpt(list(sc.alphas_deg))} is not allowed "
                "(allowed: one angle; the first fold over several angles is analysis "
                "fold_locus)")
+    why = families_problem(sc.beam.S, sc.beam.extensible, sc.critical_points.count)
+    if why:
+        refuse(sc, "critical_points.count", f"{sc.critical_points.count} {why}: lower "
+               "critical_points.count, or give a more slender beam")
+
+
+def families(S: float, extensible: bool) -> float:
+    """How many families of critical points the beam has: the n-th is born in the pitchfork of
+    mode 2n - 1 at 180 deg (Eq. 26), which the extensible beam has only where
+    ((2n - 1) pi)^2 <= S (P - P^2/S, the load the straight beam feels, never exceeds S/4);
+    the inextensible beam has them all."""
+    if not extensible:
+        return math.inf
+    return max(0, math.floor((math.sqrt(S) / math.pi + 1.0) / 2.0))
+
+
+def families_problem(S: float, extensible: bool, count: int) -> str | None:
+    """Why ``count`` critical points cannot be found on the beam (S, extensible), or None."""
+    k = families(S, extensible)
+    if count <= k:
+        return None
+    n = int(k) + 1
+    need = ((2 * n - 1) * math.pi) ** 2
+    return (f"asks for more points than the beam has: at S = {S:.3g} (L/h = "
+            f"{math.sqrt(S / 12.0):.3g}) the extensible beam has {int(k)} (the {n}"
+            f"{'st' if n == 1 else 'nd' if n == 2 else 'rd' if n == 3 else 'th'} needs S >= "
+            f"{need:.4g}, L/h >= {math.sqrt(need / 12.0):.4g})")
 
 
 #: analysis name -> its checks (tests/test_structure.py holds it to hmdyn.registry.REGISTRY)

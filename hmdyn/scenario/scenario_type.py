@@ -13,13 +13,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-import yaml
-
 from ..model.physics import Beam, P_to_pstar
 from ..model.scaling import Physical
 from . import sections
 from .schema import SCHEMA
-from .yamlread import parse_yaml
+from .yamlread import dump_yaml, parse_yaml, plain
 
 __all__ = ["Scenario"]
 
@@ -96,9 +94,10 @@ class Scenario:
         raw = parse_yaml(self.text, self.source)
         raw = {} if raw is None else raw
         for key, value in dict(overrides).items():
-            keypath.assign(raw, keypath.parse(SCHEMA, self.source, "replace", key), value, key,
-                           f"{self.source}: replace")
-        text = yaml.safe_dump(raw, sort_keys=False)
+            where = f"{self.source}: replace"
+            keypath.assign(raw, keypath.parse(SCHEMA, self.source, "replace", key),
+                           plain(value, f"{where}: {key}"), key, where)
+        text = dump_yaml(raw)
         sc = self.loader(text, source=self.source, name=raw.get("name") or self.name)
         return dataclasses.replace(sc, base_dir=self.base_dir)
 

@@ -12,8 +12,8 @@ import yaml
 
 from ..errors import ScenarioError, one_line
 
-__all__ = ["parse_yaml", "read_text", "decode", "excerpt", "MAX_BYTES", "ALIAS_LIMIT",
-           "DEPTH_LIMIT"]
+__all__ = ["parse_yaml", "read_text", "decode", "excerpt", "dump_yaml", "plain", "MAX_BYTES",
+           "ALIAS_LIMIT", "DEPTH_LIMIT"]
 
 #: longest excerpt of a value an error message prints (a scenario value may be huge)
 EXCERPT = 60
@@ -75,6 +75,48 @@ _Loader.add_implicit_resolver(
     list("-+0123456789yYnNoO"))
 for _tag, _rx, _first in _CORE:
     _Loader.add_implicit_resolver(_tag, re.compile(f"^(?:{_rx})$"), list(_first))
+
+
+class _Dumper(yaml.SafeDumper):
+    """SafeDumper that quotes every text which either YAML 1.1 or this reader would take for
+    something else (``1e3``, ``0o17``, ``yes``), so a dumped scenario reads back as written."""
+
+
+_Dumper.yaml_implicit_resolvers = {
+    ch: list(_Loader.yaml_implicit_resolvers.get(ch, [])) + list(rs)
+    for ch, rs in yaml.SafeDumper.yaml_implicit_resolvers.items()}
+for _ch, _rs in _Loader.yaml_implicit_resolvers.items():
+    _Dumper.yaml_implicit_resolvers.setdefault(_ch, list(_rs))
+
+
+def _plain(v, where: str):
+    """``v`` as the plain values a YAML file holds: numpy scalars and arrays as Python
+    numbers and lists, tuples as lists; anything else refused naming ``where``."""
+    import numpy as np
+
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    if v is None or isinstance(v, bool | int | float | str):
+        return v
+    if isinstance(v, list | tuple):
+        return [_plain(x, where) for x in v]
+    if isinstance(v, dict):
+        return {_plain(k, where): _plain(x, where) for k, x in v.items()}
+    raise ScenarioError(one_line(f"{where}: {excerpt(v)} ({type(v).__name__}) is not a value "
+                                 "a scenario file can hold (allowed: numbers, text, true/false, "
+                                 "null, lists and mappings of them)"))
+
+
+def plain(v, where: str):
+    """:func:`_plain`: ``v`` made of the values a scenario file can hold, else one line."""
+    return _plain(v, where)
+
+
+def dump_yaml(data) -> str:
+    """Scenario data as YAML text that this reader reads back as the same data."""
+    return yaml.dump(data, Dumper=_Dumper, sort_keys=False, allow_unicode=True)
 
 
 def _ambiguity(value: str) -> str:

@@ -138,6 +138,8 @@ def _existing(h5: Path, sw: Sweep) -> list[dict]:
 
     if not h5.exists():
         return []
+    from .table import table_problem
+
     try:
         t = io.read_tree(h5)
     except io.ResultFileError as exc:
@@ -145,6 +147,10 @@ def _existing(h5: Path, sw: Sweep) -> list[dict]:
                             "choose another -o or name") from None
     if t.get("@attrs", {}).get("analysis") != "sweep" or "cells" not in t:
         raise ScenarioError(f"{h5}: exists and is not a sweep table; choose another -o or name")
+    why = table_problem(t)
+    if why:  # checked column by column before any row is kept as finished
+        raise ScenarioError(f"{h5}: a damaged sweep table: {why}; remove it (or choose another "
+                            "-o or name) to run the sweep afresh")
     cells = t["cells"]
     hashes = [str(h) for h in np.atleast_1d(cells.get("hash", []))]
     mine = {c.hash: c for c in sw.cells}
@@ -267,17 +273,25 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
     if cells:
         _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar)
     wall = time.perf_counter() - t0
-    if sw.map.get("overlay") == "fold_locus":
-        say("the static first-fold locus (statics) for the map")
-        static["fold_locus"] = _fold_locus(sw, rows)
-    flush(force=True)
-    out = SweepOutput(h5=h5, csv=csv, rows=sorted(rows, key=lambda r: r["index"]),
-                      summary=_summary(sw, rows, len(cells), wall, extra),
-                      timing={"startup": extra.get("startup_time", 0.0),
-                              "cells": extra.get("cells_time", 0.0), "total": wall})
-    from ..results import plots
+    flush(force=True)  # every finished cell is in the table before the map's work
+    try:
+        if sw.map.get("overlay") == "fold_locus":
+            say("the static first-fold locus (statics) for the map")
+            static["fold_locus"] = _fold_locus(sw, rows)
+            flush(force=True)
+        out = SweepOutput(h5=h5, csv=csv, rows=sorted(rows, key=lambda r: r["index"]),
+                          summary=_summary(sw, rows, len(cells), wall, extra),
+                          timing={"startup": extra.get("startup_time", 0.0),
+                                  "cells": extra.get("cells_time", 0.0), "total": wall})
+        from ..results import plots
 
-    out.figures = [plots.draw_sweep(h5, outdir / f"{sw.name}_map.png")]
+        out.figures = [plots.draw_sweep(h5, outdir / f"{sw.name}_map.png")]
+    except KeyboardInterrupt as exc:  # the table is written: say so, not "unchanged"
+        signum = getattr(exc, "signum", signal.SIGINT)
+        raise SweepInterrupted(
+            f"interrupted by {signal.Signals(signum).name} while drawing the map: the table "
+            f"{h5} holds {len(rows)} of {len(sw.cells)} cells, the map was not written; run "
+            "the same command again to draw it", signum) from None
     return out
 
 

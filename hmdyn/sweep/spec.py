@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..errors import closest as _closest
+from ..results.outputs import name_problem
 from ..scenario import SCHEMA, ScenarioError, keypath, loads, parse_yaml, read_text
 from ..scenario.keypath import fail, short
 from ..scenario.preflight import preflight
+from ..scenario.yamlread import dump_yaml
 from .cell import _TEXT, COLUMNS, Cell
 
 __all__ = ["Sweep", "load_sweep", "loads_sweep", "is_sweep", "MAX_CELLS"]
@@ -60,8 +61,35 @@ def is_sweep(path: str | Path) -> bool:
     return isinstance(raw, dict) and raw.get("analysis") == "sweep"
 
 
+def _same(v):
+    """What makes two swept values one cell: numbers by value (1 and 1.0, 0.0 and -0.0 are
+    one), anything else by its normalised form."""
+    if isinstance(v, int | float) and not isinstance(v, bool):
+        return ("number", float(v) + 0.0)  # + 0.0: -0.0 -> 0.0
+    return ("other", json.dumps(v, sort_keys=True, default=str))
+
+
+def _distinct(source: str, where: str, vals: list) -> list:
+    """``vals``, refused when two of them are one value (they would make two cells of one
+    scenario: the same run twice, the table holding it twice)."""
+    seen: dict = {}
+    for i, x in enumerate(vals):
+        k = _same(x)
+        if k in seen:
+            j = seen[k]
+            fail(source, where, f"values {j + 1} and {i + 1} ({short(vals[j])} and {short(x)}) "
+                 "are one value, so two cells would be one scenario; give each value once")
+        seen[k] = i
+    return vals
+
+
 def _values(source: str, where: str, v) -> list:
-    """A list of values, or {from, to, num[, log]} -> the list."""
+    """A list of distinct values, or {from, to, num[, log]} -> the list."""
+    vals = _listed(source, where, v)
+    return _distinct(source, where, vals)
+
+
+def _listed(source: str, where: str, v) -> list:
     if isinstance(v, list):
         if not v:
             fail(source, where, "an empty list (give at least one value)")
@@ -114,8 +142,6 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
     nm = raw.get("name") or name or Path(source).stem
     if not isinstance(nm, str):
         fail(source, "name", f"{short(nm)} must be a non-empty string")
-    from ..results.outputs import name_problem
-
     bad = name_problem(nm)
     if bad:  # the table's file names are built from it: one plain file name only
         fail(source, "name", bad)
@@ -172,7 +198,7 @@ def _base(base, source: str):
     elif isinstance(base, dict):
         base_raw = copy.deepcopy(base)
         base_raw.setdefault("analysis", "dynamics")
-        base_text = yaml.safe_dump(base_raw, sort_keys=False)
+        base_text = dump_yaml(base_raw)
         base_source = f"{source}: base"
     else:
         fail(source, "base", f"{short(base)} must be a scenario file name or an inline "
@@ -236,8 +262,11 @@ def _cells(axes, base_raw: dict, base_dir: Path, source: str, nm: str, figures: 
         csrc = f"{source}: cell {index} ({desc})"
         for k, v in over:
             keypath.assign(craw, segs[k], v, k, csrc)
-        ctext = yaml.safe_dump(craw, sort_keys=False)
-        cname = f"{nm}-{index:0{len(str(n_cells - 1))}d}"
+        ctext = dump_yaml(craw)
+        number = f"{index:0{len(str(n_cells - 1))}d}"
+        # a cell's files sit in <name>.cells/: a name at the documented limit leaves no room
+        # for the suffix, and the folder already says which sweep they belong to
+        cname = f"{nm}-{number}" if name_problem(f"{nm}-{number}") is None else f"cell-{number}"
         # every cell valid, and within the limits, before anything runs: the checks hmdyn check
         # and hmdyn run make of a file
         sc = dataclasses.replace(loads(ctext, source=csrc, name=cname), base_dir=str(base_dir))
@@ -296,11 +325,9 @@ def _map_spec(source, mp, keys, numeric) -> dict:
     legend = mp.get("legend", "{key} = {value:g}")
     if not isinstance(legend, str):
         fail(source, "sweep.map.legend", f"{short(legend)} must be a text with {{value}}")
-    try:
-        legend.format(key="k", value=1.0)
-    except (KeyError, IndexError, ValueError) as exc:
-        fail(source, "sweep.map.legend", f"{short(legend)} is not a format with {{key}} and "
-             f"{{value}} ({exc})")
+    bad = _legend_problem(legend)
+    if bad:
+        fail(source, "sweep.map.legend", f"{short(legend)} {bad}")
     out["legend"] = legend
     if out["kind"] not in ("lines", "heat"):
         fail(source, "sweep.map.kind", f"{short(out['kind'])} is not allowed (allowed: lines, "
@@ -309,6 +336,43 @@ def _map_spec(source, mp, keys, numeric) -> dict:
         fail(source, "sweep.map.overlay", f"{short(out['overlay'])} is not allowed (allowed: "
              "none, fold_locus)")
     return out
+
+
+#: widest a legend's field may be padded, and longest a legend may be (characters)
+LEGEND_WIDTH, LEGEND_CHARS = 40, 200
+
+
+def _legend_problem(legend: str) -> str | None:
+    """Why ``legend`` is not a usable legend format, or None: only the fields {key} and
+    {value}, their widths and precisions at most LEGEND_WIDTH (a format such as
+    ``{value:>99999999999999}`` would ask for terabytes before anything is drawn), the text at
+    most LEGEND_CHARS long for any value."""
+    import re
+    import string
+
+    allowed = ("(allowed: a text with the fields {key} and {value}, e.g. '{key} = {value:g}', "
+               f"widths and precisions at most {LEGEND_WIDTH})")
+    try:
+        parts = list(string.Formatter().parse(legend))
+    except ValueError as exc:
+        return f"is not a format ({exc}) {allowed}"
+    for _, fname, spec, _ in parts:
+        if fname is None:
+            continue
+        if fname not in ("key", "value"):
+            return f"has the field {{{fname}}} {allowed}"
+        if "{" in (spec or ""):
+            return f"has a field inside the format of {{{fname}}} {allowed}"
+        if any(int(d) > LEGEND_WIDTH for d in re.findall(r"\d+", spec or "")):
+            return f"pads or rounds {{{fname}}} to more than {LEGEND_WIDTH} characters {allowed}"
+    for value in (1.0, -1.2345678e-300):
+        try:
+            text = legend.format(key="k" * 60, value=value)
+        except (KeyError, IndexError, ValueError, TypeError) as exc:
+            return f"is not a format with {{key}} and {{value}} ({exc}) {allowed}"
+        if len(text) > LEGEND_CHARS:
+            return f"gives a legend of {len(text)} characters (allowed: at most {LEGEND_CHARS})"
+    return None
 
 
 def load_sweep(path: str | Path) -> Sweep:
