@@ -133,7 +133,8 @@ def scenario_hint(status, sc: Scenario, max_order: int | None = None) -> str:
                 f"mode above omega = 2/eta = 200), lower {N} (the highest mode grows like "
                 f"N^2), loosen {tol}, or shorten field.program")
     if status == "NONFINITE":
-        return f"tighten {tol}, add damping ({damp}), or raise {N}"
+        return (f"loosen {tol} if they are near round-off (below about 1e-12), else tighten "
+                f"them; add damping ({damp}), or raise {N}")
     return (f"check initial and field.program; tighten {tol}, add damping ({damp}), or raise "
             f"{N}")
 

@@ -356,6 +356,13 @@ def integrate(
     fail.max_order = opts.max_order or auto_max_order(model, y, P0, a0, lam0)
     watch = _Watch(t_out, opts.max_num_steps, progress, program, opts.max_total_steps)
     Y, YP, stats = _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail)
+    finite = np.isfinite(Y).all(axis=1)
+    if YP is not None:
+        finite &= np.isfinite(YP).all(axis=1)
+    bad = ~finite
+    if bad.any():  # the steps were finite, an output between them is not (never written)
+        fail("the state at an output time is not finite", float(t_out[int(np.argmax(bad))]),
+             "NONFINITE")
     stats["wall_time"] = time.perf_counter() - tic
     if progress is not None:  # the final time is never "passed" by the solver
         progress(tau_end, float(program.alpha_deg(tau_end)), float(program.pstar(tau_end)))

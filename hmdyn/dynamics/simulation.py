@@ -188,6 +188,10 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
             lab_from = "none"
         if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap
             continue
+        if ev["pstar"] == 0 and float(res.pstar[ke]) == 0:
+            # no field: the straight beam is the only equilibrium (Eq. 18b with P = 0), so
+            # the motion is a ring-down onto it, never a snap between branches
+            continue
         sim.snaps.append({"tau": ev["tau"], "alpha_deg": ev["alpha_deg"], "pstar": ev["pstar"],
                           "tau_peak": ev["tau_peak"], "branch_from": lab_from,
                           "branch_to": lab_to, "match_from": d_from, "match_to": d_to})

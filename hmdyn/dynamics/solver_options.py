@@ -176,7 +176,8 @@ def _hint(status, max_order: int) -> str:
             "rtol, shorten the run, or raise max_total_steps"
         )
     if status == "NONFINITE":
-        return "tighten rtol/atol, add damping, or raise N"
+        return ("loosen rtol/atol if they are near round-off (below about 1e-12), else "
+                "tighten them; add damping, or raise N")
     return "check the initial state and the field program; tighten rtol, add damping, or raise N"
 
 

@@ -91,6 +91,10 @@ def dynamics(sc) -> None:
     if given[0] != "branch" and (ini.get("alpha_deg") is not None or
                                  ini.get("pstar") is not None):
         refuse(sc, "initial", "alpha_deg and pstar go with initial.branch only")
+    if given[0] == "branch" and sc.initial.pstar == 0:
+        refuse(sc, "initial.branch", f"{sc.initial.branch} at P* = 0 (initial.pstar, else the "
+               "first breakpoint's): with no field the straight beam is the only equilibrium, "
+               "on no branch; start with initial.imperfection, or at P* > 0")
     _check_accuracy(sc)
     dmp = sc.model.damping
     if sc.model.inertia == "none" and dmp.viscous <= 0 and dmp.kelvin_voigt <= 0:

@@ -149,9 +149,12 @@ SCHEMA: dict[str, Key] = {
         "N": Key("int", "Chebyshev degree (N + 1 nodes).", default=None, lo=4, hi=512),
         "integrator": Key("choice", "SUNDIALS integrator.", default="cvode",
                           choices=("cvode", "ida"), analyses=("dynamics",)),
-        "rtol": Key("number", "Relative tolerance.", default=None, lo=0.0, hi=1.0,
-                    hi_inclusive=False, analyses=("dynamics",)),
-        "atol": Key("number", "Absolute tolerance.", default=None, lo=0.0,
+        "rtol": Key("number", "Relative tolerance (at least 1e-14, some 50 times float64's "
+                    "round-off).", default=None, lo=1e-14,
+                    lo_inclusive=True, hi=1.0, hi_inclusive=False, analyses=("dynamics",)),
+        "atol": Key("number", "Absolute tolerance, rad (at least 1e-15: the error estimate's "
+                    "rerun takes atol / 10, the round-off of a state of order 1 rad; below it "
+                    "the error weights overflow).", default=None, lo=1e-15, lo_inclusive=True,
                     analyses=("dynamics",)),
         "max_order": Key("int", "Cap on the BDF order (1-5); default: from the damping.",
                          default=None, lo=1, hi=5, analyses=("dynamics",)),
