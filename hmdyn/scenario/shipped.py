@@ -78,20 +78,63 @@ def describe(path: Path) -> str:
 
 def copy_out(name: str, dest: str | Path = ".") -> Path:
     """Copy the shipped scenario ``name`` to ``dest`` (a folder, or a file name ending in
-    .yaml) for editing; never overwrites."""
+    .yaml) for editing; never overwrites. Everything is checked before the copy: ``name`` is a
+    shipped scenario's name (not a path: a file of that name in the current folder is not what
+    is copied), ``dest`` a path that can take the file."""
+    from ..errors import one_line
+
+    if not str(name).strip():
+        raise ScenarioError("hmdyn init: '' is empty; give the name of a shipped scenario "
+                            "(`hmdyn scenarios` lists them)")
     src = find(name)
     if src is None:
-        resolve(f"{name}.yaml" if not name.endswith(".yaml") else name)  # raises the message
+        if name and Path(name).is_file():
+            raise ScenarioError(one_line(
+                f"{name}: a file, not the name of a shipped scenario; hmdyn init copies a "
+                f"shipped one (`hmdyn scenarios` lists them), a file of your own you copy "
+                "yourself"))
+        try:
+            resolve(f"{name}.yaml" if not name.endswith(".yaml") else name)
+        except ScenarioError as exc:  # the message, naming what was given
+            raise ScenarioError(one_line(str(exc).replace(
+                f"{name}.yaml: no such file", f"{name}: no such file", 1))) from None
+        raise ScenarioError(one_line(f"{name}: not the name of a shipped scenario (`hmdyn "
+                                     "scenarios` lists them)"))
     dest = Path(dest)
     target = dest if dest.suffix == ".yaml" else dest / src.name
-    if target.exists():
+    if target.is_file():
         raise ScenarioError(f"{target}: exists; hmdyn init never overwrites a file (choose "
                             "another folder or remove it)")
-    target.parent.mkdir(parents=True, exist_ok=True)
+    why = _target_problem(target)
+    if why:
+        raise ScenarioError(one_line(f"{dest}: {why}"))
     try:
+        target.parent.mkdir(parents=True, exist_ok=True)
         with open(target, "x", encoding="utf-8") as fh:  # "x": fails rather than overwrite
             fh.write(src.read_text(encoding="utf-8"))
+    except FileExistsError:
+        raise ScenarioError(f"{target}: exists; hmdyn init never overwrites a file (choose "
+                            "another folder or remove it)") from None
     except OSError as exc:
-        raise ScenarioError(f"{target}: cannot write ({exc.strerror})") from None
+        raise ScenarioError(one_line(f"{target}: cannot write ({exc.strerror})")) from None
     shutil.copymode(src, target)
     return target
+
+
+def _target_problem(target: Path) -> str | None:
+    """Why the copy cannot be written to ``target``, or None (before anything is made)."""
+    import unicodedata
+
+    text = str(target)
+    bad = [c for c in text if unicodedata.category(c) in ("Cc", "Cf")]
+    if bad:
+        return (f"contains the control or format character U+{ord(bad[0]):04X} (allowed: a "
+                "path of printable characters)")
+    if target.is_dir():
+        return f"{target} is a folder; hmdyn init writes a file"
+    q = target.absolute().parent
+    while not q.exists():
+        q = q.parent
+    if not q.is_dir():
+        return f"{q} is a file, so the copy cannot be made under it"
+    return None
