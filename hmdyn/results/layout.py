@@ -79,12 +79,12 @@ def _walk(f: h5py.File, g: h5py.Group, total: list[int], limit: float):
             raise _Refusal(f"{path} is neither a group nor a dataset")
 
 
-def survey(f: h5py.File, limit: float = READ_LIMIT) -> str | None:
+def survey(f: h5py.File, limit: float | None = None) -> str | None:
     """Why the open file ``f`` cannot be read (links, datasets never written, more than
-    ``limit`` bytes of datasets when it is read whole), or None. Reads names, shapes and
-    storage sizes only."""
+    ``limit`` bytes of datasets when it is read whole; default READ_LIMIT), or None. Reads
+    names, shapes and storage sizes only."""
     try:
-        _walk(f, f, [0], limit)
+        _walk(f, f, [0], READ_LIMIT if limit is None else limit)
     except _Refusal as exc:
         return str(exc)
     return None
@@ -107,7 +107,7 @@ def check_layout(f: h5py.File, want: str | None = None) -> str | None:
                 f"{', '.join(LAYOUTS)})")
     if want is not None and analysis != want:
         return f"a result of analysis {analysis!r}, not {want!r}"
-    missing = [p for p in LAYOUTS[analysis] if _dataset(f, p) is None]
+    missing = [f"/{p}" for p in LAYOUTS[analysis] if _dataset(f, p) is None]
     groups = _ONE_OF.get(analysis)
     if groups and not any(isinstance(f.get(g), h5py.Group) for g in groups):
         missing.append(" or ".join(f"/{g}" for g in groups))

@@ -147,7 +147,7 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
         fail(source, "name", bad)
     base_raw, base_text, base_source, base_dir = _base(raw.get("base"), source)
     # the base alone must be a valid scenario: its mistakes are named once, not per cell
-    base_sc = loads(base_text, source=base_source, name=f"{nm}-base")
+    base_sc = loads(base_text, source=base_source, name=_suffixed(nm, "base"))
     spec = raw.get("sweep")
     if not isinstance(spec, dict):
         fail(source, "sweep", f"{short(spec)} must be a mapping with grid and/or zip")
@@ -264,9 +264,7 @@ def _cells(axes, base_raw: dict, base_dir: Path, source: str, nm: str, figures: 
             keypath.assign(craw, segs[k], v, k, csrc)
         ctext = dump_yaml(craw)
         number = f"{index:0{len(str(n_cells - 1))}d}"
-        # a cell's files sit in <name>.cells/: a name at the documented limit leaves no room
-        # for the suffix, and the folder already says which sweep they belong to
-        cname = f"{nm}-{number}" if name_problem(f"{nm}-{number}") is None else f"cell-{number}"
+        cname = _suffixed(nm, number)
         # every cell valid, and within the limits, before anything runs: the checks hmdyn check
         # and hmdyn run make of a file
         sc = dataclasses.replace(loads(ctext, source=csrc, name=cname), base_dir=str(base_dir))
@@ -277,6 +275,13 @@ def _cells(axes, base_raw: dict, base_dir: Path, source: str, nm: str, figures: 
     if len({c.hash for c in cells}) < len(cells):
         fail(source, "sweep", "two cells have the same scenario (a value is repeated)")
     return cells
+
+
+def _suffixed(nm: str, suffix: str) -> str:
+    """``<nm>-<suffix>``, or ``cell-<suffix>`` when that is too long for a file name (a name at
+    the documented limit leaves no room; the cells' files sit in <name>.cells/, which already
+    says which sweep they belong to)."""
+    return f"{nm}-{suffix}" if name_problem(f"{nm}-{suffix}") is None else f"cell-{suffix}"
 
 
 def _product(sizes):
