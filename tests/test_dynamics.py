@@ -75,6 +75,23 @@ def test_rings_down_onto_static_B2(sim, paper_beam):
     assert sim.settle is not None and peak < sim.settle["tau"] < peak + ring_down
 
 
+def test_settled_means_within_a_milliradian_from_then_on(sim):
+    """docs/method.md: settling is where theta_L last leaves the band of 1e-3 rad around the
+    branch it ends on. At every output time from then on theta_L is inside that band around
+    the static B2 followed along the program (an independent continuation), and before it,
+    after the snap, it was outside (issue 21: the old bound was computed from the code's own
+    constant, so a band loosened 10x went through; measured: 3.0e-4 rad at most after, 0.76 rad
+    at most before)."""
+    r, tr, ts = sim.result, sim.tracks["B2"], sim.settle["tau"]
+    assert dynamics.SETTLE_TOL == 1e-3  # the documented band
+    ref = np.interp(r.tau, tr.tau, tr.theta_L)
+    gap = np.abs(r.theta_L - ref)
+    after = r.tau >= ts
+    assert after.sum() > 100 and gap[after].max() <= 1e-3
+    between = (r.tau > sim.snaps[0]["tau_peak"]) & (r.tau < ts)
+    assert gap[between].max() > 1e-2
+
+
 def test_tracks_static_B3_away_from_the_fold(sim, paper_beam):
     r = sim.result
     grid = statics.BeamGrid(12)

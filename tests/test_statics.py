@@ -140,18 +140,67 @@ def test_spectral_convergence_in_N(paper_beam):
     assert e[20] < 1e-3 * e[12] and e[32] < 1e-12
 
 
-def test_mirror_symmetry(paper_beam, diagram170):
+@pytest.fixture(scope="module")
+def diagram190(paper_beam):
+    return statics.branch_diagram(paper_beam, 190.0, 0.02)
+
+
+def test_mirror_symmetry(paper_beam, diagram170, diagram190):
     """190 deg is the mirror image of 170 deg (theta -> -theta): the shooting finds the
     negated set of tips independently of any mirroring in the code, and the 190-deg
     diagram ends on them (to 1e-9, measured 4e-12)."""
-    d = statics.branch_diagram(paper_beam, 190.0, 0.02)
+    d = diagram190
     assert d.labels() == diagram170.labels()
     tips190 = _shot_tips(paper_beam, 190.0, 0.02)
     np.testing.assert_allclose(tips190, -_shot_tips(paper_beam, 170.0, 0.02)[::-1], atol=1e-12)
     ends = np.sort([b.theta_L[np.argmax(b.pstar)] for b in d.branches.values()])
     np.testing.assert_allclose(ends, tips190, atol=1e-9)
-    for lab in d.labels():
-        assert np.allclose(d.branches[lab].theta_L, -diagram170.branches[lab].theta_L)
+
+
+def test_mirrored_branches_carry_their_own_centerlines(paper_beam, diagram190):
+    """The 190-deg diagram is built by mirroring 170 deg: each branch's stored centerline
+    (x, y at the tip, and dx, dy) must be that of its own shape, checked against the shape the
+    RK4 shooting finds at the branch's end, integrated in the test (Simpson's rule on the
+    shooting's nodes, Eq. 17: y = int (1 + eps) sin theta). Measured agreement 2e-11 (the
+    shooting's RK4 step error on its 1700 steps), held to 1e-9. It replaces a test that
+    compared the diagram with the mirror of itself (issue 21: a centerline y left un-negated
+    went through)."""
+    from scipy.integrate import simpson
+
+    from hmdyn.model.physics import strain
+
+    d = diagram190
+    P, a = pstar_to_P(0.02, paper_beam.S), np.radians(190.0)
+    shots = [shooting.shoot(s, P, a, paper_beam)
+             for s in shooting.all_equilibria(P, a, paper_beam)]
+    assert len(shots) == len(d.branches) == 5
+    for lab, b in d.branches.items():
+        k = int(np.argmax(b.pstar))
+        sh = min(shots, key=lambda s: abs(s.theta[-1, 0] - b.theta_L[k]))
+        th = sh.theta[:, 0]
+        stretch = 1.0 + strain(th, P, a, paper_beam)
+        xL, yL = (simpson(stretch * f(th), x=sh.zeta) for f in (np.cos, np.sin))
+        assert abs(yL) > 0.1, lab  # every branch bends well away from the axis here
+        for got, want in ((b.y[k][-1], yL), (b.dy[k], yL), (b.x[k][-1], xL), (b.dx[k], xL)):
+            assert got == pytest.approx(want, abs=1e-9), lab
+
+
+def test_fold_points_are_neutral_not_stable(diagram170):
+    """A branch born in a fold starts at the fold itself, where the smallest eigenvalue of the
+    second variation is zero: that point is neutral, neither stable nor unstable (measured
+    min_eig 1.2e-13 there); B3, the stable half, is stable from the next point on, B1 never
+    (issue 21: counting the fold point as stable went through)."""
+    for lab in ("B1", "B3"):
+        b = diagram170.branches[lab]
+        assert abs(b.min_eig[0]) < 1e-9 and not b.stable[0], lab
+    assert diagram170.branches["B3"].stable[1:].all()
+    assert not diagram170.branches["B1"].stable.any()
+    # the rule on values chosen by hand: above, at and below round-off of zero
+    b = diagram170.branches["B3"]
+    import dataclasses
+
+    hand = dataclasses.replace(b, P=np.full(4, 10.0), min_eig=np.array([1e-3, 1e-9, 0.0, -1e-3]))
+    assert hand.stable.tolist() == [True, False, False, False]
 
 
 def test_fold_locus_trend(paper_beam):

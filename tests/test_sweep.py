@@ -371,3 +371,31 @@ def test_a_table_from_before_a_new_column_resumes(tmp_path):
     back = _existing(h5, sw)
     assert [r["message"] for r in back] == ["kept", "kept"]
     assert all(np.isnan(r["accuracy_target"]) for r in back)
+
+
+def test_a_row_holds_its_cells_own_measures(tmp_path):
+    """The row of one cell against what the row's documentation says (hmdyn.sweep.COLUMNS),
+    each from an independent source: the ramp is linear (6 deg in 40 tau), so the lag in
+    alpha is the lag in tau times 0.15 deg/tau exactly, and both are positive (the snap comes
+    after the fold: inertia delays it); error_estimate is the /solver error_estimate of the
+    same scenario written by ``hmdyn.run`` (issue 21: no test read lag_tau or error_estimate;
+    a flipped sign and another estimate in the column went through)."""
+    import hmdyn
+    from hmdyn.sweep import run_cell
+
+    p = _sweep(tmp_path, "    field.program[*].pstar: [0.004]\n")
+    text = p.read_text().replace("error_estimate: false", "error_estimate: true")
+    p.write_text(text)
+    cell = load_sweep(p).cells[0]
+    row = run_cell(cell)
+    assert row["status"] == "done", row["message"]
+    assert row["lag_tau"] > 0 and row["lag_deg"] > 0
+    # measured: lag_deg = 0.15 lag_tau to 1e-12 (both from the same snap and fold times)
+    assert row["lag_deg"] == pytest.approx(0.15 * row["lag_tau"], rel=1e-9)
+    assert row["snap_tau"] - row["lag_tau"] == pytest.approx(
+        40.0 * (128.0 - row["fold_alpha_deg"]) / 6.0, rel=1e-9)  # the fold's tau on the ramp
+    solver = hmdyn.run(loads(cell.text, source=cell.source, name=cell.name)).solver
+    assert np.isfinite(row["error_estimate"])
+    assert row["error_estimate"] == solver["error_estimate"]
+    assert row["accuracy_estimate"] == solver["error_estimate_accuracy"]
+    assert row["accuracy_target"] == 1e-3
