@@ -27,6 +27,7 @@ from hmdyn.dynamics.integrate import (  # noqa: E402
 )
 from hmdyn.model.beam_model import BeamModel  # noqa: E402
 from hmdyn.model.physics import slenderness_to_S  # noqa: E402
+from hmdyn.statics import shooting  # noqa: E402
 
 #: Euler-Bernoulli clamped-free first root, Blevins (1979), Table 8-1
 EB_BETA1 = 1.8751040687
@@ -444,12 +445,16 @@ def test_flagship_ramp_snaps_from_b3_to_b2(fd_main_ramp):
     m, th = ramp_start(16)
     prog = FieldProgram([(0.0, 180.0, 0.004), (500.0, 110.0, 0.004)])
     r = integrate(m, prog, th, tau_end=750.0, every=fd_main_ramp["every"])
-    assert r.theta_L[0] == pytest.approx(-2.5092, abs=1e-4) and r.max_order == 3
+    # the start is B3, the tip of the shooting's lowest equilibrium at 180 deg (its third,
+    # with the straight beam and the mirror image): measured 8.2e-9 rad apart at N = 16
+    P = m.beam.P(0.004)
+    b3 = min(shooting.shoot(s, P, np.pi, m.beam).theta[-1, 0]
+             for s in shooting.all_equilibria(P, np.pi, m.beam))
+    assert r.theta_L[0] == pytest.approx(b3, abs=5e-8) and r.max_order == 3
     t_fd = fd_main_ramp["tau0"] + richardson(*(crossing(*fd_main_ramp[n])[0] for n in (32, 64)))
     t_snap = crossing(r.tau, r.alpha_deg, r.theta_L)[0]
     assert t_snap == pytest.approx(t_fd, abs=1e-3)
     assert prog.alpha_deg(t_snap) < FOLD_ALPHA  # after the static fold
-    P = m.beam.P(0.004)
     b2 = m.equilibrium(r.theta[-1][1:-1], P, np.deg2rad(110.0))
     assert r.theta_L[-1] == pytest.approx(m.full(b2)[-1], abs=1e-9) and r.theta_L[-1] > 1.5
     assert r.kinetic[-1] < 1e-20

@@ -100,16 +100,29 @@ def _main(capsys, *args):
 
 @contextmanager
 def _tmpfs(path: Path, size: str, ro: bool = False):
-    """A real small file system at ``path`` (skips the test where mounting is not allowed)."""
+    """A real small file system at ``path``.
+
+    As root (CI runs as root) the mount must work: a failure fails the test rather than skip
+    it (issue 21: a runner that could not mount passed these tests by skipping them). Only a
+    user without the right to mount skips, and the same faults are then covered by the tests
+    that inject them as OS errors (``test_unwritable_output_folder_injected``,
+    ``test_failed_write_is_one_line``)."""
     path.mkdir(parents=True, exist_ok=True)
     opts = f"size={size}" + (",ro" if ro else "")
+    root = os.geteuid() == 0
     try:
         r = subprocess.run(["mount", "-t", "tmpfs", "-o", opts, "tmpfs", str(path)],
                            capture_output=True, text=True)
     except FileNotFoundError:
-        pytest.skip("no mount command here")
+        if root:
+            pytest.fail("no mount command, as root: install util-linux (mount)")
+        pytest.skip("no mount command and not root: the injected-fault tests cover this")
     if r.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here ({r.stderr.strip() or r.returncode})")
+        why = r.stderr.strip() or r.returncode
+        if root:
+            pytest.fail(f"cannot mount a tmpfs as root ({why})")
+        pytest.skip(f"not root, cannot mount a tmpfs ({why}): the injected-fault tests cover "
+                    "this")
     try:
         yield path
     finally:

@@ -251,17 +251,20 @@ def test_near_symmetric_angles_are_complete(paper_beam, tilt):
     """1e-3 and 1e-7 deg below 180 (P* <= 0.02, N = 40), where the imperfect pitchforks are
     sharp: every equilibrium shooting finds at the top is on exactly one branch with shooting's
     stability, B2 is the stable branch from P = 0, B5 the near-straight one with two unstable
-    eigenvalues (above the second pitchfork). The first fold sits above the pitchfork of Eq. 26
-    by c tilt^(2/3), the law of an imperfect pitchfork; c = 1.1100 measured at tilts 1e-3, 1e-5
-    and 1e-7 deg alike (to 3e-4), so a fold on the wrong curve would break it."""
+    eigenvalues (above the second pitchfork). The first fold is the one the paper's shooting
+    locates from a seed 0.1 % off (shooting.fold; measured 1.6e-14 and 8.9e-14 relative in P),
+    above the pitchfork of Eq. 26 as an imperfect pitchfork's fold is (the 1.1100 prefactor of
+    its tilt^(2/3) law that this test held before was this code's own output)."""
     d = statics.branch_diagram(paper_beam, 180.0 - tilt, 0.02)
     ends = assert_complete(d)
     assert_physical_labels(d, ends, first_fold_only=False)
     assert ends["B5"][1] == 2 and abs(ends["B5"][0]) < 1e-2
-    pf = statics.pitchfork_pstar(1, paper_beam)
-    c = (d.critical[0].pstar / pf - 1.0) / np.radians(tilt) ** (2.0 / 3.0)
-    assert c == pytest.approx(1.1100, rel=1e-3)
-    assert d.critical[0].branches == ("B1", "B3")
+    cp, a = d.critical[0], np.radians(180.0 - tilt)
+    s0 = float(statics.BeamGrid(len(cp.theta) - 1).D[0] @ cp.theta)
+    _, P_fold = shooting.fold(1.001 * cp.P, 1.001 * s0, a, paper_beam)
+    assert cp.P == pytest.approx(P_fold, rel=1e-11)
+    assert cp.pstar > statics.pitchfork_pstar(1, paper_beam)
+    assert cp.branches == ("B1", "B3")
 
 
 #: 1e-5 deg below 180 deg: inside the zone of the sharp imperfect pitchfork, still traceable at
