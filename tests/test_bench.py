@@ -36,7 +36,10 @@ def test_every_cell_runs_and_finds_the_snap(result):
         assert r["status"] == "ok", r.get("reason")
         assert np.isfinite([r["accuracy"], r["err_max"], r["wall_s"]]).all()
         assert np.isfinite(r["snap_tau"])  # every run snaps B3 -> B2
-        assert r["err_max"] >= r["err_pre"]
+        # the pointwise error is the snap's: in its window a timing error times the tip speed
+        # (~7 rad/tau) dwarfs the quasi-static error before it (measured ratio 98 to 810
+        # over the grid; a max of a subset could never fail the >= that stood here)
+        assert r["err_max"] > 30 * r["err_pre"], (r["N"], r["rtol"], r["inertia"])
 
 
 def test_tighter_tolerance_is_more_accurate(result):

@@ -8,6 +8,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from references import FOLD1_PSTAR_170, FOLD2_PSTAR_170
 
 from hmdyn.results.io import atomic_path
 
@@ -25,7 +26,10 @@ def test_folds_json_parses_and_is_precise():
     assert d["alpha_deg"] == 170 and d["S"] == pytest.approx(12 * 20.5**2)
     assert [f["kind"] for f in d["folds"]] == ["fold", "fold"]
     ps = [f["pstar"] for f in d["folds"]]
-    assert ps == sorted(ps) and ps[0] == pytest.approx(0.00205, rel=5e-3)
+    # the shooting folds of tests/references.py: the first to its 8 digits (the constant's
+    # rounding, 2.4e-8 at most; measured 1.3e-8), the second to 1e-10 (measured 1.2e-13)
+    assert ps[0] == pytest.approx(FOLD1_PSTAR_170, rel=3e-8)
+    assert ps[1] == pytest.approx(FOLD2_PSTAR_170, rel=1e-10)
     assert set(d["folds"][0]) == {"kind", "pstar", "P", "theta_L", "dx", "dy"}
 
 
@@ -67,7 +71,7 @@ def test_run_static_scenario_writes_contract_layout(tmp_path):
             assert b3[k].shape == b3["pstar"].shape
         assert b3.attrs["alpha_deg"] == 170 and b3.attrs["extensible"]
         assert list(f["folds/kind"].asstr()) == ["fold"]
-        assert f["folds/pstar"][0] == pytest.approx(0.00205, rel=5e-3)
+        assert f["folds/pstar"][0] == pytest.approx(FOLD1_PSTAR_170, rel=3e-8)  # as above
         assert np.all(np.diff(f["branches/B2/pstar"][:]) > 0)
     assert not list((tmp_path / "o").glob(".*tmp"))
 

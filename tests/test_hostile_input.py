@@ -9,7 +9,6 @@ real command.
 import re
 import subprocess
 import sys
-import time
 
 import h5py
 import numpy as np
@@ -43,6 +42,19 @@ def _refused(capsys, *argv, match=None):
     if match:
         assert re.search(match, lines[0]), lines[0]
     return lines[0]
+
+
+def _peak(fn):
+    """``(result, peak bytes allocated by Python)`` of ``fn()``: how much was built on the way
+    (a measure of work that does not depend on the machine's load, unlike a wall-clock time)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        out = fn()
+        return out, tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
 
 
 def _check(tmp_path, capsys, text, match=None, name="x.yaml"):
@@ -80,9 +92,12 @@ def test_alias_bombs_are_refused_in_bounded_time(tmp_path, capsys, where):
     it (it took 45-150 s and 3.4 GB before), in well under a second."""
     text = "analysis: branches\n" + BOMB + where
     assert len(text) < 1200
-    t0 = time.perf_counter()
-    line = _check(tmp_path, capsys, text, match="YAML aliases expand the document by")
-    assert time.perf_counter() - t0 < 2.0 and len(line) < 300
+    line, peak = _peak(lambda: _check(tmp_path, capsys, text,
+                                      match="YAML aliases expand the document by"))
+    # the expanded document would hold 4.3e7 values (gigabytes); refused from the composed
+    # nodes, the check allocates well under a megabyte (measured 0.1-0.4 MB; the bound leaves
+    # room for a first import on the way, up to 30 MB measured)
+    assert peak < 5e7 and len(line) < 300
 
 
 def test_recursive_aliases_and_deep_nesting_are_refused(tmp_path, capsys):
@@ -148,9 +163,11 @@ def test_error_messages_print_a_short_clipped_excerpt(tmp_path, capsys, text):
 def test_runs_too_large_for_memory_are_refused_by_check(tmp_path, capsys, text, key):
     """These all passed validation and then died of MemoryError (6 GiB to 451 GiB requested)
     after up to 20 s; now check refuses them at once, naming the key and the limit key."""
-    t0 = time.perf_counter()
-    line = _check(tmp_path, capsys, text, match=rf"x\.yaml: {re.escape(key)}.*of memory")
-    assert "limits.memory_gib" in line and time.perf_counter() - t0 < 2.0
+    line, peak = _peak(lambda: _check(tmp_path, capsys, text,
+                                      match=rf"x\.yaml: {re.escape(key)}.*of memory"))
+    # refused from the estimate: nothing of the 6-451 GiB is allocated (measured 0.1-0.5 MB,
+    # 26 MB where the case is the first to import the statics)
+    assert "limits.memory_gib" in line and peak < 2e8
 
 
 @pytest.mark.parametrize("text, match", [
@@ -256,7 +273,9 @@ def test_outputs_too_large_are_refused(tmp_path, capsys):
 def test_numeric_settings_are_valid_exactly_when_the_solver_accepts_them(key, values):
     """The solver's own constructors are the reference: SolverOptions checks rtol, atol and
     max_order, BeamGrid N; validation must agree on every value (``rtol: 1`` passed validation
-    and was then rejected with a traceback)."""
+    and was then rejected with a traceback), except the tolerances below round-off that the
+    keys refuse on top (docs/scenarios.md: rtol >= 1e-14, atol >= 1e-15; 1e-300 ran to NaN)."""
+    floor = {"numerics.rtol": 1e-14, "numerics.atol": 1e-15}.get(key, -float("inf"))
     from hmdyn.dynamics.integrate import SolverOptions
     from hmdyn.model.cheb import BeamGrid
 
@@ -267,7 +286,7 @@ def test_numeric_settings_are_valid_exactly_when_the_solver_accepts_them(key, va
                 solver_ok = v == int(v) and 4 <= v <= 512  # the schema cap of a dense grid
             else:
                 SolverOptions(**{key.split(".")[1]: v})
-                solver_ok = True
+                solver_ok = v >= floor
         except ValueError:
             solver_ok = False
         sect, name = key.split(".")
@@ -336,9 +355,11 @@ def test_gif_rates_are_valid_only_where_a_gif_can_store_them(tmp_path, fps):
     "family: {slenderness: {from: 5, to: 50, num: 123456789}}\n",
 ], ids=["num 1e9", "10001 angles", "family num"])
 def test_ranges_are_bounded_before_they_are_built(tmp_path, capsys, text):
-    t0 = time.perf_counter()
-    _check(tmp_path, capsys, text, match=r"(num: .* in \[1, 10000\]|at most 10000)")
-    assert time.perf_counter() - t0 < 2.0
+    _, peak = _peak(lambda: _check(tmp_path, capsys, text,
+                                   match=r"(num: .* in \[1, 10000\]|at most 10000)"))
+    # 1e9 angles would be 8 GB; the refusal allocates little beyond the 10001-angle document
+    # itself (measured 0.1-3 MB)
+    assert peak < 2e8
 
 
 @pytest.mark.parametrize("text, match", [
@@ -492,10 +513,19 @@ def test_angles_are_printed_with_the_digits_that_distinguish_them(tmp_path, caps
     (["animate", "r.h5", "--size", "100", "100", "--dpi", "600"], r"Mpixel a frame"),
     (["animate", "r.h5", "--frames", "5000", "--dpi", "600"], r"45\.3 GiB for 5000 frames"),
 ])
-def test_command_line_flags_are_checked_like_scenario_keys(capsys, argv, match):
-    t0 = time.perf_counter()
+def test_command_line_flags_are_checked_like_scenario_keys(capsys, monkeypatch, argv, match):
+    """Refused before any computation: every command's work is replaced by a failure here, so
+    a check that came after it would show as that failure, not as the refusal."""
+    from hmdyn.analyses import branches, critical_points, verify
+    from hmdyn.results import animate
+
+    def work(*a, **k):
+        raise AssertionError("the work started before the flags were checked")
+
+    for mod, name in ((branches, "diagrams"), (verify, "at_field"),
+                      (critical_points, "points"), (animate, "animate")):
+        monkeypatch.setattr(mod, name, work)
     _refused(capsys, *argv, match=match)
-    assert time.perf_counter() - t0 < 1.0  # refused before any computation
 
 
 def test_flags_allow_what_their_scenario_keys_allow():
@@ -612,11 +642,19 @@ def test_static_failure_hints_name_the_command_s_flags(command):
     assert flags and set(flags) <= options, (flags, options)
 
 
-def test_a_failed_integration_hints_in_scenario_keys(tmp_path, capsys):
-    """Tolerances of 1e-300 are below what double precision delivers: CVODE stops at tau = 0
-    (status -2); exit 3 and one line whose hint names the scenario's keys."""
+def test_a_failed_integration_hints_in_scenario_keys(tmp_path, capsys, monkeypatch):
+    """CVODE's "too much accuracy requested" (status -2, what tolerances of 1e-300 gave before
+    the keys refused them) ends in exit 3 and one line whose hint names the scenario's keys
+    (the solver's failure is injected: no scenario can ask for such tolerances now)."""
+    from hmdyn.dynamics import integrate as integ
+
+    def integrate(*a, **k):
+        raise integ.IntegrationError("the requested accuracy is too high", "cvode", 0.0, 170.0,
+                                     0.0, -2, "loosen rtol and atol")
+
+    monkeypatch.setattr(integ, "integrate", integrate)
     p = tmp_path / "tight.yaml"
-    p.write_text(DYN + "numerics: {rtol: 1e-300, atol: 1e-300}\n")
+    p.write_text(DYN + "numerics: {rtol: 1e-14, atol: 1e-15}\n")
     code, out, err = _main(capsys, "run", str(p), "-o", str(tmp_path / "o"), "-q")
     lines = err.strip().splitlines()
     assert code == 3 and len(lines) == 1, err
