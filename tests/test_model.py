@@ -217,10 +217,14 @@ def test_damping_ratios():
     # the undamped Euler-Bernoulli value 1.8751^2 (Blevins), to 5e-4: measured +1.6e-4 at
     # S = 5043 (the rotary-inertia and damping corrections are O(1/S))
     assert wn[0] == pytest.approx(EB_BETA[0] ** 2, rel=5e-4)
+    # first-order perturbation of the undamped mode: measured 3.6e-3 off (zeta^2 terms)
     assert zr[0] == pytest.approx(predicted, rel=1e-2)
     kv = BeamModel(Beam(PAPER_S), BeamGrid(16), "full", c_visc=0.0, eta=0.01)
     wn, zr = kv.damping_ratios(th0, 0.0, 0.0)
-    assert zr[0] == pytest.approx(0.01 * wn[0] / 2, rel=0.05)
+    # Kelvin-Voigt damping is eta times the stiffness, so each undamped mode stays a mode
+    # and zeta = eta omega / 2 holds exactly: measured 1.7e-10 (the eigensolver's round-off;
+    # the 5 % held here before could not fail)
+    assert zr[0] == pytest.approx(0.01 * wn[0] / 2, rel=1e-8)
     assert zr.max() >= 1.0  # overdamped high modes
 
 

@@ -356,17 +356,23 @@ def integrate(
     fail.max_order = opts.max_order or auto_max_order(model, y, P0, a0, lam0)
     watch = _Watch(t_out, opts.max_num_steps, progress, program, opts.max_total_steps)
     Y, YP, stats = _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail)
-    finite = np.isfinite(Y).all(axis=1)
-    if YP is not None:
-        finite &= np.isfinite(YP).all(axis=1)
-    bad = ~finite
-    if bad.any():  # the steps were finite, an output between them is not (never written)
-        fail("the state at an output time is not finite", float(t_out[int(np.argmax(bad))]),
-             "NONFINITE")
+    _check_finite(Y, YP, t_out, fail)
     stats["wall_time"] = time.perf_counter() - tic
     if progress is not None:  # the final time is never "passed" by the solver
         progress(tau_end, float(program.alpha_deg(tau_end)), float(program.pstar(tau_end)))
     return _assemble(model, program, t_out, Y, YP, opts, stats)
+
+
+def _check_finite(Y, YP, t_out, fail) -> None:
+    """The outputs must be finite: the steps were checked (_solve_checked), but an output
+    interpolated between them can still be NaN (tolerances at round-off: 1/atol^2 overflows
+    in the error weights); such a run stops at the first one, never returns it."""
+    finite = np.isfinite(Y).all(axis=1)
+    if YP is not None:
+        finite &= np.isfinite(YP).all(axis=1)
+    if not finite.all():
+        fail("the state at an output time is not finite", float(t_out[int(np.argmin(finite))]),
+             "NONFINITE")
 
 
 def _start_state(model: BeamModel, theta0, omega0, tau_end, every) -> np.ndarray:

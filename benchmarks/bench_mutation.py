@@ -1,0 +1,271 @@
+"""Mutation testing of hmdyn's core modules with cosmic-ray (issue 21): does the default test
+suite catch small, plausible bugs put into the source one at a time?
+
+    pip install '.[mutation]' && python benchmarks/bench_mutation.py
+
+For each module of :data:`MODULES` cosmic-ray lists every mutant its operators can make (a
+``+`` turned into ``-``, a ``<`` into ``<=``, a constant changed, a negation dropped, ...); the
+operators kept (:data:`OPERATORS`) are the plausible slips of a person editing physics code.
+A fixed, seeded sample of them (``--per-module``, the same sample on every run) is then applied
+one at a time in a scratch copy of the repository (cosmic-ray edits files in place, so the
+working tree is never touched) and the module's own fast test selection of the default suite is
+run against it: a failing selection (or one past its timeout) kills the mutant. Survivors are
+listed with their line and diff, each either killed by a test added since or explained as
+equivalent (:data:`EQUIVALENT`: the mutant cannot change any result).
+
+Writes ``benchmarks/results/mutation.json`` (every sampled mutant and its outcome) and
+``benchmarks/results/mutation.md`` (the report). CPU-heavy: each mutant starts the module's
+tests in a fresh interpreter (4-15 s); the full sample (~15 modules x 12) takes 30-60 min on one
+core, run niced. ``--modules physics,cheb`` runs some modules only (merged into the report);
+``--recheck`` runs again only the survivors of the last report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "benchmarks" / "results"
+
+#: module -> the fast selection of the default suite that tests it (pytest arguments)
+MODULES = {
+    "hmdyn/model/physics.py": ["tests/test_model.py", "tests/test_events.py",
+                               "tests/test_shooting.py", "-k", "not scan and not complete"],
+    "hmdyn/model/beam_model.py": ["tests/test_model.py"],
+    "hmdyn/model/cheb.py": ["tests/test_cheb.py"],
+    "hmdyn/model/scaling.py": ["tests/test_events.py", "tests/test_scenario.py"],
+    "hmdyn/model/newton.py": ["tests/test_statics.py", "-k",
+                              "neutral or eigenvalue or alpha_zero or inextensible"],
+    "hmdyn/dynamics/dense.py": ["tests/test_dense.py"],
+    "hmdyn/dynamics/events.py": ["tests/test_events.py", "tests/test_dynamics.py", "-k",
+                                 "crossing or settled or rings or snap"],
+    "hmdyn/dynamics/perturbation.py": ["tests/test_stability.py"],
+    "hmdyn/statics/shooting.py": ["tests/test_shooting.py"],
+    "hmdyn/statics/continuation.py": ["tests/test_statics.py", "-k",
+                                      "paper_critical or eigenvalue or trace_branch or mirror"],
+    "hmdyn/statics/diagram.py": ["tests/test_statics.py", "-k",
+                                 "paper_critical or mirror or neutral or alpha_zero"],
+    "hmdyn/scenario/sections.py": ["tests/test_scenario.py", "tests/test_analysis_checks.py"],
+    "hmdyn/scenario/schema.py": ["tests/test_scenario.py", "tests/test_analysis_checks.py",
+                                 "tests/test_hostile_round3.py", "-k", "not sweep"],
+    "hmdyn/sweep/cell.py": ["tests/test_sweep.py", "-k",
+                            "own_measures or table or mistake or bad_cell"],
+    "hmdyn/sweep/table.py": ["tests/test_hostile_round3.py", "-k", "table or rows or finished"],
+}
+
+#: the operators kept: arithmetic and comparison slips, a sign or a negation dropped, a
+#: constant changed, a boolean or a loop broken (bitwise, floor-division, identity and
+#: variable-swapping operators make mostly nonsense or equivalent mutants in numerical code)
+OPERATORS = [
+    r"core/ReplaceBinaryOperator_(Add_Sub|Sub_Add|Mul_Div|Div_Mul|Pow_Mul|Mul_Add)$",
+    r"core/ReplaceComparisonOperator_(Lt_LtE|LtE_Lt|Gt_GtE|GtE_Gt|Eq_NotEq|NotEq_Eq|Lt_Gt|"
+    r"Gt_Lt)$",
+    r"core/ReplaceUnaryOperator_(USub_UAdd|Delete_USub|Delete_Not)$",
+    r"core/(AddNot|ReplaceTrueWithFalse|ReplaceFalseWithTrue|ReplaceAndWithOr|ReplaceOrWithAnd|"
+    r"NumberReplacer|ZeroIterationForLoop|ReplaceBreakWithContinue)$",
+]
+
+#: survivors that cannot change any result, by (module, operator, the mutated line's text):
+#: why each is equivalent (filled from the report's survivors after reading each one)
+EQUIVALENT: dict[tuple[str, str, str], str] = {}
+
+
+def _sample(items, k: int, seed: int):
+    """``k`` of the work items, the same ones on every run (sorted, then a seeded choice)."""
+    items = sorted(items, key=lambda w: (w.mutations[0].operator_name,
+                                         w.mutations[0].occurrence))
+    return items if len(items) <= k else random.Random(seed).sample(items, k)
+
+
+def _copy_repo(dst: Path):
+    ignore = shutil.ignore_patterns(".git", "__pycache__", "*.pyc", "out", ".pytest_cache",
+                                    ".hypothesis", "*.sqlite", "mutants")
+    shutil.copytree(ROOT, dst, ignore=ignore, dirs_exist_ok=True)
+
+
+def _env(scratch: Path) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(scratch), OMP_NUM_THREADS="1",
+               OPENBLAS_NUM_THREADS="1", MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1")
+    env.pop("PYTEST_ADDOPTS", None)
+    return env
+
+
+def _test_command(module: str) -> str:
+    args = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+            "-p", "no:randomly", *MODULES[module]]
+    return " ".join(f"'{a}'" if " " in a else a for a in args)
+
+
+def _line(scratch: Path, spec) -> str:
+    lines = (scratch / spec.module_path).read_text().splitlines()
+    return lines[spec.start_pos[0] - 1].strip()
+
+
+def run_module(module: str, per_module: int, seed: int, only=None, say=print) -> dict:
+    """Mutants of ``module``: the sample's outcomes (``only``: (operator, occurrence) pairs to
+    run instead of the sample)."""
+    from cosmic_ray.work_db import WorkDB, use_db
+    from cosmic_ray.work_item import WorkerOutcome, WorkResult
+
+    scratch = Path(tempfile.mkdtemp(prefix="hmdyn-mutation-"))
+    try:
+        _copy_repo(scratch)
+        env = _env(scratch)
+        cmd = _test_command(module)
+        t0 = time.perf_counter()
+        base = subprocess.run(cmd, shell=True, cwd=scratch, env=env, capture_output=True,
+                              text=True)
+        base_s = time.perf_counter() - t0
+        if base.returncode != 0:
+            raise SystemExit(f"{module}: its tests fail unmutated:\n{base.stdout[-3000:]}")
+        cfg = scratch / "cr.toml"
+        cfg.write_text(
+            "[cosmic-ray]\n"
+            f"module-path = {json.dumps(module)}\n"
+            f"timeout = {max(60.0, 4 * base_s):.0f}\n"
+            "excluded-modules = []\n"
+            f"test-command = {json.dumps(cmd)}\n"
+            "[cosmic-ray.distributor]\nname = \"local\"\n")
+        session = scratch / "session.sqlite"
+        subprocess.run(["cosmic-ray", "init", str(cfg), str(session)], cwd=scratch, env=env,
+                       check=True, capture_output=True)
+        keep = [re.compile(p) for p in OPERATORS]
+        with use_db(str(session), WorkDB.Mode.open) as db:
+            items = list(db.work_items)
+            kept = [w for w in items if any(p.match(w.mutations[0].operator_name) for p in keep)]
+            if only is not None:
+                chosen = [w for w in kept if (w.mutations[0].operator_name,
+                                              w.mutations[0].occurrence) in only]
+            else:
+                chosen = _sample(kept, per_module, seed)
+            chosen_ids = {w.job_id for w in chosen}
+            skip = [w.job_id for w in items if w.job_id not in chosen_ids]
+            db.set_multiple_results(skip, WorkResult(worker_outcome=WorkerOutcome.SKIPPED))
+        say(f"{module}: {len(items)} mutants, {len(kept)} of the kept operators, running "
+            f"{len(chosen)} (tests {base_s:.1f} s unmutated)")
+        subprocess.run(["nice", "cosmic-ray", "exec", str(cfg), str(session)], cwd=scratch,
+                       env=env, check=True, capture_output=True)
+        out = []
+        with use_db(str(session), WorkDB.Mode.open) as db:
+            for item, result in db.completed_work_items:
+                if item.job_id not in chosen_ids:
+                    continue
+                spec = item.mutations[0]
+                # a timeout is reported as killed by cosmic-ray itself
+                outcome = (str(result.test_outcome.value) if result.test_outcome
+                           else str(result.worker_outcome.value))
+                out.append({"module": module, "operator": spec.operator_name,
+                            "occurrence": spec.occurrence, "line": spec.start_pos[0],
+                            "code": _line(scratch, spec), "outcome": outcome,
+                            "diff": (result.diff or "")[-1500:]})
+        return {"module": module, "mutants": len(items), "kept": len(kept),
+                "tests_s": base_s, "test_command": cmd.replace(sys.executable, "python"),
+                "results": sorted(out, key=lambda r: (r["line"], r["operator"]))}
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def classify(r: dict) -> str:
+    """killed, equivalent (with its reason in EQUIVALENT), survived, or what kept the mutant
+    from being tested (incompetent: the module does not import; no-test, exception)."""
+    if r["outcome"] in ("killed", "abnormal"):
+        return "killed"
+    if r["outcome"] != "survived":
+        return r["outcome"]
+    key = (r["module"], r["operator"], r["code"])
+    return "equivalent" if key in EQUIVALENT else "survived"
+
+
+def report(mods: dict, per_module: int, seed: int) -> str:
+    """The Markdown report of every module's sample."""
+    lines = ["# Mutation testing (issue 21)", "",
+             "`python benchmarks/bench_mutation.py` (cosmic-ray "
+             f"{_version()}, a seeded sample of {per_module} mutants per module, seed {seed}, "
+             "of the operators in `OPERATORS`; each mutant against the module's own test "
+             "selection of the default suite). Killed: the selection fails or times out. "
+             "Equivalent: the mutant cannot change a result (reason below). Incompetent: the "
+             "mutated module does not import.", "",
+             "| module | mutants (kept operators) | run | killed | equivalent | survived | "
+             "caught of non-equivalent |", "|---|---|---|---|---|---|---|"]
+    tot = {"run": 0, "killed": 0, "equivalent": 0, "survived": 0}
+    for m, d in sorted(mods.items()):
+        c = [classify(r) for r in d["results"]]
+        k, e, s = c.count("killed"), c.count("equivalent"), c.count("survived")
+        run = k + e + s
+        for key, v in (("run", run), ("killed", k), ("equivalent", e), ("survived", s)):
+            tot[key] += v
+        frac = f"{100 * k / (k + s):.0f} %" if k + s else "-"
+        lines.append(f"| `{m}` | {d['mutants']} ({d['kept']}) | {run} | {k} | {e} | {s} | "
+                     f"{frac} |")
+    ks = tot["killed"] + tot["survived"]
+    lines += [f"| all | | {tot['run']} | {tot['killed']} | {tot['equivalent']} | "
+              f"{tot['survived']} | {100 * tot['killed'] / ks:.1f} % |" if ks else "", ""]
+    lines += ["## Survivors", ""]
+    for m, d in sorted(mods.items()):
+        for r in d["results"]:
+            c = classify(r)
+            if c in ("equivalent", "survived"):
+                why = EQUIVALENT.get((r["module"], r["operator"], r["code"]), "NOT CAUGHT")
+                lines.append(f"- `{m}:{r['line']}` {r['operator'].removeprefix('core/')} on "
+                             f"`{r['code'][:90]}`: {why}")
+    lines += ["", "## Test selections", ""]
+    lines += [f"- `{m}`: `{d['test_command']}` ({d['tests_s']:.1f} s unmutated)"
+              for m, d in sorted(mods.items())]
+    return "\n".join(lines) + "\n"
+
+
+def _version() -> str:
+    from importlib.metadata import version
+
+    return version("cosmic-ray")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--per-module", type=int, default=12)
+    ap.add_argument("--seed", type=int, default=21)
+    ap.add_argument("--modules", default="", help="comma-separated stems (default: all)")
+    ap.add_argument("--recheck", action="store_true",
+                    help="run only the survivors of the last report again")
+    args = ap.parse_args(argv)
+    OUT.mkdir(parents=True, exist_ok=True)
+    jpath = OUT / "mutation.json"
+    old = json.loads(jpath.read_text()) if jpath.exists() else {"modules": {}}
+    mods = dict(old["modules"])
+    wanted = [m for m in MODULES if not args.modules
+              or Path(m).stem in args.modules.split(",")]
+    for m in wanted:
+        only = None
+        if args.recheck:
+            prev = mods.get(m, {}).get("results", [])
+            only = {(r["operator"], r["occurrence"]) for r in prev
+                    if classify(r) == "survived"}
+            if not only:
+                continue
+        d = run_module(m, args.per_module, args.seed, only)
+        if only is not None:  # merge the rerun into the module's earlier sample
+            again = {(r["operator"], r["occurrence"]): r for r in d["results"]}
+            d["results"] = [again.get((r["operator"], r["occurrence"]), r)
+                            for r in mods[m]["results"]]
+        mods[m] = d
+        jpath.write_text(json.dumps({"per_module": args.per_module, "seed": args.seed,
+                                     "modules": mods}, indent=1))
+        (OUT / "mutation.md").write_text(report(mods, args.per_module, args.seed))
+        c = [classify(r) for r in d["results"]]
+        print(f"  {m}: {c.count('killed')} killed, {c.count('survived')} survived, "
+              f"{c.count('equivalent')} equivalent", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
