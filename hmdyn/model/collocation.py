@@ -54,6 +54,8 @@ NEUTRAL_TOL = 1e-9
 def auto_N(P_max: float) -> int:
     """Chebyshev degree for fields up to ``P_max``: 40, more once boundary layers of width
     ``1/sqrt(P)`` appear (converged to ~1e-12 in the tests' N-sweeps)."""
+    if not np.isfinite(P_max):  # a field beyond float64 (P* = 1e308): no grid resolves it
+        return 2**62
     return int(max(DEFAULT_N, 8 * np.ceil(0.75 * np.sqrt(abs(P_max)))))
 
 
