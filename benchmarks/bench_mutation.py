@@ -39,22 +39,24 @@ OUT = ROOT / "benchmarks" / "results"
 
 #: module -> the fast selection of the default suite that tests it (pytest arguments)
 MODULES = {
-    "hmdyn/model/physics.py": ["tests/test_model.py", "tests/test_events.py",
-                               "tests/test_shooting.py", "-k", "not scan and not complete"],
+    "hmdyn/model/physics.py": ["tests/test_model.py", "tests/test_events.py"],
     "hmdyn/model/beam_model.py": ["tests/test_model.py"],
     "hmdyn/model/cheb.py": ["tests/test_cheb.py"],
     "hmdyn/model/scaling.py": ["tests/test_events.py", "tests/test_scenario.py"],
-    "hmdyn/model/newton.py": ["tests/test_statics.py", "-k",
-                              "neutral or eigenvalue or alpha_zero or inextensible"],
-    "hmdyn/dynamics/dense.py": ["tests/test_dense.py"],
+    "hmdyn/model/newton.py": ["tests/test_statics.py", "-k", "neutral or alpha_zero or "
+                              "inextensible or eigenvalue or paper_critical"],
+    "hmdyn/dynamics/dense.py": ["tests/test_dense.py", "tests/test_integrate.py", "-k",
+                                "not flagship and (dense or hermite or piece)"],
     "hmdyn/dynamics/events.py": ["tests/test_events.py", "tests/test_dynamics.py", "-k",
-                                 "crossing or settled or rings or snap"],
-    "hmdyn/dynamics/perturbation.py": ["tests/test_stability.py"],
-    "hmdyn/statics/shooting.py": ["tests/test_shooting.py"],
-    "hmdyn/statics/continuation.py": ["tests/test_statics.py", "-k",
-                                      "paper_critical or eigenvalue or trace_branch or mirror"],
-    "hmdyn/statics/diagram.py": ["tests/test_statics.py", "-k",
-                                 "paper_critical or mirror or neutral or alpha_zero"],
+                                 "crossing or settled or rings or static_fold"],
+    "hmdyn/dynamics/perturbation.py": ["tests/test_stability.py", "-k",
+                                       "alpha180_pstar0.004 or predicted or verify_json"],
+    "hmdyn/statics/shooting.py": ["tests/test_shooting.py", "-k", "not folds_at_170 and not "
+                                  "main_job_fold and not s_bound"],
+    "hmdyn/statics/continuation.py": ["tests/test_statics.py", "-k", "paper_critical or "
+                                      "neutral or eigenvalue or pitchforks_match or mirror"],
+    "hmdyn/statics/diagram.py": ["tests/test_statics.py", "-k", "paper_critical or neutral or "
+                                 "alpha_zero or eigenvalue or mirror or five_branches"],
     "hmdyn/scenario/sections.py": ["tests/test_scenario.py", "tests/test_analysis_checks.py"],
     "hmdyn/scenario/schema.py": ["tests/test_scenario.py", "tests/test_analysis_checks.py",
                                  "tests/test_hostile_round3.py", "-k", "not sweep"],

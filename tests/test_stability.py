@@ -80,7 +80,10 @@ def test_verify_json_cli():
     assert b1["ends_on"] == ref.ends_on and b1["rate"] == pytest.approx(ref.rate, rel=1e-9)
     assert set(b1) == {"branch", "theta_L", "min_eig", "hessian_stable", "perturbation", "rate",
                        "predicted_rate", "ends_on"}
-    assert np.isfinite(b1["rate"])
+    # the growth rate measured on the perturbed run against the unstable eigenvalue of the
+    # linearised dynamics (two methods): measured 5.0e-4 relative (4.2065 and 4.2086; the
+    # perturbation's nonlinear part over the fit window); it only had to be finite before
+    assert b1["rate"] == pytest.approx(b1["predicted_rate"], rel=2e-3)
 
 
 def test_verify_scenario_writes_table_and_figure(tmp_path):
