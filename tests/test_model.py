@@ -266,3 +266,48 @@ def test_model_is_picklable_and_pure():
     assert np.array_equal(m2.rhs(y, 3.0, 1.0), f)
     assert np.array_equal(m.rhs(y, 3.0, 1.0), f)  # no state carried between calls
     assert "_KR" not in pickle.loads(pickle.dumps(m)).__dict__  # caches are not pickled
+
+
+@pytest.mark.parametrize("extensible", [True, False])
+def test_physics_terms_are_the_derivatives_they_claim(extensible):
+    """Each derivative of the magnetic couple (Eq. 18b) against central differences of the
+    term it differentiates, at angles and fields away from any symmetry (the statics' Newton,
+    pitchfork and fold systems use them; a sign or a factor wrong there went through the
+    model's tests, issue 21). Central differences with h = 1e-5 are exact to h^2/6 |f'''| ~
+    1e-9 here; measured 3.9e-10 at most, held to 5e-9."""
+    from hmdyn.model import physics as ph
+
+    beam = Beam(50.0, extensible)
+    th = np.array([-2.3, -0.4, 0.3, 1.1, 2.9])
+    P, a, h = 7.3, 2.2, 1e-5
+
+    def d(f, x, *args):  # central difference in the slot given by the caller
+        return (f(x + h, *args) - f(x - h, *args)) / (2 * h)
+
+    checks = [
+        (ph.torque_dtheta(th, P, a, beam), d(lambda t: ph.torque(t, P, a, beam), th)),
+        (ph.torque_dtheta2(th, P, a, beam), d(lambda t: ph.torque_dtheta(t, P, a, beam), th)),
+        (ph.torque_dP(th, P, a, beam), d(lambda p: ph.torque(th, p, a, beam), P)),
+        (ph.torque_dalpha(th, P, a, beam), d(lambda x: ph.torque(th, P, x, beam), a)),
+        (ph.torque(th, P, a, beam), -d(lambda t: ph.energy_density(t, P, a, beam), th)),
+        (ph.hessian_potential(th, P, a, beam), -ph.torque_dtheta(th, P, a, beam)),
+    ]
+    for got, want in checks:
+        np.testing.assert_allclose(got, want, atol=5e-9)
+    # the strain of Eq. 18a in closed form: P/S cos(a - theta), none when inextensible
+    np.testing.assert_allclose(ph.strain(th, P, a, beam),
+                               (P / 50.0) * np.cos(a - th) if extensible else 0.0, rtol=1e-15)
+
+
+def test_the_field_conversion_and_the_default_beam():
+    """Eq. 15: P = S P* / 3, for numbers and arrays alike, and back; the paper's beam is
+    extensible unless asked otherwise (Sec. 2)."""
+    from hmdyn.model.physics import P_to_pstar, pstar_to_P
+
+    assert pstar_to_P(0.004, 5043.0) == pytest.approx(0.004 * 5043.0 / 3.0, rel=1e-15)
+    np.testing.assert_allclose(pstar_to_P(np.array([0.001, 0.02]), 300.0), [0.1, 2.0],
+                               rtol=1e-15)
+    np.testing.assert_allclose(P_to_pstar(np.array([0.1, 2.0]), 300.0), [0.001, 0.02],
+                               rtol=1e-15)
+    assert Beam(100.0).extensible and Beam(100.0).kappa == 0.01
+    assert Beam(100.0, extensible=False).kappa == 0.0
