@@ -557,8 +557,9 @@ def _wait_for_interrupt(limit=10.0):
         time.sleep(0.005)
 
 
-def test_dropped_interrupt_is_delivered_again(tmp_path):
-    """Outside a commit, the dropped interrupt comes back in ordinary code."""
+def _dropped_sigterm():
+    """A SIGTERM whose handler's Interrupted is raised inside ``__del__``: Python drops it (to
+    sys.unraisablehook), so only the redelivery can bring it back."""
 
     class Drops:
         def __del__(self):
@@ -568,6 +569,11 @@ def test_dropped_interrupt_is_delivered_again(tmp_path):
         Drops()
         _wait_for_interrupt()
     assert info.value.signum == signal.SIGTERM
+
+
+def test_dropped_interrupt_is_delivered_again(tmp_path):
+    """Outside a commit, the dropped interrupt comes back in ordinary code."""
+    _dropped_sigterm()
 
 
 def test_a_redelivery_that_lands_inside_the_hook_is_not_lost(monkeypatch):
@@ -590,15 +596,7 @@ def test_a_redelivery_that_lands_inside_the_hook_is_not_lost(monkeypatch):
         real_start(self)
 
     monkeypatch.setattr(threading.Timer, "start", start)
-
-    class Drops:
-        def __del__(self):
-            signal.raise_signal(signal.SIGTERM)
-
-    with pytest.raises(Interrupted) as info, interrupts_raised():
-        Drops()
-        _wait_for_interrupt()
-    assert info.value.signum == signal.SIGTERM
+    _dropped_sigterm()
     assert len(early) == 1 and interrupts._TIMERS == []  # all cancelled on the way out
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_hostile_round3 import BASE  # the short two-breakpoint sweep base
 
 import hmdyn
 from hmdyn import cli
@@ -100,16 +101,6 @@ def test_a_damaged_result_file_opens_correctly_or_is_one_line(tmp_path, damage):
 
 
 # --- sweep tables ---------------------------------------------------------------------------------
-BASE = """
-  analysis: dynamics
-  beam: {slenderness: 20.5}
-  field:
-    program:
-      - {tau: 0, alpha_deg: 128, pstar: 0.004}
-      - {tau: 4, alpha_deg: 127, pstar: 0.004}
-  initial: {branch: B3}
-  numerics: {N: 8, error_estimate: false}
-"""
 
 
 @pytest.fixture(scope="module")
