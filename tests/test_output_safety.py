@@ -494,7 +494,10 @@ def test_real_interrupt_leaves_the_earlier_set(tmp_path, sig, when):
     if when == "gif":
         t0 = time.monotonic()
         while not {"dyn.h5", "dyn_tip.png", "dyn_energy.png"} <= set(_staged(out)):
-            assert time.monotonic() - t0 < 30
+            # a bound on a hang, not on speed: the figures take ~2 s idle, far more with the
+            # cores busy (the 30 s that stood here was a wall-clock assertion in disguise)
+            if time.monotonic() - t0 > 300 or p.poll() is not None:
+                pytest.fail(f"the figures were not staged ({_staged(out)}, exit {p.poll()})")
             time.sleep(0.02)
     p.send_signal(sig)
     _, err = p.communicate(timeout=120)
