@@ -79,7 +79,11 @@ OPERATORS = [
 
 #: survivors that cannot change any result, by (module, operator, the mutated line's text):
 #: why each is equivalent (filled from the report's survivors after reading each one)
-EQUIVALENT: dict[tuple[str, str, str], str] = {}
+EQUIVALENT: dict[tuple[str, str, str], str] = {
+    ("hmdyn/model/beam_model.py", "core/NumberReplacer",
+     "a = lapack.dgesv(M.copy(), F, overwrite_a=1, overwrite_b=1)[2]"):
+        "overwrite_b is a flag: LAPACK's wrapper reads any non-zero value as true",
+}
 
 
 def _sample(items, k: int, seed: int):

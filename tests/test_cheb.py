@@ -50,3 +50,29 @@ def test_spectral_convergence_of_integral():
     errs = [abs(ccweights(N) @ np.exp(np.sin(3 * chebpts(N))) -
                 ccweights(64) @ np.exp(np.sin(3 * chebpts(64)))) for N in (8, 16, 24)]
     assert errs[1] < 1e-3 * errs[0] and errs[2] < 1e-12
+
+
+@pytest.mark.parametrize("N", [8, 16, 40])
+def test_tail_sees_exactly_the_last_three_coefficients(N):
+    """BeamGrid.tail is the largest of the last three Chebyshev coefficients over the largest:
+    a polynomial whose top coefficient is T_{N-3} has none there (round-off: measured 1e-15 at
+    most), one with T_{N-2} has the whole of its coefficient there (tail 1)."""
+    g = BeamGrid(N)
+    x = 2.0 * g.zeta - 1.0  # the grid's [0, 1] mapped to the Chebyshev interval
+
+    def T(k):
+        return np.cos(k * np.arccos(np.clip(x, -1.0, 1.0)))
+
+    assert g.tail(T(N - 3) + 0.5 * T(1)) < 1e-12
+    assert g.tail(T(N - 2) + 0.5 * T(1)) == pytest.approx(1.0, rel=1e-9)
+
+
+def test_interpolation_works_row_by_row():
+    """interp takes the nodal values on the last axis: a stack of two shapes is the two shapes
+    interpolated one at a time, and each is exact for a polynomial of the grid's degree."""
+    N = 12
+    z = chebpts(N)
+    zq = np.linspace(0.0, 1.0, 7)
+    rows = np.stack([z**3 - z, z**12])
+    np.testing.assert_allclose(interp(rows, zq), [zq**3 - zq, zq**12], atol=1e-13)
+    np.testing.assert_allclose(interp(rows, zq)[1], interp(rows[1], zq), rtol=0, atol=1e-15)

@@ -311,3 +311,19 @@ def test_the_field_conversion_and_the_default_beam():
                                rtol=1e-15)
     assert Beam(100.0).extensible and Beam(100.0).kappa == 0.01
     assert Beam(100.0, extensible=False).kappa == 0.0
+
+
+def test_state_layout_and_its_checks():
+    """The state is theta at the n interior nodes, then omega for the models with inertia
+    (2n values); the overdamped model's state is theta alone (n), and it has no kinetic
+    energy: 0 for one state, a row of zeros for a history. A theta of the wrong length is a
+    ValueError naming both lengths."""
+    for inertia, size in (("full", 2), ("translational", 2), ("none", 1)):
+        m = BeamModel(Beam(PAPER_S), BeamGrid(12), inertia, c_visc=0.3, eta=0.01)
+        assert m.n == 11 and m.n_states == size * 11
+        assert m.pack(np.ones(11)).shape == (size * 11,)
+        with pytest.raises(ValueError, match="theta must have 11 interior values, got 12"):
+            m.pack(np.ones(12))
+    T1 = m.kinetic_energy(np.ones(11), None)
+    Tk = m.kinetic_energy(np.ones((4, 11)), None)
+    assert np.shape(T1) == () and T1 == 0.0 and Tk.shape == (4,) and not Tk.any()
