@@ -17,7 +17,8 @@ Writes ``benchmarks/results/mutation.json`` (every sampled mutant and its outcom
 ``benchmarks/results/mutation.md`` (the report). CPU-heavy: each mutant starts the module's
 tests in a fresh interpreter (4-15 s); the full sample (~15 modules x 12) takes 30-60 min on one
 core, run niced. ``--modules physics,cheb`` runs some modules only (merged into the report);
-``--recheck`` runs again only the survivors of the last report.
+``--recheck`` runs again only the survivors of the last report; ``--named`` the seven mutants
+issue 21 found (:data:`NAMED`), each of which the default suite must now catch.
 """
 
 from __future__ import annotations
@@ -84,6 +85,56 @@ EQUIVALENT: dict[tuple[str, str, str], str] = {
      "a = lapack.dgesv(M.copy(), F, overwrite_a=1, overwrite_b=1)[2]"):
         "overwrite_b is a flag: LAPACK's wrapper reads any non-zero value as true",
 }
+
+
+#: the seven mutants issue 21 found that every relevant test file let through, written out
+#: (file, text, mutated text, the default-suite tests that must now catch it)
+NAMED = [
+    ("the snap-crossing interpolant built with its rate negated", "hmdyn/dynamics/events.py",
+     "x[i:i + 2] - level, v[i:i + 2])", "x[i:i + 2] - level, -v[i:i + 2])",
+     ["tests/test_events.py"]),
+    ("the settling tolerance loosened 10x", "hmdyn/dynamics/events.py",
+     "SETTLE_TOL = 1e-3", "SETTLE_TOL = 1e-2", ["tests/test_dynamics.py", "-k", "settled"]),
+    ("Physical.Ba_of_pstar with E instead of G", "hmdyn/model/scaling.py",
+     "return pstar * self.G * MU0 / self.Br", "return pstar * self.E * MU0 / self.Br",
+     ["tests/test_events.py"]),
+    ("a branch's stable flag counting the neutral fold points as stable",
+     "hmdyn/statics/branches.py", "return self.min_eig > NEUTRAL_TOL",
+     "return self.min_eig > -NEUTRAL_TOL", ["tests/test_statics.py", "-k", "neutral"]),
+    ("the sweep table's lag_tau with its sign flipped", "hmdyn/sweep/cell.py",
+     '"lag_tau": s["tau"] - f["tau"]', '"lag_tau": f["tau"] - s["tau"]',
+     ["tests/test_sweep.py", "-k", "own_measures"]),
+    ("the sweep table's error_estimate holding another estimate", "hmdyn/sweep/cell.py",
+     '"error_estimate": float(sim.error_estimate)',
+     '"error_estimate": float(sim.estimates.get("smooth", np.nan))',
+     ["tests/test_sweep.py", "-k", "own_measures"]),
+    ("a mirrored branch's centerline y left un-negated", "hmdyn/statics/branches.py",
+     "self.n_unstable, self.x, -self.y)", "self.n_unstable, self.x, self.y)",
+     ["tests/test_statics.py", "-k", "mirrored"]),
+]
+
+
+def run_named(say=print) -> list[dict]:
+    """Each of :data:`NAMED` applied alone in a scratch copy, against its tests."""
+    out = []
+    for what, path, old, new, tests in NAMED:
+        scratch = Path(tempfile.mkdtemp(prefix="hmdyn-named-"))
+        try:
+            _copy_repo(scratch)
+            f = scratch / path
+            text = f.read_text()
+            assert text.count(old) == 1, (path, old)
+            f.write_text(text.replace(old, new))
+            r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
+                                "no:cacheprovider", *tests], cwd=scratch, env=_env(scratch),
+                               capture_output=True, text=True)
+            caught = r.returncode != 0
+            out.append({"mutant": what, "file": path, "selection": " ".join(tests),
+                        "caught": caught})
+            say(f"  {'caught' if caught else 'NOT CAUGHT'}: {what}")
+        finally:
+            shutil.rmtree(scratch, ignore_errors=True)
+    return out
 
 
 def _sample(items, k: int, seed: int):
@@ -192,7 +243,7 @@ def classify(r: dict) -> str:
     return "equivalent" if key in EQUIVALENT else "survived"
 
 
-def report(mods: dict, per_module: int, seed: int) -> str:
+def report(mods: dict, per_module: int, seed: int, named=None) -> str:
     """The Markdown report of every module's sample."""
     lines = ["# Mutation testing (issue 21)", "",
              "`python benchmarks/bench_mutation.py` (cosmic-ray "
@@ -216,6 +267,13 @@ def report(mods: dict, per_module: int, seed: int) -> str:
     ks = tot["killed"] + tot["survived"]
     lines += [f"| all | | {tot['run']} | {tot['killed']} | {tot['equivalent']} | "
               f"{tot['survived']} | {100 * tot['killed'] / ks:.1f} % |" if ks else "", ""]
+    if named:
+        lines += ["## The seven survivors of issue 21", "",
+                  "Each written out in `NAMED`, applied alone, against the default-suite tests "
+                  "named (`python benchmarks/bench_mutation.py --named`):", ""]
+        lines += [f"- {'caught' if n['caught'] else 'NOT CAUGHT'}: {n['mutant']} "
+                  f"(`{n['file']}`; `pytest {n['selection']}`)" for n in named]
+        lines.append("")
     lines += ["## Survivors", ""]
     for m, d in sorted(mods.items()):
         for r in d["results"]:
@@ -243,11 +301,20 @@ def main(argv=None) -> int:
     ap.add_argument("--modules", default="", help="comma-separated stems (default: all)")
     ap.add_argument("--recheck", action="store_true",
                     help="run only the survivors of the last report again")
+    ap.add_argument("--named", action="store_true",
+                    help="only the seven mutants issue 21 names (NAMED)")
     args = ap.parse_args(argv)
     OUT.mkdir(parents=True, exist_ok=True)
     jpath = OUT / "mutation.json"
     old = json.loads(jpath.read_text()) if jpath.exists() else {"modules": {}}
     mods = dict(old["modules"])
+    named = old.get("named")
+    if args.named:
+        named = run_named()
+        jpath.write_text(json.dumps({**old, "named": named}, indent=1))
+        (OUT / "mutation.md").write_text(report(mods, old.get("per_module", args.per_module),
+                                                old.get("seed", args.seed), named))
+        return 0 if all(n["caught"] for n in named) else 1
     wanted = [m for m in MODULES if not args.modules
               or Path(m).stem in args.modules.split(",")]
     for m in wanted:
@@ -265,8 +332,8 @@ def main(argv=None) -> int:
                             for r in mods[m]["results"]]
         mods[m] = d
         jpath.write_text(json.dumps({"per_module": args.per_module, "seed": args.seed,
-                                     "modules": mods}, indent=1))
-        (OUT / "mutation.md").write_text(report(mods, args.per_module, args.seed))
+                                     "modules": mods, "named": named}, indent=1))
+        (OUT / "mutation.md").write_text(report(mods, args.per_module, args.seed, named))
         c = [classify(r) for r in d["results"]]
         print(f"  {m}: {c.count('killed')} killed, {c.count('survived')} survived, "
               f"{c.count('equivalent')} equivalent", flush=True)
