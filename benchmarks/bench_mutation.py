@@ -45,7 +45,7 @@ MODULES = {
     "hmdyn/model/cheb.py": ["tests/test_cheb.py"],
     "hmdyn/model/scaling.py": ["tests/test_events.py", "tests/test_scenario.py"],
     "hmdyn/model/newton.py": ["tests/test_statics.py", "-k", "neutral or alpha_zero or "
-                              "inextensible or eigenvalue or paper_critical"],
+                              "inextensible or eigenvalue or paper_critical or newton"],
     "hmdyn/dynamics/dense.py": ["tests/test_dense.py", "tests/test_integrate.py", "-k",
                                 "not flagship and (dense or hermite or piece)"],
     "hmdyn/dynamics/events.py": ["tests/test_events.py", "tests/test_dynamics.py", "-k",
@@ -84,6 +84,18 @@ EQUIVALENT: dict[tuple[str, str, str], str] = {
     ("hmdyn/model/beam_model.py", "core/NumberReplacer",
      "a = lapack.dgesv(M.copy(), F, overwrite_a=1, overwrite_b=1)[2]"):
         "overwrite_b is a flag: LAPACK's wrapper reads any non-zero value as true",
+    ("hmdyn/model/newton.py", "core/ReplaceComparisonOperator_Lt_LtE",
+     "return float(ev.min()), int(np.count_nonzero(ev < 0.0))"):
+        "an eigenvalue exactly 0.0 in floating point: the neutral ones are told apart by "
+        "NEUTRAL_TOL, never by this count",
+    ("hmdyn/model/newton.py", "core/ReplaceComparisonOperator_LtE_Lt",
+     "return step <= tol or (step <= ROUNDOFF_STEP and step > 0.5 * prev)"):
+        "a step exactly equal to the tolerance or to ROUNDOFF_STEP (both operands computed "
+        "in floating point)",
+    ("hmdyn/model/newton.py", "core/NumberReplacer",
+     "def newton(system: System, u0, lam: float, *, tol: float = 1e-12, maxiter: int = 30):"):
+        "one more iteration before a failure is reported: converging solves take at most 18 "
+        "here, a diverging one fails either way",
 }
 
 

@@ -366,3 +366,38 @@ def test_trace_branch_b2_at_alpha_zero_is_the_straight_beam(paper_beam):
     np.testing.assert_allclose(b.P, ref.P, rtol=1e-12)
     with pytest.raises(ValueError, match="straight beam"):
         statics.trace_branch(paper_beam, 0.0, "B2", stop_fraction=0.5)
+
+
+class _Line:
+    """A one-unknown System ``G(u) = 12 (u - 2)`` (root 2) whose Jacobian is ``jac`` and whose
+    residual carries ``floor`` of alternating sign, the way round-off floors a real solve."""
+
+    n, lam_scale = 1, 1.0
+
+    def __init__(self, jac=12.0, floor=0.0):
+        self.jac, self.floor, self.k = jac, floor, 0
+
+    def G(self, u, lam):
+        self.k += 1
+        return 12.0 * (u - 2.0) + 12.0 * self.floor * (-1.0) ** self.k
+
+    def G_u(self, u, lam):
+        return np.array([[self.jac]])
+
+
+def test_newton_stops_at_the_round_off_floor_and_not_before():
+    """Newton's stopping rule (hmdyn.model.newton): a step at most 1e-12 (relative) converges;
+    a step below 1e-10 that no longer halves is the round-off floor and converges too; a step
+    that still shrinks goes on. A residual floored at 3e-11 stagnates there and is accepted
+    within it (the rule that lets continuation pass alpha = 10 deg, P* ~ 0.09); a Jacobian 25 %
+    off converges linearly (factor 0.2) and must go on to 1e-12 instead of stopping at the
+    first step below 1e-10 (measured error 2.6e-13, against 3.3e-11 if it stopped there)."""
+    from hmdyn.model.newton import ContinuationError, newton
+
+    u = newton(_Line(floor=3e-11), np.array([3.0]), 0.0)
+    assert abs(u[0] - 2.0) < 1e-10
+    lin = _Line(jac=15.0)
+    u = newton(lin, np.array([3.0]), 0.0)
+    assert abs(u[0] - 2.0) < 2e-12 and lin.k == 18
+    with pytest.raises(ContinuationError, match="Newton did not converge at lam=0"):
+        newton(_Line(jac=15.0), np.array([3.0]), 0.0, maxiter=10)
