@@ -96,6 +96,15 @@ EQUIVALENT: dict[tuple[str, str, str], str] = {
      "def newton(system: System, u0, lam: float, *, tol: float = 1e-12, maxiter: int = 30):"):
         "one more iteration before a failure is reported: converging solves take at most 18 "
         "here, a diverging one fails either way",
+    ("hmdyn/dynamics/dense.py", "core/ReplaceComparisonOperator_Lt_LtE",
+     "while 0 <= j < t.size and len(out) < 4:  # never more than four from one side"):
+        "a fifth step from one side is never used: _end_stencil takes at most four from "
+        "each (n_lo, n_hi <= 4), and the fallback does not depend on how many there are "
+        "beyond four",
+    ("hmdyn/dynamics/dense.py", "core/NumberReplacer",
+     "left = t[k] - t[k - 1] if k > 0 else 0.0"):
+        "the first step has no left neighbour: a threshold of 0 or below accepts the first "
+        "step to the right alike (a distance is >= 0)",
 }
 
 

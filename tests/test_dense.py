@@ -128,3 +128,14 @@ def test_times_outside_the_run_are_refused():
     for tq in ([1.0, ts[-1] + 0.5], [-0.5, 1.0], [9.0, 3.0]):
         with pytest.raises(ValueError):
             h.states(np.array(tq))
+
+
+def test_step_times_hold_every_piece_with_its_breakpoint_twice():
+    """StepHistory.tau is every piece's step times in order, a breakpoint twice (it ends one
+    piece and starts the next): what the settling time is searched over."""
+    from hmdyn.dynamics.dense import StepHistory
+
+    ts, ys, yps = _abrupt_history(0.0)
+    h = StepHistory(((ts[:5], ys[:5], yps[:5]), (ts[4:], ys[4:], yps[4:])), 1, True)
+    np.testing.assert_array_equal(h.tau, np.r_[ts[:5], ts[4:]])
+    assert h.tau.ndim == 1 and np.count_nonzero(h.tau == ts[4]) == 2
