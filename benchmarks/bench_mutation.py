@@ -78,31 +78,30 @@ OPERATORS = [
     r"NumberReplacer|ZeroIterationForLoop|ReplaceBreakWithContinue)$",
 ]
 
-#: survivors that cannot change any result, by (module, operator, the mutated line's text):
+#: survivors that cannot change any result, by (module, the mutated line as the mutant has it):
 #: why each is equivalent (filled from the report's survivors after reading each one)
-EQUIVALENT: dict[tuple[str, str, str], str] = {
-    ("hmdyn/model/beam_model.py", "core/NumberReplacer",
-     "a = lapack.dgesv(M.copy(), F, overwrite_a=1, overwrite_b=1)[2]"):
+EQUIVALENT: dict[tuple[str, str], str] = {
+    ("hmdyn/model/beam_model.py",
+     "a = lapack.dgesv(M.copy(), F, overwrite_a=1, overwrite_b= 2)[2]"):
         "overwrite_b is a flag: LAPACK's wrapper reads any non-zero value as true",
-    ("hmdyn/model/newton.py", "core/ReplaceComparisonOperator_Lt_LtE",
-     "return float(ev.min()), int(np.count_nonzero(ev < 0.0))"):
+    ("hmdyn/model/newton.py", "return float(ev.min()), int(np.count_nonzero(ev <= 0.0))"):
         "an eigenvalue exactly 0.0 in floating point: the neutral ones are told apart by "
         "NEUTRAL_TOL, never by this count",
-    ("hmdyn/model/newton.py", "core/ReplaceComparisonOperator_LtE_Lt",
-     "return step <= tol or (step <= ROUNDOFF_STEP and step > 0.5 * prev)"):
-        "a step exactly equal to the tolerance or to ROUNDOFF_STEP (both operands computed "
-        "in floating point)",
-    ("hmdyn/model/newton.py", "core/NumberReplacer",
-     "def newton(system: System, u0, lam: float, *, tol: float = 1e-12, maxiter: int = 30):"):
+    ("hmdyn/model/newton.py",
+     "return step < tol or (step <= ROUNDOFF_STEP and step > 0.5 * prev)"):
+        "a step exactly equal to the tolerance (computed in floating point)",
+    ("hmdyn/model/newton.py",
+     "return step <= tol or (step < ROUNDOFF_STEP and step > 0.5 * prev)"):
+        "a step exactly equal to ROUNDOFF_STEP (computed in floating point)",
+    ("hmdyn/model/newton.py",
+     "def newton(system: System, u0, lam: float, *, tol: float = 1e-12, maxiter: int = 31):"):
         "one more iteration before a failure is reported: converging solves take at most 18 "
         "here, a diverging one fails either way",
-    ("hmdyn/dynamics/dense.py", "core/ReplaceComparisonOperator_Lt_LtE",
-     "while 0 <= j < t.size and len(out) < 4:  # never more than four from one side"):
+    ("hmdyn/dynamics/dense.py",
+     "while 0 <= j < t.size and len(out) <= 4:  # never more than four from one side"):
         "a fifth step from one side is never used: _end_stencil takes at most four from "
-        "each (n_lo, n_hi <= 4), and the fallback does not depend on how many there are "
-        "beyond four",
-    ("hmdyn/dynamics/dense.py", "core/NumberReplacer",
-     "left = t[k] - t[k - 1] if k > 0 else 0.0"):
+        "each (n_lo, n_hi <= 4), and its fallback does not depend on how many lie beyond four",
+    ("hmdyn/dynamics/dense.py", "left = t[k] - t[k - 1] if k > 0 else -1.0"):
         "the first step has no left neighbour: a threshold of 0 or below accepts the first "
         "step to the right alike (a distance is >= 0)",
 }
@@ -260,8 +259,14 @@ def classify(r: dict) -> str:
         return "killed"
     if r["outcome"] != "survived":
         return r["outcome"]
-    key = (r["module"], r["operator"], r["code"])
-    return "equivalent" if key in EQUIVALENT else "survived"
+    return "equivalent" if (r["module"], _mutated(r)) in EQUIVALENT else "survived"
+
+
+def _mutated(r: dict) -> str:
+    """The mutated line of a mutant, from its diff."""
+    plus = [ln[1:].strip() for ln in r["diff"].splitlines()
+            if ln.startswith("+") and not ln.startswith("+++")]
+    return plus[0] if plus else ""
 
 
 def report(mods: dict, per_module: int, seed: int, named=None) -> str:
@@ -300,7 +305,7 @@ def report(mods: dict, per_module: int, seed: int, named=None) -> str:
         for r in d["results"]:
             c = classify(r)
             if c in ("equivalent", "survived"):
-                why = EQUIVALENT.get((r["module"], r["operator"], r["code"]), "NOT CAUGHT")
+                why = EQUIVALENT.get((r["module"], _mutated(r)), "NOT CAUGHT")
                 lines.append(f"- `{m}:{r['line']}` {r['operator'].removeprefix('core/')} on "
                              f"`{r['code'][:90]}`: {why}")
     lines += ["", "## Test selections", ""]
