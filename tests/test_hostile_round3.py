@@ -9,6 +9,7 @@ import math
 import os
 import re
 import signal
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -75,6 +76,16 @@ def test_yaml_1_1_forms_are_refused_naming_the_key(tmp_path, capsys, text, path,
     the value as written: the same file must not mean two things to two readers."""
     line = _check(tmp_path, capsys, text)
     assert f"x.yaml: {path}: {value} is ambiguous" in line and "quoted, it is text" in line
+
+
+def test_the_documented_refusal_is_the_one_printed(tmp_path, capsys):
+    """docs/scenarios.md shows this line for this file."""
+    line = _check(tmp_path, capsys, BRANCHES.replace("170", "045"))
+    assert line.endswith("x.yaml: field.alpha_deg: 045 is ambiguous: YAML 1.1 reads a leading "
+                         "zero as octal, YAML 1.2 as decimal; write it without the leading "
+                         "zero (at line 3 column 20; quoted, it is text)")
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "scenarios.md").read_text()
+    assert line.replace(str(tmp_path / "x.yaml"), "x.yaml") in doc
 
 
 @pytest.mark.parametrize("written, read", [
