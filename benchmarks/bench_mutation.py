@@ -49,7 +49,8 @@ MODULES = {
     "hmdyn/dynamics/dense.py": ["tests/test_dense.py", "tests/test_integrate.py", "-k",
                                 "not flagship and (dense or hermite or piece)"],
     "hmdyn/dynamics/events.py": ["tests/test_events.py", "tests/test_dynamics.py", "-k",
-                                 "crossing or settled or rings or static_fold"],
+                                 "crossing or settled or rings or static_fold or peak_is or "
+                                 "snap_error or snap_window"],
     "hmdyn/dynamics/perturbation.py": ["tests/test_stability.py", "-k",
                                        "alpha180_pstar0.004 or predicted or verify_json"],
     "hmdyn/statics/shooting.py": ["tests/test_shooting.py", "-k", "not folds_at_170 and not "
@@ -101,6 +102,22 @@ EQUIVALENT: dict[tuple[str, str], str] = {
      "while 0 <= j < t.size and len(out) <= 4:  # never more than four from one side"):
         "a fifth step from one side is never used: _end_stencil takes at most four from "
         "each (n_lo, n_hi <= 4), and its fallback does not depend on how many lie beyond four",
+    ("hmdyn/dynamics/events.py", "last = len(res.tau) + 1"):
+        "only a clamp: the onset, peak and group end are step times, none after the last "
+        "output (the run ends on one), so searchsorted never passes len - 1",
+    ("hmdyn/dynamics/events.py", "below = np.nonzero(m[: j + 0] < level)[0]"):
+        "the peak step j is never below the level: its motion is the group's largest, above "
+        "the threshold that makes it a group",
+    ("hmdyn/dynamics/events.py", "if rise(ts[i]) <= 0 <= rise(ts[i + 1]):"):
+        "rise at step i is below zero by construction (i is the last step below the level); "
+        "exactly 0.0 does not occur",
+    ("hmdyn/dynamics/events.py",
+     "t_on = float(brentq(rise, ts[i], ts[i + 1], xtol=1e-12 * max( 2.0, ts[i + 1]),"):
+        "an onset tolerance of 2e-12 instead of 1e-12 tau where tau < 2: below every "
+        "uncertainty the onset carries (the rerun's difference, 1e-8 tau and more)",
+    ("hmdyn/dynamics/events.py",
+     "t = brentq(lambda x: float(gap(x)[0]), ts[i], ts[i + 1], xtol=1e-12 / max(1.0, ts[i + 1]))"):
+        "a tighter Brent tolerance on the settling time: the same root to 1e-12 tau",
     ("hmdyn/dynamics/dense.py", "left = t[k] - t[k - 1] if k > 0 else -1.0"):
         "the first step has no left neighbour: a threshold of 0 or below accepts the first "
         "step to the right alike (a distance is >= 0)",

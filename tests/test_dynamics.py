@@ -92,6 +92,19 @@ def test_settled_means_within_a_milliradian_from_then_on(sim):
     assert gap[between].max() > 1e-2
 
 
+def test_the_snap_peak_is_the_largest_motion(sim):
+    """tau_peak is where the kinetic energy is largest: against the maximum of the energy
+    sampled 5e-5 tau apart from the solver's own interpolant around it (measured: on
+    tau_peak's own sample; held to 1e-4, two samples)."""
+    from hmdyn.dynamics.integrate import sample
+
+    model, prog, _, _ = dynamics.build(near_fold())
+    tp = sim.snaps[0]["tau_peak"]
+    t = np.linspace(tp - 0.5, tp + 0.5, 20001)
+    T = sample(model, prog, sim.result, t)["kinetic"]
+    assert abs(t[int(np.argmax(T))] - tp) < 1e-4
+
+
 def test_tracks_static_B3_away_from_the_fold(sim, paper_beam):
     r = sim.result
     grid = statics.BeamGrid(12)

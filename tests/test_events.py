@@ -54,3 +54,57 @@ def test_applied_field_and_pstar_convert_with_the_shear_modulus():
     assert beam.pstar(Ba) == pytest.approx(want, rel=1e-14)
     assert beam.Ba_of_pstar(want) == pytest.approx(Ba, rel=1e-14)
     assert Physical(L=0.0173, h=0.00084, E=3 * G, Br=Br, Ba=Ba).pstar() == pytest.approx(want)
+
+
+def _run(tau, theta_L, rate, alpha_deg=None, kinetic=None):
+    """A stand-in for a DynamicResult with the histories snap_error and snap_windows read:
+    theta_L's rate in the last column of theta_tau (the tip), garbage in the others."""
+    from types import SimpleNamespace
+
+    tt = np.full((tau.size, 4), 7.0)
+    tt[:, -1] = rate
+    return SimpleNamespace(tau=tau, theta_L=theta_L, theta_tau=tt, inertia="full",
+                           alpha_deg=180.0 - tau if alpha_deg is None else alpha_deg,
+                           kinetic=np.zeros_like(tau) if kinetic is None else kinetic)
+
+
+def test_the_snap_error_is_the_angle_between_two_crossings():
+    """events.snap_error under a turning field (alpha = 180 - tau deg): the difference of the
+    field angles where two runs' theta_L cross halfway between their levels. Two tanh-shaped
+    snaps of different steepness and onset, sampled every 0.1 tau with their exact tip rates:
+    the crossings in closed form (atanh), so the expected angle is known; measured agreement
+    1.2e-5 relative, held to 1e-4. With a wrong rate column (the clamp's instead of the tip's)
+    each crossing is off by up to half a sample, differently for the two runs (74 % here)."""
+    import math
+
+    from hmdyn.dynamics.events import snap_error
+
+    tau = np.arange(0.0, 20.0001, 0.1)
+    a = _run(tau, np.tanh(tau - 10.3), 1 / np.cosh(tau - 10.3) ** 2)
+    b = _run(tau, np.tanh(1.3 * (tau - 10.31)), 1.3 / np.cosh(1.3 * (tau - 10.31)) ** 2)
+    k0, k1 = int(np.searchsorted(tau, 8.0)) - 1, tau.size - 1
+    level = 0.5 * (a.theta_L[k0] + a.theta_L[k1])
+    t_a, t_b = 10.3 + math.atanh(level), 10.31 + math.atanh(level) / 1.3
+    measure, e = snap_error(a, b, (0.0, 20.0), {"tau": 8.0}, np.zeros(3))
+    assert measure == "alpha"
+    assert e == pytest.approx(math.radians(abs(t_a - t_b)), rel=1e-4)
+
+
+def test_a_snap_window_ends_where_the_ringing_is_a_millionth():
+    """events.snap_windows: the window of a snap ends once the kinetic-energy envelope (a
+    10-tau running maximum) has decayed to WINDOW_FRACTION = 1e-12 of the peak (a ringing
+    amplitude 1e-6 of the snap's). A ring-down T = H exp(-2 (tau - 10)) from a peak H = 100
+    at tau = 10, no motion before: the envelope at tau is T(tau - 5), below 1e-12 H from
+    tau = 15 + ln(1e12) / 2 = 28.8 on, so the window ends at the first output after it (the
+    outputs are 0.1 apart); it starts WINDOW_BEFORE = 10 before the snap."""
+    import math
+
+    from hmdyn.dynamics.events import WINDOW_FRACTION, snap_windows
+
+    tau = np.arange(0.0, 60.0001, 0.1)
+    T = np.where(tau >= 10.0, 100.0 * np.exp(-2.0 * (tau - 10.0)), 0.0)
+    run = _run(tau, np.zeros_like(tau), np.zeros_like(tau), kinetic=T)
+    ((t0, t1),) = snap_windows(run, [{"tau": 9.5, "tau_peak": 10.0}])
+    end = 15.0 + math.log(1.0 / WINDOW_FRACTION) / 2.0
+    assert WINDOW_FRACTION == 1e-12 and t0 == pytest.approx(9.5 - 10.0)
+    assert end < t1 <= end + 0.1 + 1e-9
