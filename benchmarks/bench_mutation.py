@@ -52,9 +52,9 @@ MODULES = {
                                  "crossing or settled or rings or static_fold or peak_is or "
                                  "snap_error or snap_window"],
     "hmdyn/dynamics/perturbation.py": ["tests/test_stability.py", "-k",
-                                       "alpha180_pstar0.004 or predicted or verify_json"],
-    "hmdyn/statics/shooting.py": ["tests/test_shooting.py", "-k", "not folds_at_170 and not "
-                                  "main_job_fold and not s_bound"],
+                                       "alpha180_pstar0.004 or predicted or verify_json or "
+                                       "shapes"],
+    "hmdyn/statics/shooting.py": ["tests/test_shooting.py"],
     "hmdyn/statics/continuation.py": ["tests/test_statics.py", "-k", "paper_critical or "
                                       "neutral or eigenvalue or pitchforks_match or mirror"],
     "hmdyn/statics/diagram.py": ["tests/test_statics.py", "-k", "paper_critical or neutral or "
@@ -118,6 +118,24 @@ EQUIVALENT: dict[tuple[str, str], str] = {
     ("hmdyn/dynamics/events.py",
      "t = brentq(lambda x: float(gap(x)[0]), ts[i], ts[i + 1], xtol=1e-12 / max(1.0, ts[i + 1]))"):
         "a tighter Brent tolerance on the settling time: the same root to 1e-12 tau",
+    ("hmdyn/dynamics/perturbation.py", "lin = self.predicted_rate <= 0"):
+        "a predicted rate of exactly 0.0 (an eigenvalue's real part in floating point); "
+        "near zero the verdict is marginal and agree() returns before this line",
+    ("hmdyn/dynamics/perturbation.py",
+     'trials.append((name, "returns" if d[- 2] < amplitude else "departs", r, label,'):
+        "a returning run decays by e^-25 over its length: its last two samples are both far "
+        "below the amplitude",
+    ("hmdyn/dynamics/perturbation.py", "if d <= dist:"):
+        "two known equilibria exactly as far from the end state: distinct equilibria are "
+        "never at the same floating-point distance",
+    ("hmdyn/statics/shooting.py",
+     "def scan(P: float, alpha: float, beam: Beam, *, n_scan: int = 1201, n_steps: int = 201):"):
+        "one more RK4 step of the cheap scan: it only brackets the roots, which solve then "
+        "converges at the full step count",
+    ("hmdyn/statics/shooting.py",
+     "return np.where(denom != 1.0, grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / safe,"):
+        "a bracketed sign change means denom != 0, so the interpolation is taken either way "
+        "(denom exactly 1.0 does not occur)",
     ("hmdyn/dynamics/dense.py", "left = t[k] - t[k - 1] if k > 0 else -1.0"):
         "the first step has no left neighbour: a threshold of 0 or below accepts the first "
         "step to the right alike (a distance is >= 0)",

@@ -122,3 +122,28 @@ def test_predicted_rate_of_the_overdamped_unloaded_beam(paper_beam):
     mu = (np.pi / 2) ** 2
     rate = stability.predicted_rate(m, np.zeros(m.n), 0.0, 0.0)
     assert rate == pytest.approx(-mu / (c + eta * mu), rel=1e-9)
+
+
+def test_perturbation_shapes_are_the_modes_of_the_second_variation():
+    """The straight beam at 180 deg (P below the first pitchfork): the second variation is
+    -d^2/dzeta^2 - (P - P^2/S) with theta(0) = theta'(1) = 0, whose lowest modes are
+    sin(pi zeta / 2) and sin(3 pi zeta / 2) (closed form); perturbation_shapes returns them
+    scaled to a unit largest value with the tip positive (measured 8e-15 from the closed
+    forms at N = 24). On bent equilibria, whose modes peak inside the beam with the other
+    sign (B4's second mode at 170 deg: -1 inside, +0.95 at the tip), the tip is still the
+    positive one (the sign decides which way an unstable perturbation ends)."""
+    from hmdyn import statics
+    from hmdyn.dynamics.perturbation import perturbation_shapes
+
+    b, g = Beam(5043.0), statics.BeamGrid(24)
+    z = g.zeta
+    sh = dict(perturbation_shapes(statics.Collocation(b, g, alpha=np.pi), np.zeros(23),
+                                  b.P(0.001)))
+    np.testing.assert_allclose(g.full(sh["mode1"]), np.sin(np.pi * z / 2), atol=1e-12)
+    np.testing.assert_allclose(g.full(sh["mode2"]), -np.sin(3 * np.pi * z / 2), atol=1e-12)
+    for lab, a, ps in (("B3", 170.0, 0.004), ("B4", 170.0, 0.02), ("B5", 170.0, 0.02)):
+        th = statics.equilibrium(b, a, ps, lab, N=24)
+        sys_ = statics.Collocation(b, g, alpha=np.radians(a))
+        for name, v in perturbation_shapes(sys_, th[1:-1], b.P(ps)):
+            f = g.full(v)
+            assert f[-1] > 0 and np.max(np.abs(f)) == pytest.approx(1.0, abs=1e-15), (lab, name)
