@@ -56,9 +56,11 @@ MODULES = {
                                        "shapes"],
     "hmdyn/statics/shooting.py": ["tests/test_shooting.py"],
     "hmdyn/statics/continuation.py": ["tests/test_statics.py", "-k", "paper_critical or "
-                                      "neutral or eigenvalue or pitchforks_match or mirror"],
+                                      "neutral or eigenvalue or pitchforks_match or mirror or "
+                                      "window_edge"],
     "hmdyn/statics/diagram.py": ["tests/test_statics.py", "-k", "paper_critical or neutral or "
-                                 "alpha_zero or eigenvalue or mirror or five_branches"],
+                                 "alpha_zero or eigenvalue or mirror or five_branches or "
+                                 "window_edge"],
     "hmdyn/scenario/sections.py": ["tests/test_scenario.py", "tests/test_analysis_checks.py"],
     "hmdyn/scenario/schema.py": ["tests/test_scenario.py", "tests/test_analysis_checks.py",
                                  "tests/test_hostile_round3.py", "-k", "not sweep"],
@@ -136,6 +138,19 @@ EQUIVALENT: dict[tuple[str, str], str] = {
      "return np.where(denom != 1.0, grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / safe,"):
         "a bracketed sign change means denom != 0, so the interpolation is taken either way "
         "(denom exactly 1.0 does not occur)",
+    ("hmdyn/statics/continuation.py",
+     "step = max(float(np.max(np.abs(d[:n]))) * max(1.0, float(np.max(np.abs(u)))),"):
+        "a stricter Newton test where |u| > 1 rad (times |u| <= 2 pi): quadratic convergence "
+        "takes at most one more iteration to the same point",
+    ("hmdyn/statics/continuation.py",
+     "turn = np.degrees(np.arccos(np.clip(cosang, - 2.0, 1.0)))"):
+        "the cosine of two unit tangents is >= -1 up to round-off; arccos of -1 - 1e-16 is "
+        "reached only by a full reversal, which the step control refuses before",
+    ("hmdyn/statics/continuation.py", "if h * 0.5 <= h_min:"):
+        "a halved step exactly equal to h_min (floating point)",
+    ("hmdyn/statics/continuation.py",
+     "def locate_critical(system: System, a: Point, b: Point, *, tol=1e-13, maxiter= 41):"):
+        "one more iteration before a failure: the location converges in a few",
     ("hmdyn/dynamics/dense.py", "left = t[k] - t[k - 1] if k > 0 else -1.0"):
         "the first step has no left neighbour: a threshold of 0 or below accepts the first "
         "step to the right alike (a distance is >= 0)",

@@ -401,3 +401,11 @@ def test_newton_stops_at_the_round_off_floor_and_not_before():
     assert abs(u[0] - 2.0) < 2e-12 and lin.k == 18
     with pytest.raises(ContinuationError, match="Newton did not converge at lam=0"):
         newton(_Line(jac=15.0), np.array([3.0]), 0.0, maxiter=10)
+
+
+def test_branches_end_exactly_on_the_window_edge(diagram170):
+    """The continuation's last step is cut to land on P* = pstar_max (the diagram asks for
+    0.02): each of the five branches, which all reach it (the shooting finds five equilibria
+    there), ends on it to round-off (measured: exactly 0.02 for all five)."""
+    for lab, b in diagram170.branches.items():
+        assert b.pstar.max() == pytest.approx(0.02, rel=1e-12, abs=0), lab
