@@ -141,3 +141,34 @@ def test_typed_family_and_verify_sections():
     ver = loads(BASE.replace("branches", "verify") + "verify: {pstar: [0.01]}\n")
     assert ver.verify.pstar == (0.01,) and ver.field.window == "pstar"
     assert ver.verify.amplitude == 1e-4  # the schema's default (scenario.SCHEMA)
+
+
+def test_sections_are_frozen():
+    """A Scenario and every typed section of it are immutable (a run is a function of its
+    scenario; Scenario.replace makes a new one): assigning to any field raises."""
+    import dataclasses
+
+    sections = []
+    for name in ("ramp_alpha", "critical_points_alpha170", "verify_alpha170",
+                 "fig9_b3_family"):
+        sc = load(Path(__file__).parent.parent / "scenarios" / f"{name}.yaml")
+        sections += [v for v in vars(sc).values() if dataclasses.is_dataclass(v)]
+    sections += [v for s in list(sections) for v in vars(s).values()
+                 if dataclasses.is_dataclass(v)]
+    kinds = {type(s).__name__ for s in sections}
+    assert {"Initial", "Model", "Output", "CriticalPoints", "Damping", "Gif"} <= kinds, kinds
+    for s in sections:
+        name = dataclasses.fields(s)[0].name
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(s, name, getattr(s, name))
+
+
+def test_a_branch_start_takes_the_field_given_else_the_program_s_first():
+    """initial.branch starts on that branch at initial.alpha_deg / initial.pstar when given,
+    else at the first breakpoint's field (docs/scenarios.md)."""
+    text = ("analysis: dynamics\nbeam: {slenderness: 20.5}\nfield: {program: [{tau: 0, "
+            "alpha_deg: 130, pstar: 0.004}, {tau: 10, alpha_deg: 120, pstar: 0.004}]}\n")
+    given = loads(text + "initial: {branch: B3, alpha_deg: 150, pstar: 0.005}\n", "x.yaml")
+    assert (given.initial.alpha_deg, given.initial.pstar) == (150.0, 0.005)
+    first = loads(text + "initial: {branch: B3}\n", "x.yaml")
+    assert (first.initial.alpha_deg, first.initial.pstar) == (130.0, 0.004)
