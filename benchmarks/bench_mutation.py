@@ -18,7 +18,8 @@ Writes ``benchmarks/results/mutation.json`` (every sampled mutant and its outcom
 tests in a fresh interpreter (4-15 s); the full sample (~15 modules x 12) takes 30-60 min on one
 core, run niced. ``--modules physics,cheb`` runs some modules only (merged into the report);
 ``--recheck`` runs again only the survivors of the last report; ``--named`` the seven mutants
-issue 21 found (:data:`NAMED`), each of which the default suite must now catch.
+issue 21 found (:data:`NAMED`), each of which the default suite must now catch; ``--report``
+writes the report again from the JSON.
 """
 
 from __future__ import annotations
@@ -328,21 +329,29 @@ def report(mods: dict, per_module: int, seed: int, named=None) -> str:
              "selection of the default suite). Killed: the selection fails or times out. "
              "Equivalent: the mutant cannot change a result (reason below). Incompetent: the "
              "mutated module does not import.", "",
-             "| module | mutants (kept operators) | run | killed | equivalent | survived | "
-             "caught of non-equivalent |", "|---|---|---|---|---|---|---|"]
-    tot = {"run": 0, "killed": 0, "equivalent": 0, "survived": 0}
+             "Killed later: a survivor of the first run killed on its recheck (`--recheck`) by "
+             "a test added after reading it.", "",
+             "| module | mutants (kept operators) | run | killed first | killed later | "
+             "equivalent | survived | caught of non-equivalent |",
+             "|---|---|---|---|---|---|---|---|"]
+    tot = {"run": 0, "first": 0, "later": 0, "equivalent": 0, "survived": 0}
     for m, d in sorted(mods.items()):
         c = [classify(r) for r in d["results"]]
+        later = sum(1 for r, x in zip(d["results"], c, strict=True)
+                    if x == "killed" and r.get("first_outcome") == "survived")
         k, e, s = c.count("killed"), c.count("equivalent"), c.count("survived")
         run = k + e + s
-        for key, v in (("run", run), ("killed", k), ("equivalent", e), ("survived", s)):
+        for key, v in (("run", run), ("first", k - later), ("later", later),
+                       ("equivalent", e), ("survived", s)):
             tot[key] += v
         frac = f"{100 * k / (k + s):.0f} %" if k + s else "-"
-        lines.append(f"| `{m}` | {d['mutants']} ({d['kept']}) | {run} | {k} | {e} | {s} | "
-                     f"{frac} |")
-    ks = tot["killed"] + tot["survived"]
-    lines += [f"| all | | {tot['run']} | {tot['killed']} | {tot['equivalent']} | "
-              f"{tot['survived']} | {100 * tot['killed'] / ks:.1f} % |" if ks else "", ""]
+        lines.append(f"| `{m}` | {d['mutants']} ({d['kept']}) | {run} | {k - later} | {later} "
+                     f"| {e} | {s} | {frac} |")
+    killed = tot["first"] + tot["later"]
+    ks = killed + tot["survived"]
+    lines += [f"| all | | {tot['run']} | {tot['first']} | {tot['later']} | "
+              f"{tot['equivalent']} | {tot['survived']} | {100 * killed / ks:.1f} % |"
+              if ks else "", ""]
     if named:
         lines += ["## The seven survivors of issue 21", "",
                   "Each written out in `NAMED`, applied alone, against the default-suite tests "
@@ -379,12 +388,18 @@ def main(argv=None) -> int:
                     help="run only the survivors of the last report again")
     ap.add_argument("--named", action="store_true",
                     help="only the seven mutants issue 21 names (NAMED)")
+    ap.add_argument("--report", action="store_true",
+                    help="only write mutation.md again from mutation.json")
     args = ap.parse_args(argv)
     OUT.mkdir(parents=True, exist_ok=True)
     jpath = OUT / "mutation.json"
     old = json.loads(jpath.read_text()) if jpath.exists() else {"modules": {}}
     mods = dict(old["modules"])
     named = old.get("named")
+    if args.report:
+        (OUT / "mutation.md").write_text(report(mods, old.get("per_module", args.per_module),
+                                                old.get("seed", args.seed), named))
+        return 0
     if args.named:
         named = run_named()
         jpath.write_text(json.dumps({**old, "named": named}, indent=1))
@@ -403,7 +418,8 @@ def main(argv=None) -> int:
                 continue
         d = run_module(m, args.per_module, args.seed, only)
         if only is not None:  # merge the rerun into the module's earlier sample
-            again = {(r["operator"], r["occurrence"]): r for r in d["results"]}
+            again = {(r["operator"], r["occurrence"]): {**r, "first_outcome": "survived"}
+                     for r in d["results"]}
             d["results"] = [again.get((r["operator"], r["occurrence"]), r)
                             for r in mods[m]["results"]]
         mods[m] = d
