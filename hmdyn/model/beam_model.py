@@ -10,7 +10,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from .cheb import BeamGrid
-from .collocation import Collocation, eq18b, eq18b_jacobian
+from .collocation import Collocation, eq18b, eq18b_jacobian, nodal_magnetization
 from .kernels import kinetic_inertial, residual_inertial, rhs_inertial
 from .newton import ContinuationError, newton
 from .physics import (  # the default damping lives with the physics (a light module)
@@ -48,9 +48,10 @@ class BeamModel:
     Parameters
     ----------
     beam : Beam
-        Slenderness S and the extensibility switch (Eqs. 15, 16a, 18).
+        Slenderness S, the extensibility switch (Eqs. 15, 16a, 18) and the magnetization.
     grid : BeamGrid
-        Chebyshev grid; the unknowns are theta at its ``n = N - 1`` interior nodes.
+        Chebyshev grid; the unknowns are theta at its ``n`` interior nodes (``N - 1``, or
+        ``N - 1`` per segment of a programmed magnetization: :func:`hmdyn.model.cheb.grid_for`).
     inertia : {"full", "translational", "none"}
         ``"full"``: rotary ``1/S`` plus translational inertia (Eq. 16b as written).
         ``"translational"``: drop the rotary term ``(1/S) theta_tautau`` (classical
@@ -82,7 +83,7 @@ class BeamModel:
               - c\,\omega_i + \eta\,(D_2E\,\omega)_i,
 
     with ``K = J1 @ J0`` the nested integral ``int_1^zeta int_0^zeta`` of Eq. 16b and ``k``
-    running over all ``N + 1`` nodes. The ``cos(theta_i - theta_k)`` and
+    running over all nodes. The ``cos(theta_i - theta_k)`` and
     ``sin(theta_i - theta_k)`` kernels are the paper's ``cos theta K[cos theta .] +
     sin theta K[sin theta .]`` and ``-cos theta K[sin theta .] + sin theta K[cos theta .]``
     combined by the angle-difference identities, which halves the work in the hot path.
@@ -124,6 +125,7 @@ class BeamModel:
                 "inertia='none' is the overdamped gradient flow c theta_tau = force; it needs "
                 f"c_visc > 0 (or eta > 0), got c_visc={self.c_visc!r}, eta={self.eta!r}"
             )
+        nodal_magnetization(self.beam, self.grid)  # refuses a grid not split at the joints
 
     @classmethod
     def create(
@@ -146,8 +148,8 @@ class BeamModel:
     # ------------------------------------------------------------------ layout
     @property
     def n(self) -> int:
-        """Number of theta unknowns (interior nodes), ``N - 1``."""
-        return self.grid.N - 1
+        """Number of theta unknowns (interior nodes), ``N - 1`` (per segment)."""
+        return self.grid.n
 
     @property
     def second_order(self) -> bool:
@@ -194,8 +196,25 @@ class BeamModel:
 
     @cached_property
     def _KR(self) -> np.ndarray:
-        """Interior rows of ``K = J1 @ J0`` (the nested integrals of Eq. 16b), (n, N + 1)."""
-        return np.ascontiguousarray((self.grid.J1 @ self.grid.J0)[1:-1])
+        """Interior rows of ``K = J1 @ J0`` (the nested integrals of Eq. 16b), (n, n_nodes)."""
+        return np.ascontiguousarray((self.grid.J1 @ self.grid.J0)[self.grid.inner])
+
+    @cached_property
+    def _mag(self):
+        """The magnetization's ``(mc, ms)`` at the unknowns; None for the paper's beam."""
+        return nodal_magnetization(self.beam, self.grid, interior=True)
+
+    @cached_property
+    def _mag_full(self):
+        """The same at every node."""
+        return nodal_magnetization(self.beam, self.grid)
+
+    @cached_property
+    def _kernel_args(self) -> tuple:
+        """``(inner, mc, ms)`` of the compiled kernels (empty mc, ms: the paper's couple)."""
+        inner = np.arange(self.grid.n_nodes)[self.grid.inner].astype(np.int64)
+        mc, ms = self._mag if self._mag is not None else (np.empty(0), np.empty(0))
+        return inner, np.ascontiguousarray(mc, float), np.ascontiguousarray(ms, float)
 
     @cached_property
     def _rotary(self) -> float:
@@ -243,7 +262,7 @@ class BeamModel:
         outer product gives both.
         """
         e = np.exp(1j * theta_full)
-        Z = np.multiply.outer(e[1:-1], e.conj())
+        Z = np.multiply.outer(e[self.grid.inner], e.conj())
         Z *= self._KR
         return Z
 
@@ -255,7 +274,7 @@ class BeamModel:
     def _force_from(self, y, omega_full, Z, P, alpha):
         # Eq. 16b: theta_zetazeta - C omega + torque + K sin(theta_i - theta_k) omega_k^2
         F = self._linear @ y + Z.imag @ (omega_full * omega_full)
-        F += torque(y[: self.n], P, alpha, self.beam)
+        F += torque(y[: self.n], P, alpha, self.beam, self._mag)
         return F
 
     def _jacobian_blocks(self, y, omega_full, a, Z, P, alpha):
@@ -274,7 +293,8 @@ class BeamModel:
         RE = R @ self._negE
         A = RE[:n]
         A += self._D2E
-        A.flat[self._diag] += torque_dtheta(y[:n], P, alpha, self.beam) + R[:n].sum(axis=1)
+        A.flat[self._diag] += (torque_dtheta(y[:n], P, alpha, self.beam, self._mag)
+                               + R[:n].sum(axis=1))
         B = RE[n:]
         B *= -1.0
         B -= self.damping_matrix
@@ -289,7 +309,7 @@ class BeamModel:
 
     # ------------------------------------------------------------ the physics
     def full(self, theta) -> np.ndarray:
-        """Nodal values at all N + 1 nodes from interior values (last axis), BCs applied."""
+        """Nodal values at all nodes from interior values (last axis), BCs applied."""
         return np.asarray(theta) @ self._ET
 
     def static_force(self, theta, P: float, alpha: float) -> np.ndarray:
@@ -298,11 +318,12 @@ class BeamModel:
         ``theta_zetazeta + P sin(alpha - theta) + P^2/(2S) sin(2 alpha - 2 theta)``; its zeros
         are the discrete equilibria.
         """
-        return eq18b(self._D2E, np.asarray(theta, dtype=float), P, alpha, self.beam)
+        return eq18b(self._D2E, np.asarray(theta, dtype=float), P, alpha, self.beam, self._mag)
 
     def static_jacobian(self, theta, P: float, alpha: float) -> np.ndarray:
         """d static_force / d theta, (n, n): ``D2E + diag(torque_theta)`` (minus Eq. 18b's H)."""
-        return eq18b_jacobian(self._D2E, np.asarray(theta, dtype=float), P, alpha, self.beam)
+        return eq18b_jacobian(self._D2E, np.asarray(theta, dtype=float), P, alpha, self.beam,
+                              self._mag)
 
     def equilibrium(
         self, theta_guess, P: float, alpha: float, *, tol: float = 1e-12, maxiter: int = 50
@@ -382,9 +403,8 @@ class BeamModel:
         # The hot path of CVODE: a compiled kernel (hmdyn.model.kernels; its numpy definition is
         # mass() and force(), which the tests hold it to).
         out = np.empty(2 * self.n) if out is None else out
-        return rhs_inertial(
-            y, P, alpha, self._ET, self._KR, self._linear, self._rotary, self.beam.kappa, out
-        )
+        return rhs_inertial(y, P, alpha, self._ET, self._KR, self._linear, self._rotary,
+                            self.beam.kappa, *self._kernel_args, out)
 
     def rhs_jacobian(self, y, P: float, alpha: float, yp=None) -> np.ndarray:
         """``d rhs / d y``, (n_states, n_states).
@@ -420,9 +440,8 @@ class BeamModel:
             return _into(self.damping_matrix @ yp - self.static_force(y, P, alpha), out)
         # The hot path of IDA: a compiled kernel, M a applied without forming M.
         out = np.empty(2 * self.n) if out is None else out
-        return residual_inertial(
-            y, yp, P, alpha, self._ET, self._KR, self._linear, self._rotary, self.beam.kappa, out
-        )
+        return residual_inertial(y, yp, P, alpha, self._ET, self._KR, self._linear, self._rotary,
+                                 self.beam.kappa, *self._kernel_args, out)
 
     def residual_jacobian(self, y, yp, P: float, alpha: float, cj: float) -> np.ndarray:
         """IDA iteration matrix ``d res/d y + cj d res/d yp``, (n_states, n_states)."""
@@ -484,7 +503,8 @@ class BeamModel:
         thz = theta @ self.grid.DE.T
         P = np.asarray(P, dtype=float)[..., None]
         alpha = np.asarray(alpha, dtype=float)[..., None]
-        dens = 0.5 * thz * thz + energy_density(self.full(theta), P, alpha, self.beam)
+        dens = 0.5 * thz * thz + energy_density(self.full(theta), P, alpha, self.beam,
+                                                self._mag_full)
         return dens @ self.grid.w
 
     # -------------------------------------------------------- linearization

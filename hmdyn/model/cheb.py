@@ -1,4 +1,10 @@
-"""Chebyshev kernels on zeta in [0, 1]: nodes, differentiation, integration, interpolation."""
+"""Chebyshev kernels on zeta in [0, 1]: nodes, differentiation, integration, interpolation.
+
+:class:`BeamGrid` is the collocation grid of the cantilever: one Chebyshev grid over the beam
+(the paper's beam), or one per segment of a programmed magnetization (``breaks``), joined
+with theta and theta_zeta continuous, so that a profile that jumps keeps spectral accuracy
+(a single series over a jump in theta'' would converge only algebraically).
+"""
 
 from __future__ import annotations
 
@@ -16,6 +22,7 @@ __all__ = [
     "barywts",
     "interp",
     "BeamGrid",
+    "grid_for",
 ]
 
 
@@ -118,30 +125,101 @@ class BeamGrid:
     ``theta(0) = 0`` and the free end ``theta_zeta(1) = 0`` (Eq. 21) are imposed exactly by
     ``theta_full = E @ theta_int``, so every state of the discrete model satisfies both.
 
+    With ``breaks`` (the joints of a programmed magnetization) the beam is split into segments
+    at those zeta, each with its own Chebyshev grid of degree N. A joint is a node of both
+    segments (it appears twice in :attr:`zeta`, the left copy first), so that quantities that
+    jump there (the magnetic couple, the strain) are integrated exactly piecewise; theta and
+    theta_zeta are continuous across it, built into :attr:`E` like the boundary conditions.
+    The unknowns are the interior nodes of every segment, ``K (N - 1)`` of them.
+
     Parameters
     ----------
     N : int
-        Chebyshev degree (N + 1 nodes, N - 1 unknowns). At least 4.
+        Chebyshev degree (per segment): N + 1 nodes, N - 1 unknowns each. At least 4.
+    breaks : tuple of float
+        Joints inside (0, 1), increasing; empty for one grid over the beam.
 
     Notes
     -----
-    Picklable and cheap to rebuild: only ``N`` is stored, the matrices are cached on first use.
+    Picklable and cheap to rebuild: only ``N`` and ``breaks`` are stored, the matrices are
+    cached on first use. Without breaks every matrix is built exactly as one grid always was.
     """
 
     N: int
+    breaks: tuple[float, ...] = ()
 
     def __post_init__(self):
         if int(self.N) != self.N or self.N < 4:
             raise ValueError(f"Chebyshev N must be an integer >= 4, got {self.N!r}")
+        b = tuple(float(x) for x in self.breaks)
+        if any(not 0.0 < x < 1.0 for x in b) or any(y <= x for x, y in zip(b, b[1:], strict=False)):
+            raise ValueError(f"breaks must increase strictly inside (0, 1), got {self.breaks!r}")
+        object.__setattr__(self, "breaks", b)
+
+    @classmethod
+    def from_zeta(cls, zeta) -> BeamGrid:
+        """The grid whose nodes are ``zeta`` (a result file's ``/grid/zeta``): a joint is a
+        repeated value. Raises ValueError when ``zeta`` is no grid's."""
+        z = np.asarray(zeta, dtype=float)
+        dup = np.nonzero(np.diff(z) == 0.0)[0]
+        K = dup.size + 1
+        if z.ndim != 1 or z.size % K or z.size // K < 5:
+            raise ValueError(f"{z.size} nodes with {K - 1} joints are no Chebyshev grid")
+        grid = cls(z.size // K - 1, tuple(float(x) for x in z[dup]))
+        if grid.zeta.shape != z.shape or not np.allclose(grid.zeta, z, rtol=0, atol=1e-13):
+            raise ValueError("the nodes are not those of a Chebyshev grid")
+        return grid
+
+    # ------------------------------------------------------------------ segments
+    @property
+    def edges(self) -> tuple[float, ...]:
+        """``(0, *breaks, 1)``: the ends of the segments."""
+        return (0.0,) + self.breaks + (1.0,)
+
+    @property
+    def K(self) -> int:
+        """Number of segments."""
+        return len(self.breaks) + 1
 
     @cached_property
+    def segment(self) -> np.ndarray:
+        """The segment of each node, ``(n_nodes,)``."""
+        return np.repeat(np.arange(self.K), self.N + 1)
+
+    @cached_property
+    def inner(self):
+        """Index of the unknowns among the nodes: ``slice(1, -1)`` for one grid, the interior
+        nodes of every segment otherwise."""
+        if not self.breaks:
+            return slice(1, -1)
+        return (np.arange(self.K)[:, None] * (self.N + 1) + np.arange(1, self.N)).ravel()
+
+    @property
+    def n_nodes(self) -> int:
+        """Number of nodal values, ``K (N + 1)`` (a joint counts once per segment)."""
+        return self.K * (self.N + 1)
+
+    def interior(self, values) -> np.ndarray:
+        """The unknowns (last axis) of nodal values: the inverse of :meth:`full` on states
+        that satisfy the boundary and joint conditions."""
+        return np.asarray(values)[..., self.inner]
+
+    # ------------------------------------------------------------------ matrices
+    @cached_property
     def zeta(self) -> np.ndarray:
-        """All N + 1 nodes, ascending."""
-        return chebpts(self.N)
+        """All nodes, ascending (a joint twice)."""
+        if not self.breaks:
+            return chebpts(self.N)
+        e = self.edges
+        z = np.array([a + (b - a) * chebpts(self.N) for a, b in self._spans])
+        z[:, 0], z[:, -1] = e[:-1], e[1:]  # the joints exactly, so that both copies agree
+        return z.ravel()
 
     @cached_property
     def D(self) -> np.ndarray:
-        return diffmat(self.N)
+        if not self.breaks:
+            return diffmat(self.N)
+        return self._blocks([diffmat(self.N) / (b - a) for a, b in self._spans])
 
     @cached_property
     def D2(self) -> np.ndarray:
@@ -149,8 +227,18 @@ class BeamGrid:
 
     @cached_property
     def J0(self) -> np.ndarray:
-        """``int_0^zeta``."""
-        return intmat(self.N)
+        """``int_0^zeta``: exact for piecewise polynomials of degree <= N (a joint's two
+        copies may differ: each segment integrates its own)."""
+        if not self.breaks:
+            return intmat(self.N)
+        m, J, w = self.N + 1, intmat(self.N), ccweights(self.N)
+        out = np.zeros((self.n_nodes, self.n_nodes))
+        for k, (a, b) in enumerate(self._spans):
+            rows = slice(k * m, (k + 1) * m)
+            out[rows, rows] = (b - a) * J
+            for j, (c, d) in enumerate(self._spans[:k]):  # the whole of each segment before
+                out[rows, j * m:(j + 1) * m] = (d - c) * w
+        return out
 
     @cached_property
     def J1(self) -> np.ndarray:
@@ -159,51 +247,113 @@ class BeamGrid:
 
     @cached_property
     def w(self) -> np.ndarray:
-        """Clenshaw-Curtis weights on [0, 1]."""
+        """Clenshaw-Curtis weights on [0, 1] (per segment, summed)."""
         return self.J0[-1].copy()
 
     @cached_property
     def E(self) -> np.ndarray:
-        """Extension ``(N+1, N-1)``: interior values -> all nodal values with the BCs applied.
+        """Extension ``(n_nodes, n)``: interior values -> all nodal values with the BCs applied.
 
-        ``theta_0 = 0``; ``theta_N`` solves ``(D theta)_N = 0``.
+        ``theta_0 = 0``; ``theta_N`` solves ``(D theta)_N = 0``. With joints: the joint values
+        and the tip solve the joint conditions (theta_zeta equal from both sides) and the
+        free end together.
         """
         N = self.N
-        E = np.zeros((N + 1, N - 1))
-        E[1:N, :] = np.eye(N - 1)
-        E[N, :] = -self.D[N, 1:N] / self.D[N, N]
-        return E
+        if not self.breaks:
+            E = np.zeros((N + 1, N - 1))
+            E[1:N, :] = np.eye(N - 1)
+            E[N, :] = -self.D[N, 1:N] / self.D[N, N]
+            return E
+        return self._joined_extension()
+
+    def _joined_extension(self) -> np.ndarray:
+        K, m = self.K, self.N + 1
+        Pu = np.zeros((self.n_nodes, self.n))
+        Pu[self.inner, np.arange(self.n)] = 1.0
+        Pd = np.zeros((self.n_nodes, K))  # dependents: the K - 1 joints, then the tip
+        C = np.zeros((K, self.n_nodes))  # the conditions on theta_zeta
+        for k in range(1, K):
+            left, right = k * m - 1, k * m
+            Pd[left, k - 1] = Pd[right, k - 1] = 1.0
+            C[k - 1] = self.D[left] - self.D[right]
+        Pd[-1, K - 1] = 1.0
+        C[K - 1] = self.D[-1]
+        return Pu - Pd @ np.linalg.solve(C @ Pd, C @ Pu)
 
     @cached_property
     def D2E(self) -> np.ndarray:
-        """``theta_zetazeta`` at interior nodes from interior unknowns, ``(N-1, N-1)``."""
-        return (self.D2 @ self.E)[1:-1]
+        """``theta_zetazeta`` at interior nodes from interior unknowns, ``(n, n)``."""
+        return (self.D2 @ self.E)[self.inner]
 
     @cached_property
     def DE(self) -> np.ndarray:
-        """``theta_zeta`` at all nodes from interior unknowns, ``(N+1, N-1)``."""
+        """``theta_zeta`` at all nodes from interior unknowns, ``(n_nodes, n)``."""
         return self.D @ self.E
 
     @cached_property
     def Vinv(self) -> np.ndarray:
-        """Nodal values -> Chebyshev coefficients."""
+        """Nodal values -> Chebyshev coefficients (of one segment's N + 1 values)."""
         return np.linalg.inv(_vandermonde(self.N))
+
+    def coefficients(self, values) -> np.ndarray:
+        """Chebyshev coefficients of nodal values (last axis): ``(..., N + 1)`` for one grid,
+        ``(..., K, N + 1)`` per segment otherwise."""
+        v = np.asarray(values)
+        if not self.breaks:
+            return v @ self.Vinv.T
+        return v.reshape(v.shape[:-1] + (self.K, self.N + 1)) @ self.Vinv.T
 
     def tail(self, values: np.ndarray) -> float:
         """Resolution indicator: largest of the last three Chebyshev coefficients of ``values``
-        (last axis) relative to the largest coefficient. Near 1e-13 when converged."""
-        c = np.abs(np.asarray(values) @ self.Vinv.T)
-        top = np.max(c, axis=-1)
-        return float(np.max(np.max(c[..., -3:], axis=-1) / np.where(top > 0, top, 1.0)))
+        (last axis) relative to the largest coefficient (of any segment). Near 1e-13 when
+        converged."""
+        c = np.abs(self.coefficients(values))
+        axes = (-2, -1) if self.breaks else -1  # every segment's coefficients
+        top = np.max(c, axis=axes)
+        return float(np.max(np.max(c[..., -3:], axis=axes) / np.where(top > 0, top, 1.0)))
 
     @property
     def n(self) -> int:
-        """Number of unknowns, N - 1."""
-        return self.N - 1
+        """Number of unknowns, ``K (N - 1)`` (N - 1 for one grid)."""
+        return self.K * (self.N - 1)
 
     def full(self, theta_int: np.ndarray) -> np.ndarray:
-        """Nodal values at all N + 1 nodes (BCs applied) from interior unknowns (last axis)."""
+        """Nodal values at all nodes (BCs applied) from interior unknowns (last axis)."""
         return np.asarray(theta_int) @ self.E.T
 
+    def interp(self, values, zeta_out) -> np.ndarray:
+        """Nodal values (last axis) interpolated to points in [0, 1]: barycentric on each
+        segment (a point on a joint takes the segment after it)."""
+        if not self.breaks:
+            return interp(values, zeta_out)
+        v = np.asarray(values, dtype=float)
+        zo = np.atleast_1d(np.asarray(zeta_out, dtype=float))
+        k = np.minimum(np.searchsorted(np.asarray(self.breaks), zo, side="right"), self.K - 1)
+        out = np.empty(v.shape[:-1] + zo.shape)
+        m = self.N + 1
+        for j, (a, b) in enumerate(self._spans):
+            sel = k == j
+            if sel.any():
+                out[..., sel] = interp(v[..., j * m:(j + 1) * m], (zo[sel] - a) / (b - a))
+        return out if np.ndim(zeta_out) else out[..., 0]
+
+    @property
+    def _spans(self) -> list[tuple[float, float]]:
+        e = self.edges
+        return list(zip(e[:-1], e[1:], strict=True))
+
+    def _blocks(self, mats) -> np.ndarray:
+        out = np.zeros((self.n_nodes, self.n_nodes))
+        m = self.N + 1
+        for k, A in enumerate(mats):
+            out[k * m:(k + 1) * m, k * m:(k + 1) * m] = A
+        return out
+
     def __reduce__(self):
-        return (BeamGrid, (self.N,))
+        return (BeamGrid, (self.N,) + ((self.breaks,) if self.breaks else ()))
+
+
+def grid_for(beam, N: int) -> BeamGrid:
+    """The grid of degree ``N`` for ``beam`` (a :class:`hmdyn.model.physics.Beam`): split at
+    the joints of its magnetization (``beam.breaks``), one grid for the paper's beam."""
+    return BeamGrid(int(N), tuple(getattr(beam, "breaks", ())))

@@ -16,6 +16,7 @@ the continuation (:mod:`hmdyn.statics.continuation`); the result types of the st
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -29,11 +30,13 @@ from .physics import (
     torque_dP,
     torque_dtheta,
     torque_dtheta2,
+    torque_dtheta_dP,
 )
 
 __all__ = [
     "eq18b",
     "eq18b_jacobian",
+    "nodal_magnetization",
     "Collocation",
     "PathSystem",
     "DEFAULT_N",
@@ -76,22 +79,44 @@ def normalize_alpha_deg(alpha_deg: float) -> float:
 
 
 
-def eq18b(D2E: np.ndarray, theta, P: float, alpha: float, beam: Beam) -> np.ndarray:
+def eq18b(D2E: np.ndarray, theta, P: float, alpha: float, beam: Beam, mag=None) -> np.ndarray:
     """The discrete Eq. 18b at the interior nodes: ``D2E theta + torque(theta)``.
 
     Elastic plus magnetic moment, ``theta_zetazeta + P sin(alpha - theta)
     + P^2/(2S) sin(2 alpha - 2 theta)``; its zeros are the discrete equilibria. ``D2E`` is the
     grid's second-derivative matrix with the boundary conditions eliminated
-    (:attr:`hmdyn.model.cheb.BeamGrid.D2E`).
+    (:attr:`hmdyn.model.cheb.BeamGrid.D2E`); ``mag`` a programmed magnetization's ``(m cos
+    phi, m sin phi)`` at the interior nodes (:func:`nodal_magnetization`).
     """
-    return D2E @ theta + torque(theta, P, alpha, beam)
+    return D2E @ theta + torque(theta, P, alpha, beam, mag)
 
 
-def eq18b_jacobian(D2E: np.ndarray, theta, P: float, alpha: float, beam: Beam) -> np.ndarray:
+def eq18b_jacobian(D2E: np.ndarray, theta, P: float, alpha: float, beam: Beam,
+                   mag=None) -> np.ndarray:
     """d :func:`eq18b` / d theta, (n, n): ``D2E + diag(torque_theta)`` (minus Eq. 18b's H)."""
     J = np.array(D2E, dtype=float)
-    J.flat[:: J.shape[0] + 1] += torque_dtheta(theta, P, alpha, beam)
+    J.flat[:: J.shape[0] + 1] += torque_dtheta(theta, P, alpha, beam, mag)
     return J
+
+
+def nodal_magnetization(beam: Beam, grid: BeamGrid, interior: bool = False):
+    """``(mc, ms)`` of the beam's magnetization at the grid's nodes (``interior``: at the
+    unknowns), or None for the paper's beam (whose formulas need none).
+
+    Raises
+    ------
+    ValueError
+        When the grid is not split at every joint of the profile (a Chebyshev series across a
+        jump converges only algebraically; :func:`hmdyn.model.cheb.grid_for` splits it).
+    """
+    if beam.uniform:
+        return None
+    missing = set(beam.breaks) - set(grid.breaks)
+    if missing:
+        raise ValueError(f"the grid is not split at the magnetization's joints "
+                         f"{sorted(missing)}: build it with hmdyn.model.cheb.grid_for(beam, N)")
+    mc, ms = beam.magnetization.nodal(grid)
+    return (mc[grid.inner], ms[grid.inner]) if interior else (mc, ms)
 
 
 @dataclass(frozen=True)
@@ -113,6 +138,16 @@ class Collocation:
     def n(self) -> int:
         return self.grid.n
 
+    @cached_property
+    def mag(self):
+        """The magnetization's ``(mc, ms)`` at the unknowns (None for the paper's beam)."""
+        return nodal_magnetization(self.beam, self.grid, interior=True)
+
+    @cached_property
+    def mag_full(self):
+        """The same at every node."""
+        return nodal_magnetization(self.beam, self.grid)
+
     def _pa(self, lam):
         """``(P, alpha)`` at the parameter value ``lam``."""
         return (lam, self.alpha) if self.param == "P" else (self.P, lam)
@@ -123,33 +158,32 @@ class Collocation:
 
     def G(self, u, lam):
         P, a = self._pa(lam)
-        return eq18b(self.grid.D2E, u, P, a, self.beam)
+        return eq18b(self.grid.D2E, u, P, a, self.beam, self.mag)
 
     def G_u(self, u, lam):
         P, a = self._pa(lam)
-        return eq18b_jacobian(self.grid.D2E, u, P, a, self.beam)
+        return eq18b_jacobian(self.grid.D2E, u, P, a, self.beam, self.mag)
 
     def G_lam(self, u, lam):
         P, a = self._pa(lam)
         dP, da = self._dir()
-        out = torque_dP(u, P, a, self.beam) * dP if dP else 0.0
+        out = torque_dP(u, P, a, self.beam, self.mag) * dP if dP else 0.0
         if da:  # d torque / d alpha = -d torque / d theta
-            out = out - torque_dtheta(u, P, a, self.beam) * da
+            out = out - torque_dtheta(u, P, a, self.beam, self.mag) * da
         return out
 
     def G_uu_v(self, u, lam, v):
         P, a = self._pa(lam)
-        return np.diag(torque_dtheta2(u, P, a, self.beam) * v)
+        return np.diag(torque_dtheta2(u, P, a, self.beam, self.mag) * v)
 
     def G_ulam_v(self, u, lam, v):
         P, a = self._pa(lam)
         dP, da = self._dir()
-        d = a - u
         out = 0.0
         if dP:  # d/dP of torque_dtheta
-            out = (-np.cos(d) - 2.0 * P * self.beam.kappa * np.cos(2.0 * d)) * dP
+            out = torque_dtheta_dP(u, P, a, self.beam, self.mag) * dP
         if da:  # d/dalpha of torque_dtheta
-            out = out - torque_dtheta2(u, P, a, self.beam) * da
+            out = out - torque_dtheta2(u, P, a, self.beam, self.mag) * da
         return out * v
 
     # observables -------------------------------------------------------------------------
@@ -160,9 +194,9 @@ class Collocation:
         """``(theta_L, dx, dy, U*)`` of the state ``u``."""
         P, a = self._pa(lam)
         th = self.full(u)
-        dx, dy = tip(th, self.grid, P, a, self.beam)
+        dx, dy = tip(th, self.grid, P, a, self.beam, self.mag_full)
         dth = self.grid.D @ th
-        U = self.grid.w @ (0.5 * dth * dth + energy_density(th, P, a, self.beam))
+        U = self.grid.w @ (0.5 * dth * dth + energy_density(th, P, a, self.beam, self.mag_full))
         return float(th[-1]), float(dx), float(dy), float(U)
 
 

@@ -10,10 +10,13 @@ Their numpy counterparts
 (:meth:`BeamModel.mass`, :meth:`BeamModel.force`) stay the readable definition and the test
 oracle (tests/test_model.py checks the two agree to round-off).
 
-Notation (see :class:`hmdyn.model.beam_model.BeamModel`): ``ET`` is ``E.T`` (n, N + 1),
-mapping interior values to all nodes; ``KR`` the interior rows of ``K = J1 J0`` (n, N + 1);
-``LIN = [D2E, -C]`` (n, 2n); ``rot`` the rotary inertia ``1/S`` (0 for the translational
-level); ``kap`` the ``1/S`` of the ``P^2`` terms (0 when inextensible).
+Notation (see :class:`hmdyn.model.beam_model.BeamModel`): ``ET`` is ``E.T`` (n, m), mapping
+interior values to all m nodes (m = N + 1 for one grid); ``KR`` the interior rows of
+``K = J1 J0`` (n, m); ``LIN = [D2E, -C]`` (n, 2n); ``rot`` the rotary inertia ``1/S`` (0 for
+the translational level); ``kap`` the ``1/S`` of the ``P^2`` terms (0 when inextensible);
+``inner`` the node of each unknown (``i + 1`` on one grid); ``mc``, ``ms`` a programmed
+magnetization's ``m cos phi`` and ``m sin phi`` at the unknowns, empty for the paper's beam
+(which then takes the paper's couple, the same arithmetic as before profiles existed).
 """
 
 from __future__ import annotations
@@ -25,12 +28,13 @@ __all__ = ["rhs_inertial", "residual_inertial", "kinetic_inertial"]
 
 
 @njit(cache=True)
-def _moments(y, P, alpha, ET, KR, LIN, kap, A, F):
-    """Fill ``A = K cos(theta_i - theta_k)`` (n, N + 1) and ``F`` of Eq. 16b (n,).
+def _moments(y, P, alpha, ET, KR, LIN, kap, inner, mc, ms, A, F):
+    """Fill ``A = K cos(theta_i - theta_k)`` (n, m) and ``F`` of Eq. 16b (n,).
 
     ``F_i = (D2E theta - C omega)_i + sum_k K_ik sin(theta_i - theta_k) omega_k^2
     + P sin(alpha - theta_i) + P^2/(2S) sin(2 alpha - 2 theta_i)`` (Eq. 16b with the body
-    couple of Eq. 18b); ``A`` is the kernel of the mass operator.
+    couple of Eq. 18b; with a profile ``P m sin(alpha - theta_i - phi_i) + P^2/(2S) mc_i^2
+    sin(2 alpha - 2 theta_i)``, docs/physics.md); ``A`` is the kernel of the mass operator.
     """
     n = ET.shape[0]
     m = ET.shape[1]
@@ -49,9 +53,10 @@ def _moments(y, P, alpha, ET, KR, LIN, kap, A, F):
     half = 0.5 * P * P * kap
     sa = np.sin(alpha)
     ca = np.cos(alpha)
+    paper = mc.shape[0] == 0
     for i in range(n):
-        ci = c[i + 1]
-        si = s[i + 1]
+        ci = c[inner[i]]
+        si = s[inner[i]]
         f = 0.0
         for k in range(m):
             kr = KR[i, k]
@@ -62,17 +67,20 @@ def _moments(y, P, alpha, ET, KR, LIN, kap, A, F):
         # sin(alpha - theta) and sin(2 alpha - 2 theta) from the nodal cos/sin (Eq. 18b)
         sd = sa * ci - ca * si
         cd = ca * ci + sa * si
-        F[i] = f + P * sd + half * 2.0 * sd * cd
+        if paper:
+            F[i] = f + P * sd + half * 2.0 * sd * cd
+        else:
+            F[i] = f + P * (mc[i] * sd - ms[i] * cd) + half * 2.0 * mc[i] * mc[i] * sd * cd
 
 
 @njit(cache=True)
-def rhs_inertial(y, P, alpha, ET, KR, LIN, rot, kap, out):
+def rhs_inertial(y, P, alpha, ET, KR, LIN, rot, kap, inner, mc, ms, out):
     """``out = [omega, M^{-1} F]``: the first-order form of Eq. 16b for CVODE."""
     n = ET.shape[0]
     m = ET.shape[1]
     A = np.empty((n, m))
     F = np.empty(n)
-    _moments(y, P, alpha, ET, KR, LIN, kap, A, F)
+    _moments(y, P, alpha, ET, KR, LIN, kap, inner, mc, ms, A, F)
     M = np.empty((n, n))
     for i in range(n):  # M = (1/S) I - K cos(theta_i - theta_k) E
         for j in range(n):
@@ -89,13 +97,13 @@ def rhs_inertial(y, P, alpha, ET, KR, LIN, rot, kap, out):
 
 
 @njit(cache=True)
-def residual_inertial(y, yp, P, alpha, ET, KR, LIN, rot, kap, out):
+def residual_inertial(y, yp, P, alpha, ET, KR, LIN, rot, kap, inner, mc, ms, out):
     """``out = [yp_theta - omega, M yp_omega - F]``: the implicit form of Eq. 16b for IDA."""
     n = ET.shape[0]
     m = ET.shape[1]
     A = np.empty((n, m))
     F = np.empty(n)
-    _moments(y, P, alpha, ET, KR, LIN, kap, A, F)
+    _moments(y, P, alpha, ET, KR, LIN, kap, inner, mc, ms, A, F)
     af = np.empty(m)
     for k in range(m):  # the acceleration at all nodes, E a
         acc = 0.0
