@@ -23,6 +23,7 @@ __all__ = [
     "interp",
     "BeamGrid",
     "grid_for",
+    "grid_of",
 ]
 
 
@@ -357,3 +358,12 @@ def grid_for(beam, N: int) -> BeamGrid:
     """The grid of degree ``N`` for ``beam`` (a :class:`hmdyn.model.physics.Beam`): split at
     the joints of its magnetization (``beam.breaks``), one grid for the paper's beam."""
     return BeamGrid(int(N), tuple(getattr(beam, "breaks", ())))
+
+
+def grid_of(beam, n_nodes: int) -> BeamGrid:
+    """The grid of ``beam`` (as :func:`grid_for`) that has ``n_nodes`` nodal values: the grid
+    a state of that width was computed on."""
+    K = len(getattr(beam, "breaks", ())) + 1
+    if n_nodes % K:
+        raise ValueError(f"{n_nodes} nodal values do not fit {K} segments of one degree")
+    return grid_for(beam, n_nodes // K - 1)

@@ -143,6 +143,25 @@ class Magnetization:
                                                                 -s.angle_deg[1] + 0.0))
                                    for s in self.segments))
 
+    def variation(self) -> tuple[float, float, float, float]:
+        """Bounds for the first integral of Eq. 18b (:func:`hmdyn.statics.shooting.s_bound`):
+        ``(max |m|, max mc^2, TV(mc) + TV(ms), TV(mc^2))``, the total variations in zeta over
+        the joints' jumps and the turning segments (``|d(m cos phi)| + |d(m sin phi)| <= 2 |m|
+        |dphi|``, ``|d(m^2 cos^2 phi)| <= m^2 |dphi|``)."""
+        m = np.array([abs(s.magnitude) for s in self.segments])
+        dphi = np.array([abs(np.radians(s.angle_deg[1] - s.angle_deg[0])) for s in self.segments])
+        tv, tv2 = float(2.0 * m @ dphi), float((m * m) @ dphi)
+        c2_max = 0.0
+        for k, seg in enumerate(self.segments):
+            a, b = self.edges[k], self.edges[k + 1]
+            mc, ms = self.coefficients(np.array([a, b]), np.array([k, k]))
+            c2_max = max(c2_max, seg.magnitude ** 2 if seg.turning else float(mc[0] ** 2))
+            if k + 1 < len(self.segments):  # the jump into the next segment
+                nc, ns = self.coefficients(np.array([b]), np.array([k + 1]))
+                tv += float(abs(nc[0] - mc[1]) + abs(ns[0] - ms[1]))
+                tv2 += float(abs(nc[0] ** 2 - mc[1] ** 2))
+        return float(m.max()), c2_max, tv, tv2
+
     def describe(self) -> str:
         """One line: ``m = 1 at 0 deg to 0.5; m = -1 at 0 deg to 1``."""
         parts = []

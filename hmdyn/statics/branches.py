@@ -12,9 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.cheb import BeamGrid
+from ..model.cheb import grid_for
 from ..model.collocation import NEUTRAL_TOL, Collocation
 from ..model.geometry import centerline
+from ..model.labels import label_key
 from ..model.newton import ContinuationError, stability
 from ..model.physics import Beam, P_to_pstar
 from .continuation import Point
@@ -100,20 +101,27 @@ class BranchDiagram:
     critical: list[CriticalPoint] = field(default_factory=list)
 
     def labels(self) -> list[str]:
-        return sorted(self.branches, key=lambda s: int(s[1:]))
+        return sorted(self.branches, key=label_key)
 
 
 # ---------------------------------------------------------------------------------------------
 def _system(beam: Beam, N: int, alpha: float, pmax: float) -> Collocation:
-    return Collocation(beam, BeamGrid(N), alpha=alpha, param="P", lam_scale=max(1.0, pmax))
+    return Collocation(beam, grid_for(beam, N), alpha=alpha, param="P", lam_scale=max(1.0, pmax))
+
+
+def symmetric_field(beam: Beam, alpha: float) -> bool:
+    """The field and the beam are mirror-symmetric (theta -> -theta): alpha = 0 or 180 deg on
+    a beam magnetized along its axis everywhere. The straight beam is then an equilibrium at
+    every P and loses stability in pitchforks; otherwise there are folds only."""
+    return abs(np.sin(alpha)) < 1e-14 and beam.magnetization.axial
 
 
 def _curve_arrays(sys_: Collocation, pts) -> dict:
     P = np.array([p.lam for p in pts])
     th = np.array([sys_.full(p.u) for p in pts])
     obs = np.array([sys_.observe(p.u, p.lam) for p in pts])
-    xy = [centerline(t, sys_.grid, p.lam, sys_.alpha, sys_.beam) for t, p in zip(th, pts,
-                                                                                  strict=True)]
+    xy = [centerline(t, sys_.grid, p.lam, sys_.alpha, sys_.beam, sys_.mag_full)
+          for t, p in zip(th, pts, strict=True)]
     return dict(P=P, theta=th, theta_L=obs[:, 0], dx=obs[:, 1], dy=obs[:, 2], energy=obs[:, 3],
                 min_eig=np.array([p.min_eig for p in pts]),
                 n_unstable=np.array([p.n_neg for p in pts], dtype=int),
@@ -127,8 +135,9 @@ def _same(u1, u2, tol=1e-7) -> bool:
 
 
 def _generic(sys_: Collocation) -> bool:
-    """Off 0/180 deg the problem has no symmetry: folds only, no bifurcations."""
-    return abs(np.sin(sys_.alpha)) >= 1e-14
+    """Off 0/180 deg (or on a beam not magnetized along its axis) the problem has no
+    symmetry: folds only, no bifurcations."""
+    return not symmetric_field(sys_.beam, sys_.alpha)
 
 
 def _correct_on_plane(sys_: Collocation, u0, lam, v):
@@ -160,6 +169,16 @@ def _fold_point(sys_, cp):
     me, nn = stability(sys_, cp["u"], cp["lam"])
     return Point(cp["u"].copy(), cp["lam"], cp["v"], 0.0, me, nn)
 
+
+
+def _add(diag: BranchDiagram, sys_: Collocation, label: str, pts, cps=()) -> None:
+    """Store the points ``pts`` as branch ``label`` of ``diag``; mark it on the critical
+    points ``cps`` it is born in."""
+    beam = diag.beam
+    arr = _curve_arrays(sys_, pts)
+    diag.branches[label] = StaticBranch(label, diag.alpha_deg, beam.S, beam.extensible, **arr)
+    for cp in cps:
+        cp.branches = tuple(sorted(set(cp.branches) | {label}, key=label_key))
 
 
 def _null_guess_static(sys_: Collocation, u, P):

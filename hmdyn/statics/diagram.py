@@ -13,6 +13,10 @@ Branch labels:
 - alpha in (180, 360) deg: the mirror image (theta -> -theta) of 360 deg - alpha.
 - alpha = 0: the straight beam is B2 (it is connected to P = 0 and never loses stability).
 
+A beam with a programmed magnetization gets labels by birth instead (R, F<k>a/b, P<k>+/-:
+:mod:`hmdyn.statics.birth`); at alpha in (180, 360) deg it is the mirror image of the beam
+with the mirrored profile at 360 deg - alpha.
+
 The paper's own method (shooting, :mod:`hmdyn.statics.shooting`) seeds the branches (every
 equilibrium at the top of the window) and checks the result (:func:`_completeness`).
 """
@@ -28,16 +32,17 @@ from ..model.collocation import (
 )
 from ..model.physics import Beam, P_to_pstar, deg_text, pstar_to_P
 from . import shooting
+from .birth import label_by_birth
 from .branches import (
     BranchDiagram,
-    StaticBranch,
+    _add,
     _correct_on_plane,
     _cp_object,
-    _curve_arrays,
     _fold_point,
     _generic,
     _same,
     _system,
+    symmetric_field,
 )
 from .continuation import ContinuationError, Curve, Point, newton, stability, trace
 from .tracing import _rest_branch
@@ -57,7 +62,7 @@ def _seed_from_shot(sys_: Collocation, s: float, P: float, th=None) -> np.ndarra
     """Collocation equilibrium from a shooting root ``s`` (interpolate, then Newton polish)."""
     th = _shot_shape(sys_, s, P) if th is None else th
     try:
-        return newton(sys_, th[1:-1], P)
+        return newton(sys_, sys_.grid.interior(th), P)
     except (ContinuationError, np.linalg.LinAlgError):
         return None
 
@@ -113,8 +118,8 @@ def branch_diagram(
     (:func:`hmdyn.statics.continuation.trace`).
     """
     a_deg = normalize_alpha_deg(alpha_deg)
-    if a_deg > 180.0:
-        d = branch_diagram(beam, 360.0 - a_deg, pstar_max, N=N,
+    if a_deg > 180.0:  # the mirror image (a programmed magnetization mirrored too)
+        d = branch_diagram(beam.mirrored(), 360.0 - a_deg, pstar_max, N=N,
                            points_per_branch=points_per_branch)
         out = BranchDiagram(a_deg, beam, N, pstar_max)
         out.branches = {k: b.mirrored(a_deg) for k, b in d.branches.items()}
@@ -160,7 +165,7 @@ def _diagram_once(beam: Beam, a_deg: float, pstar_max: float, N: int,
     pmax = float(pstar_to_P(pstar_max, beam.S))
     sys_ = _system(beam, N, alpha, pmax)
     n = sys_.n
-    symmetric = abs(np.sin(alpha)) < 1e-14
+    symmetric = symmetric_field(beam, alpha)
     h_max = 3.0 / points_per_branch
 
     curves: list[tuple[str, Curve]] = []
@@ -254,7 +259,7 @@ def _completeness(diag: BranchDiagram, sys_: Collocation, pmax: float, seeds) ->
     for lab, b in diag.branches.items():
         for k in {0, len(b.P) - 1}:
             if abs(b.P[k] - pmax) < 1e-9 * pmax:
-                ends.append((lab, b.theta[k][1:-1], int(b.n_unstable[k])))
+                ends.append((lab, grid.interior(b.theta[k]), int(b.n_unstable[k])))
     for i, (la, ua, _) in enumerate(ends):
         for lb, ub, _ in ends[i + 1:]:
             if _same(ua, ub):
@@ -311,21 +316,13 @@ def _with_origin(sys_: Collocation, cur: Curve, cp: dict) -> Curve:
 
 
 
-def _add(diag: BranchDiagram, sys_: Collocation, label: str, pts, cps=()) -> None:
-    """Store the points ``pts`` as branch ``label`` of ``diag``; mark it on the critical
-    points ``cps`` it is born in."""
-    beam = diag.beam
-    arr = _curve_arrays(sys_, pts)
-    diag.branches[label] = StaticBranch(label, diag.alpha_deg, beam.S, beam.extensible, **arr)
-    for cp in cps:
-        cp.branches = tuple(sorted(set(cp.branches) | {label}, key=lambda s: int(s[1:])))
-
-
 def _label(diag: BranchDiagram, sys_: Collocation, curves, symmetric: bool) -> BranchDiagram:
     """Label the traced ``curves`` (``[(kind, Curve), ...]``, the curve through P = 0 first;
     kinds ``"PF"`` pitchfork-born, ``"F"`` traced down from P*_max) as the module docstring
     says, and collect their critical points."""
     beam, a_deg = diag.beam, diag.alpha_deg
+    if not beam.uniform:  # a programmed magnetization: labels by birth
+        return label_by_birth(diag, sys_, curves)
     # the curve through P = 0
     _, c0 = curves[0]
     if symmetric:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.cheb import BeamGrid, interp
+from ..model.cheb import grid_for, grid_of
 from ..model.collocation import (
     DEFAULT_N,
     Collocation,
@@ -44,7 +44,7 @@ def _polish(sys_: Collocation, b: StaticBranch, k: int, pstar: float) -> np.ndar
     ps = b.pstar
     f = (pstar - ps[k]) / (ps[k + 1] - ps[k]) if ps[k + 1] != ps[k] else 0.0
     guess = b.theta[k] + f * (b.theta[k + 1] - b.theta[k])
-    return newton(sys_, guess[1:-1], pstar_to_P(pstar, b.S))
+    return newton(sys_, sys_.grid.interior(guess), pstar_to_P(pstar, b.S))
 
 
 def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: int = DEFAULT_N,
@@ -141,13 +141,13 @@ def track_program(beam: Beam, N: int, points, theta_full, *, reverse: bool = Fal
         Follow the program backwards in time (from its end), e.g. the branch a run settled on.
     """
     pts = [tuple(map(float, p)) for p in points]
-    grid = BeamGrid(N)
+    grid = grid_for(beam, N)
     segs = list(zip(pts[:-1], pts[1:], strict=True))
     if reverse:
         segs = [(b, a) for a, b in reversed(segs)]
     start = pts[-1] if reverse else pts[0]
     sys0 = Collocation(beam, grid, alpha=np.radians(start[1]), param="P")
-    u = newton(sys0, np.asarray(theta_full, float)[1:-1], pstar_to_P(start[2], beam.S))
+    u = newton(sys0, grid.interior(np.asarray(theta_full, float)), pstar_to_P(start[2], beam.S))
     out = {"tau": [start[0]], "alpha_deg": [start[1]], "pstar": [start[2]], "u": [u]}
     fold = None
     for (t0, a0, p0), (t1, a1, p1) in segs:
@@ -193,8 +193,9 @@ def closest_branch(beam: Beam, alpha_deg: float, pstar: float, theta_full, *,
     to the statics grid.
     """
     th = np.asarray(theta_full, float)
-    if len(th) != N + 1:
-        th = interp(th, BeamGrid(N).zeta)
+    grid = grid_for(beam, N)
+    if len(th) != grid.n_nodes:  # another resolution: interpolate the Chebyshev data
+        th = grid_of(beam, len(th)).interp(th, grid.zeta)
     best = ("", np.inf)
     for lab, eq in equilibria(beam, alpha_deg, pstar, N=N):
         d = float(np.max(np.abs(eq - th)))

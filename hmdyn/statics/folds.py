@@ -36,6 +36,7 @@ def critical_points(beam: Beam, alpha_deg: float, count: int = 2, *, N: int = DE
     their fold loci (:func:`fold_locus`) to the requested angle. At alpha = 0 deg the straight
     beam has none (its second variation is positive definite), so the list is empty.
     """
+    _uniform_only(beam, "critical_points")
     a_deg = normalize_alpha_deg(alpha_deg)
     if a_deg == 0.0:
         return []
@@ -97,6 +98,7 @@ def fold_locus(beam: Beam, alpha_deg, *, mode: int = 1, N: int = DEFAULT_N,
     predictor, Newton on the Werner-Spence system, halving steps on failure) to every requested
     angle. Angles the locus cannot reach are left out.
     """
+    _uniform_only(beam, "fold_locus")
     targets = np.atleast_1d(np.asarray(alpha_deg, dtype=float))
     grid = BeamGrid(N)
     pc = pstar_to_P(pitchfork_pstar(mode, beam), beam.S)
@@ -116,6 +118,14 @@ def fold_locus(beam: Beam, alpha_deg, *, mode: int = 1, N: int = DEFAULT_N,
             for a, cp in _continue_fold(beam, grid, start, rest, step_deg)[0]:
                 results[a] = cp
     return [results[float(a)] for a in targets if float(a) in results]
+
+
+def _uniform_only(beam: Beam, what: str) -> None:
+    """The fold loci follow the paper's pitchfork families (Eq. 26) of the uniform beam."""
+    if not beam.uniform:
+        raise ValueError(f"{what} follows the pitchfork families of Eq. 26 of the uniformly "
+                         "magnetized beam; for a programmed magnetization the folds are those "
+                         "of its branch_diagram")
 
 
 def _first_fold_off_180(beam: Beam, grid: BeamGrid, pf: dict, pc: float):

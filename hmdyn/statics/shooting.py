@@ -8,6 +8,10 @@ adaptive quadrature (scipy's QUADPACK) of a cubic Hermite interpolant of the RK4
 
 Everything is vectorised over ``s`` so that a whole fan of shots costs one integration; that is
 what makes :func:`all_equilibria` (every equilibrium at one field) cheap.
+
+A beam with a programmed magnetization is integrated segment by segment (the RK4 steps end on
+every joint, where theta'' jumps, so the method keeps its fourth order), with the profile's
+couple evaluated inside each segment.
 """
 
 from __future__ import annotations
@@ -62,30 +66,50 @@ class Shot:
         return self.dy[-1]
 
 
-def _rk4(x, P, alpha, beam, n, variational, store):
-    h = 1.0 / n
+def _pieces(beam: Beam, n: int):
+    """``[(zeta_0, zeta_1, segment, steps)]``: the whole beam in ``n`` steps for the paper's
+    beam (segment None), each segment of a programmed magnetization in its share of them."""
+    if beam.uniform:
+        return [(0.0, 1.0, None, n)]
+    e = beam.magnetization.edges
+    return [(a, b, k, max(1, int(np.ceil(n * (b - a))))) for k, (a, b) in
+            enumerate(zip(e[:-1], e[1:], strict=True))]
 
-    def f(x):
+
+def _rk4(x, P, alpha, beam, n, variational, store):
+    """RK4 of Eq. 20 (and its variational equation) from the clamp; ``(end, history, zeta)``."""
+
+    def f(x, mag):
         # Eq. 20b is theta'' = -torque; the Jacobi field obeys y'' = -torque_theta y.
         th, dth = x[0], x[1]
-        d = [dth, -torque(th, P, alpha, beam)]
+        d = [dth, -torque(th, P, alpha, beam, mag)]
         if variational:
-            d += [x[3], -torque_dtheta(th, P, alpha, beam) * x[2]]
+            d += [x[3], -torque_dtheta(th, P, alpha, beam, mag) * x[2]]
         return d
 
     hist = [x] if store else None
-    for _ in range(n):
-        k1 = f(x)
-        k2 = f([a + 0.5 * h * b for a, b in zip(x, k1, strict=True)])
-        k3 = f([a + 0.5 * h * b for a, b in zip(x, k2, strict=True)])
-        k4 = f([a + h * b for a, b in zip(x, k3, strict=True)])
-        x = [
-            xi + (h / 6.0) * (a + 2.0 * (b + c) + d)
-            for xi, a, b, c, d in zip(x, k1, k2, k3, k4, strict=True)
-        ]
-        if store:
-            hist.append(x)
-    return x, hist
+    zeta = [0.0]
+    for z0, z1, k, m in _pieces(beam, n):
+        h = (z1 - z0) / m
+
+        def coef(z, k=k):  # the segment's own coefficients (a joint's one-sided limit)
+            return None if k is None else beam.magnetization.coefficients(z, k)
+
+        for i in range(m):
+            z = z0 + i * h
+            mid = coef(z + 0.5 * h)
+            k1 = f(x, coef(z))
+            k2 = f([a + 0.5 * h * b for a, b in zip(x, k1, strict=True)], mid)
+            k3 = f([a + 0.5 * h * b for a, b in zip(x, k2, strict=True)], mid)
+            k4 = f([a + h * b for a, b in zip(x, k3, strict=True)], coef(z + h))
+            x = [
+                xi + (h / 6.0) * (a + 2.0 * (b + c) + d)
+                for xi, a, b, c, d in zip(x, k1, k2, k3, k4, strict=True)
+            ]
+            if store:
+                hist.append(x)
+                zeta.append(z1 if i == m - 1 else z0 + (i + 1) * h)
+    return x, hist, np.array(zeta)
 
 
 def shoot(s, P: float, alpha: float, beam: Beam, n_steps: int | None = None) -> Shot:
@@ -105,15 +129,17 @@ def shoot(s, P: float, alpha: float, beam: Beam, n_steps: int | None = None) -> 
     n = default_steps(P) if n_steps is None else int(n_steps)
     m = s.size
     x0 = [np.zeros(m), s.copy(), np.zeros(m), np.ones(m)]
-    _, hist = _rk4(x0, P, alpha, beam, n, True, True)
-    out = np.array(hist)  # (n + 1, 4, m)
-    return Shot(np.linspace(0.0, 1.0, n + 1), out[:, 0], out[:, 1], out[:, 2], out[:, 3])
+    _, hist, zeta = _rk4(x0, P, alpha, beam, n, True, True)
+    out = np.array(hist)  # (steps + 1, 4, m)
+    if beam.uniform:
+        zeta = np.linspace(0.0, 1.0, n + 1)
+    return Shot(zeta, out[:, 0], out[:, 1], out[:, 2], out[:, 3])
 
 
 def end_residual(s, P: float, alpha: float, beam: Beam, n_steps: int):
     """``theta'(1; s)`` only (no trajectory, no variational equation): the cheap scan."""
     s = np.atleast_1d(np.asarray(s, dtype=float))
-    x, _ = _rk4([np.zeros(s.size), s.copy()], P, alpha, beam, int(n_steps), False, False)
+    x, _, _ = _rk4([np.zeros(s.size), s.copy()], P, alpha, beam, int(n_steps), False, False)
     return x[1]
 
 
@@ -141,8 +167,8 @@ def solve(
     r = np.full_like(s, np.inf)
     n = default_steps(P) if n_steps is None else int(n_steps)
     for _ in range(maxiter):
-        x, _ = _rk4([np.zeros(s.size), s.copy(), np.zeros(s.size), np.ones(s.size)], P, alpha,
-                    beam, n, True, False)
+        x, _, _ = _rk4([np.zeros(s.size), s.copy(), np.zeros(s.size), np.ones(s.size)], P,
+                       alpha, beam, n, True, False)
         r, dr = x[1], x[3]
         step = np.where(dr != 0.0, r / np.where(dr != 0.0, dr, 1.0), 0.0)
         s = s - step
@@ -158,8 +184,17 @@ def s_bound(P: float, beam: Beam) -> float:
     """Bound on ``|theta'(0)|`` from the first integral of Eq. 18b.
 
     ``theta'^2/2 + G(theta) = G(theta_L)``, ``G = P cos(a - theta) + P^2/(4S) cos(2a - 2theta)``,
-    so ``s^2 <= 2 (max G - min G) <= 4|P| + |P|^2 kappa``.
+    so ``s^2 <= 2 (max G - min G) <= 4|P| + |P|^2 kappa``. With a programmed magnetization
+    ``G`` depends on zeta too (``mc``, ``ms`` for cos, sin) and ``theta'^2/2 + G`` changes by
+    ``int dG/dzeta`` along the beam, at most the variation of ``G`` in zeta
+    (:meth:`hmdyn.model.magnetization.Magnetization.variation`): ``s^2 <= 2 (2 max|G| +
+    variation)``.
     """
+    if not beam.uniform:
+        m_max, c2_max, tv, tv2 = beam.magnetization.variation()
+        g_max = abs(P) * m_max + 0.25 * P * P * beam.kappa * c2_max
+        var = abs(P) * tv + 0.25 * P * P * beam.kappa * tv2
+        return float(np.sqrt(2.0 * (2.0 * g_max + var))) * (1.0 + 1e-9)
     return float(np.sqrt(4.0 * abs(P) + P * P * beam.kappa)) * (1.0 + 1e-9)
 
 
@@ -223,7 +258,9 @@ def morse_index(s, P: float, alpha: float, beam: Beam, n_steps: int | None = Non
     """
     n = max(400, int(40 * np.sqrt(abs(P)))) if n_steps is None else int(n_steps)
     sh = shoot(s, P, alpha, beam, n)
-    q = -torque_dtheta(sh.theta, P, alpha, beam)  # H = -d2/dzeta2 + q (physics.md)
+    mag = None if beam.uniform else tuple(c[:, None] for c in
+                                          beam.magnetization.coefficients(sh.zeta))
+    q = -torque_dtheta(sh.theta, P, alpha, beam, mag)  # H = -d2/dzeta2 + q (physics.md)
     cross = np.signbit(sh.dy[1:]) != np.signbit(sh.dy[:-1])
     return -np.sum(np.where(cross, np.sign(q[1:] + q[:-1]), 0.0), axis=0).astype(int)
 
@@ -238,9 +275,9 @@ def tip_quad(s: float, P: float, alpha: float, beam: Beam, n_steps: int | None =
     th = _hermite(sh)
 
     def stretch(z):
-        return 1.0 + strain(th(z), P, alpha, beam)
+        return 1.0 + strain(th(z), P, alpha, beam, _mag_at(beam, z))
 
-    opts = dict(epsabs=1e-11, epsrel=1e-11, limit=2000)
+    opts = _quad_options(beam)
     dx = quad(lambda z: stretch(z) * np.cos(th(z)), 0.0, 1.0, **opts)[0]
     dy = quad(lambda z: stretch(z) * np.sin(th(z)), 0.0, 1.0, **opts)[0]
     return float(sh.theta[-1, 0]), dx, dy
@@ -251,10 +288,22 @@ def energy_quad(s: float, P: float, alpha: float, beam: Beam, n_steps: int | Non
     sh = shoot(s, P, alpha, beam, n_steps)
     th = _hermite(sh)
     dth = th.derivative()
+    return quad(lambda z: 0.5 * dth(z) ** 2 + energy_density(th(z), P, alpha, beam,
+                                                               _mag_at(beam, z)),
+                0.0, 1.0, **_quad_options(beam))[0]
+
+
+def _mag_at(beam: Beam, z):
+    """The profile's ``(mc, ms)`` at ``z`` (None for the paper's beam)."""
+    return None if beam.uniform else beam.magnetization.coefficients(z)
+
+
+def _quad_options(beam: Beam) -> dict:
+    """QUADPACK settings; the joints of a profile are break points (the integrands jump)."""
     opts = dict(epsabs=1e-11, epsrel=1e-11, limit=2000)
-    return quad(
-        lambda z: 0.5 * dth(z) ** 2 + energy_density(th(z), P, alpha, beam), 0.0, 1.0, **opts
-    )[0]
+    if not beam.uniform:
+        opts["points"] = beam.breaks
+    return opts
 
 
 def fold(P0: float, s0: float, alpha: float, beam: Beam, *, tol: float = 1e-12, maxiter: int = 40):

@@ -27,6 +27,7 @@ from .branches import (
     _fold_point,
     _null_guess_static,
     _system,
+    symmetric_field,
 )
 from .continuation import ContinuationError, Curve, Point, newton, stability, trace
 from .folds import critical_points
@@ -118,7 +119,7 @@ def _rest_branch(sys_: Collocation, a_deg: float, pmax: float, h_max: float, *,
     checked again). Refining only there keeps the point budget for the rest of the window.
     """
     n = sys_.n
-    symmetric = abs(np.sin(np.radians(a_deg))) < 1e-14
+    symmetric = symmetric_field(sys_.beam, np.radians(a_deg))
 
     def run(u, lam, direction, h, budget):  # resumed runs keep the tangent: B2 may fold
         return trace(sys_, u, lam, direction, lam_min=0.0, lam_max=pmax, h0=h / 4, h_max=h,
@@ -126,6 +127,10 @@ def _rest_branch(sys_: Collocation, a_deg: float, pmax: float, h_max: float, *,
 
     seg = run(np.zeros(n), 0.0, (np.zeros(n), 1.0), h_max, max_points)
     if symmetric:  # the straight beam itself; its pitchforks are wanted, not avoided
+        return seg
+    if not sys_.beam.uniform:
+        # a programmed magnetization: the branch from rest may fold and lose stability (its
+        # folds are events, not jumps); the continuation's own checks retry steps that jump
         return seg
     out = Curve()
     while True:
@@ -209,6 +214,9 @@ def trace_branch(beam: Beam, alpha_deg: float, label: str, *, pstar_max: float |
     """
     if label not in ("B2", "B3"):
         raise ValueError(f"trace_branch follows B2 or B3, not {label}")
+    if not beam.uniform:
+        raise ValueError("trace_branch follows the paper's B2 or B3 of the uniformly "
+                         "magnetized beam; a programmed magnetization has its branch_diagram")
     if not (pstar_max or stop_fraction > 0):
         raise ValueError("give pstar_max or stop_fraction > 0")
     a_deg = normalize_alpha_deg(alpha_deg)
@@ -265,7 +273,7 @@ def _from_first_critical(sys_: Collocation, a_deg: float, label: str,
     if not cps:
         raise ValueError(f"{label} does not exist at alpha={deg_text(a_deg)} deg")
     cp = cps[0]
-    u_c = cp.theta[1:-1]
+    u_c = sys_.grid.interior(cp.theta)
     cpd = {"u": u_c, "lam": cp.P, "v": _null_guess_static(sys_, u_c, cp.P)}
     sgn = 1.0 if label == "B2" else -1.0
     if symmetric:
