@@ -14,10 +14,12 @@ from __future__ import annotations
 import math
 
 from ..errors import ScenarioError, one_line
+from ..model.labels import paper_label
 from .yamlread import excerpt
 
-__all__ = ["refuse", "angles_given", "field_window", "VALIDATORS", "branches", "fold_locus",
-           "family", "dynamics", "verify", "critical_points"]
+__all__ = ["refuse", "angles_given", "field_window", "uniform_beam", "labels_of_beam",
+           "VALIDATORS", "branches", "fold_locus", "family", "dynamics", "verify",
+           "critical_points"]
 
 
 def refuse(sc, path: str, msg: str):
@@ -54,15 +56,40 @@ def field_window(sc, open_ended: bool = False) -> None:
         refuse(sc, where, f"gives P* = {hi:g} (allowed: a finite number)")
 
 
+def uniform_beam(sc) -> None:
+    """Analyses built on the paper's uniform beam (its B2/B3 families, the pitchfork families of
+    Eq. 26 that the fold loci follow) refuse a programmed magnetization."""
+    if not sc.beam.uniform:
+        refuse(sc, "beam.magnetization", f"analysis {sc.analysis} follows the uniformly "
+               "magnetized beam's branches (B2, B3 and the pitchfork families of Eq. 26); for a "
+               "programmed magnetization use analysis branches or verify (its folds are under "
+               "/folds), or remove beam.magnetization")
+
+
+def labels_of_beam(sc, path: str, labels) -> None:
+    """Branch labels of the beam's own scheme: B1..B9 for the uniform beam, labels by birth
+    (R, F<k>a/b, P<k>+/-) for a programmed magnetization (docs/physics.md)."""
+    for lab in labels or ():
+        if paper_label(lab) != sc.beam.uniform:
+            want = ("B1..B9" if sc.beam.uniform else
+                    "R, F<k>a, F<k>b, P<k>+, P<k>-: a programmed magnetization's branches are "
+                    "named by birth")
+            refuse(sc, path, f"{lab} is not a label of this beam (allowed: {want})")
+
+
 # ---------------------------------------------------------------------------------------------
 # each analysis's checks (hmdyn.analyses.<name>.validate is its function here)
 def branches(sc) -> None:
-    """A P* window and the angles (:func:`~hmdyn.scenario.checks.field_window`)."""
+    """A P* window and the angles (:func:`~hmdyn.scenario.checks.field_window`); the labels of
+    ``branches`` are the beam's (:func:`labels_of_beam`)."""
     field_window(sc)
+    labels_of_beam(sc, "branches", sc.get("branches"))
 
 
 def fold_locus(sc) -> None:
-    """The angles, each in (0, 180] deg (the locus is continued from the pitchfork at 180)."""
+    """The angles, each in (0, 180] deg (the locus is continued from the pitchfork at 180);
+    the uniform beam."""
+    uniform_beam(sc)
     angles_given(sc)
     bad = [x for x in sc.alphas_deg if not 0.0 < x <= 180.0]
     if bad:
@@ -71,7 +98,8 @@ def fold_locus(sc) -> None:
 
 def family(sc) -> None:
     """A P* window (none with ``family.stop_fraction``) and the angles; one angle with
-    ``family.slenderness``."""
+    ``family.slenderness``; the uniform beam."""
+    uniform_beam(sc)
     field_window(sc, open_ended=sc.family.stop_fraction > 0)
     if sc.family.slenderness and len(sc.alphas_deg) != 1:
         refuse(sc, "field.alpha_deg", "with family.slenderness give one angle")
@@ -91,6 +119,7 @@ def dynamics(sc) -> None:
     if given[0] != "branch" and (ini.get("alpha_deg") is not None or
                                  ini.get("pstar") is not None):
         refuse(sc, "initial", "alpha_deg and pstar go with initial.branch only")
+    labels_of_beam(sc, "initial.branch", [ini["branch"]] if ini.get("branch") else ())
     _check_accuracy(sc)
     dmp = sc.model.damping
     if sc.model.inertia == "none" and dmp.viscous <= 0 and dmp.kelvin_voigt <= 0:
@@ -129,7 +158,8 @@ def verify(sc) -> None:
 
 def critical_points(sc) -> None:
     """One angle (any: it is taken modulo 360 deg, and 180 < alpha < 360 mirrors
-    360 - alpha)."""
+    360 - alpha); the uniform beam."""
+    uniform_beam(sc)
     angles_given(sc)
     if len(sc.alphas_deg) != 1:
         refuse(sc, "field.alpha_deg", f"{excerpt(list(sc.alphas_deg))} is not allowed "

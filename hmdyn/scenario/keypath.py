@@ -1,5 +1,6 @@
 """Key paths into a scenario's key tree: ``model.damping.viscous``, ``field.program[2].tau``,
-``field.program[*].pstar`` (every breakpoint), in the notation of hmdyn's error messages.
+``field.program[*].pstar`` (every breakpoint), ``beam.magnetization[1].angle_deg`` (a
+segment's key), in the notation of hmdyn's error messages.
 
 :func:`parse` checks a path against a key schema (the scenario's ``hmdyn.scenario.SCHEMA``, with
 a did-you-mean); :func:`assign`
@@ -22,13 +23,17 @@ _SEG = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+|\*)\])?$")
 
 @dataclass(frozen=True)
 class _Leaf:
-    """A key of one field.program breakpoint: a number, no children."""
+    """A key of one list entry (a field.program breakpoint, a beam.magnetization segment): a
+    value, no children."""
 
     kind: str = "number"
     children: dict = field(default_factory=dict)
 
 
 _BREAKPOINT_KEY = _Leaf()
+#: the keys of one entry of each kind of list, and what the entries are called
+_ENTRIES = {"program": (("tau", "alpha_deg", "pstar", "P"), "breakpoint"),
+            "segments": (("to", "magnitude", "angle_deg"), "segment")}
 
 
 def short(v, n=40) -> str:
@@ -64,16 +69,18 @@ def parse(schema: dict, source: str, where: str, key: str) -> list[tuple[str, in
         if name in ("schema", "analysis", "name", "description"):
             fail(source, where, f"{key}: cannot be varied (allowed: any key of the "
                  "base scenario's beam, field, initial, model, numerics, output)")
-        if k.kind == "program" and idx is None and i == len(parts) - 1:
-            out.append((name, None))  # the whole program, a list of breakpoints
+        if k.kind in _ENTRIES and idx is None and i == len(parts) - 1:
+            out.append((name, None))  # the whole list (of breakpoints, of segments)
             spec = {}
             continue
-        if k.kind == "program":
+        if k.kind in _ENTRIES:
+            keys, entry = _ENTRIES[k.kind]
             if idx is None or i == len(parts) - 1:
-                fail(source, where, f"{key}: name one key of a breakpoint, e.g. "
-                     f"{'.'.join(parts[:i] + [name])}[1].tau, or [*] for every breakpoint")
+                fail(source, where, f"{key}: name one key of a {entry}, e.g. "
+                     f"{'.'.join(parts[:i] + [name])}[1].{keys[-1 if entry == 'segment' else 0]}"
+                     f", or [*] for every {entry}")
             out.append((name, "*" if idx == "*" else int(idx)))
-            spec = {c: _BREAKPOINT_KEY for c in ("tau", "alpha_deg", "pstar", "P")}
+            spec = {c: _BREAKPOINT_KEY for c in keys}
             k = None
             continue
         if idx is not None:

@@ -12,6 +12,8 @@ from pathlib import Path
 
 from ..errors import ScenarioError, one_line
 from ..errors import closest as _closest
+from ..model.labels import LABELS_TEXT, is_label
+from ..model.magnetization import Magnetization
 from ..model.physics import Beam, slenderness_to_S
 from ..model.scaling import Physical
 from .checks import VALIDATORS
@@ -20,10 +22,12 @@ from .schema import (  # noqa: F401 - the schema's names, re-exported
     ANALYSES,
     BRANCH_LABELS,
     DEFAULT_DAMPING,
+    MAX_SEGMENTS,
     PLOTS,
     REQUIRED,
     SCHEMA,
     SCHEMA_VERSION,
+    SEGMENT_KEYS,
     Key,
     _sec,
     describe_keys,
@@ -175,6 +179,47 @@ def _check_program(ctx, path, v):
     return tuple(out)
 
 
+def _check_segments(ctx, path, v):
+    """beam.magnetization: a list of ``{to, magnitude, angle_deg}`` from the clamp to the tip
+    -> a tuple of ``{to, magnitude, angle_deg: (start, end)}``."""
+    form = "{to, magnitude, angle_deg}"
+    if not isinstance(v, list) or not v:
+        ctx.fail(path, f"{_fmt(v)} must be a non-empty list of segments {form} from the clamp "
+                 "(zeta = 0) to the tip (zeta = 1)")
+    if len(v) > MAX_SEGMENTS:
+        ctx.fail(path, f"a list of {len(v)} segments (allowed: at most {MAX_SEGMENTS})")
+    out, prev = [], 0.0
+    for i, seg in enumerate(v):
+        p = f"{path}[{i}]"
+        if not isinstance(seg, dict):
+            ctx.fail(p, f"{_fmt(seg)} must be a mapping {form}")
+        for k in seg:
+            if k not in SEGMENT_KEYS:
+                ctx.fail(f"{p}.{_kfmt(k)}", f"unknown key{_closest(k, SEGMENT_KEYS)} "
+                         f"(allowed: {', '.join(SEGMENT_KEYS)})")
+        if "to" not in seg:
+            ctx.fail(p, "missing key to (the zeta where the segment ends)")
+        to, m = seg["to"], seg.get("magnitude", SEGMENT_KEYS["magnitude"])
+        for k, x in (("to", to), ("magnitude", m)):
+            if not _is_number(x):
+                ctx.fail(f"{p}.{k}", f"{_fmt(x)} is not a finite number")
+        if not prev < to <= 1.0:
+            ctx.fail(f"{p}.to", f"{_fmt(to)} is out of range (allowed: {prev:g} < to <= 1; "
+                     "the ends increase from the clamp to the tip)")
+        ang = seg.get("angle_deg", SEGMENT_KEYS["angle_deg"])
+        pair = ang if isinstance(ang, list) else [ang]
+        if not 1 <= len(pair) <= 2 or not all(_is_number(x) for x in pair):
+            ctx.fail(f"{p}.angle_deg", f"{_fmt(ang)} is not allowed (allowed: a finite number "
+                     "or [start, end], degrees)")
+        out.append({"to": float(to), "magnitude": float(m),
+                    "angle_deg": (float(pair[0]), float(pair[-1]))})
+        prev = float(to)
+    if prev != 1.0:
+        ctx.fail(f"{path}[{len(v) - 1}].to", f"{_fmt(v[-1]['to'])}: the last segment must end "
+                 "at the tip (allowed: 1)")
+    return tuple(out)
+
+
 def _walk(ctx, spec: dict, data, path: str) -> dict:
     if data is None:
         data = {}
@@ -246,6 +291,15 @@ def _value(ctx, p, v, key: Key):
         return _check_range(ctx, p, v, key)
     if kind == "program":
         return _check_program(ctx, p, v)
+    if kind == "segments":
+        return _check_segments(ctx, p, v)
+    if kind in ("label", "labels"):
+        vs = v if kind == "labels" and isinstance(v, list) else [v]
+        for i, x in enumerate(vs):
+            if not is_label(x):
+                ctx.fail(f"{p}[{i}]" if isinstance(v, list) else p,
+                         f"{_fmt(x)} is not a branch label (allowed: {LABELS_TEXT})")
+        return tuple(vs) if kind == "labels" else v
     return v  # pragma: no cover
 
 
@@ -288,7 +342,10 @@ def _beam(ctx: _Ctx, b: dict) -> tuple[Beam, Physical | None]:
         S = math.inf
     if not (math.isfinite(S) and 0 < S < S_MAX):
         ctx.fail(f"beam.{given[0]}", f"gives S = {S:g} (allowed: 0 < S < {S_MAX:g})")
-    return Beam(S=S, extensible=b["extensible"]), phys
+    mag = b.get("magnetization")
+    profile = (Magnetization.of([(g["to"], g["magnitude"], g["angle_deg"]) for g in mag])
+               if mag else Magnetization.of([(1.0, 1.0, (0.0, 0.0))]))
+    return Beam(S=S, extensible=b["extensible"], magnetization=profile), phys
 
 
 def loads(text: str, source: str = "<string>", name: str | None = None) -> Scenario:

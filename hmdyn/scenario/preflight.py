@@ -66,16 +66,17 @@ def static_N(sc: Scenario, pstar_max: float | None = None) -> int:
     return statics.auto_N(P)
 
 
-def static_memory(N: int, n_curves: int = 1) -> float:
+def static_memory(N: int, n_curves: int = 1, segments: int = 1) -> float:
     """Bytes a static computation at Chebyshev degree N holds: the dense operators and the
-    stored shapes of up to nine branches per curve."""
-    n = float(N + 1)
-    return (BASE + STATIC_DENSE * n * n * 8.0 + static_output(N, n_curves))
+    stored shapes of up to nine branches per curve (a programmed magnetization has N + 1 nodes
+    per segment)."""
+    n = float(N + 1) * segments
+    return (BASE + STATIC_DENSE * n * n * 8.0 + static_output(N, n_curves, segments))
 
 
-def static_output(N: int, n_curves: int = 1) -> float:
+def static_output(N: int, n_curves: int = 1, segments: int = 1) -> float:
     """Bytes of the stored shapes (theta, x, y per point) of a static result."""
-    return n_curves * STATIC_BRANCHES * STATIC_POINTS * float(N + 1) * 3 * 8.0
+    return n_curves * STATIC_BRANCHES * STATIC_POINTS * float(N + 1) * segments * 3 * 8.0
 
 
 def window_max(sc: Scenario) -> float | None:
@@ -101,7 +102,8 @@ def _static(sc: Scenario) -> Estimate:
     n_curves = max(1, len(sc.alphas_deg))
     if sl:
         n_curves = len(sl)
-    memory, output = static_memory(N, n_curves), static_output(N, n_curves)
+    K = len(sc.beam.breaks) + 1  # Chebyshev grids, one per segment of the magnetization
+    memory, output = static_memory(N, n_curves, K), static_output(N, n_curves, K)
     if sc.numerics.N:
         key = "numerics.N"
     elif sc.field.window:
@@ -122,11 +124,12 @@ def _dynamic(sc: Scenario) -> Estimate:
     tau_end = sc.field.program[-1].tau
     every = float(sc.output.every)
     n_out = math.floor(tau_end / every * (1 + 1e-12)) + 2.0
-    state = n_out * (N + 1) * 8.0
+    nodes = (N + 1) * (len(sc.beam.breaks) + 1)  # per segment of a programmed magnetization
+    state = n_out * nodes * 8.0
     memory = BASE + DYNAMIC_COPIES * state + DYNAMIC_SERIES * n_out * 8.0
     output = 2 * state + 16 * n_out * 8.0  # theta, theta_tau; the per-time series
-    key = "numerics.N" if N + 1 > n_out else "output.every"
-    what = f"{n_out:.6g} output times of {N + 1} nodes"
+    key = "numerics.N" if nodes > n_out else "output.every"
+    what = f"{n_out:.6g} output times of {nodes} nodes"
     gif = sc.output.gif
     if gif.enabled:
         px = (6.0 * gif.dpi) * (4.5 * gif.dpi)

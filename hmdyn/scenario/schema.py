@@ -8,9 +8,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .. import registry
+from ..model.labels import LABELS_TEXT, PAPER_LABELS
 from ..model.physics import DEFAULT_C_VISC, DEFAULT_DAMPING, DEFAULT_ETA
 
 __all__ = ["SCHEMA", "Key", "REQUIRED", "describe_keys", "ANALYSES", "BRANCH_LABELS", "PLOTS",
+           "SEGMENT_KEYS", "MAX_SEGMENTS",
            "SCHEMA_VERSION", "key", "DEFAULT_DAMPING"]
 
 
@@ -21,7 +23,9 @@ SCHEMA_VERSION = 1
 ANALYSES = registry.names()
 
 
-BRANCH_LABELS = tuple(f"B{k}" for k in range(1, 10))
+#: the paper's labels (a programmed magnetization's are checked by hmdyn.model.labels.is_label)
+BRANCH_LABELS = PAPER_LABELS
+
 
 
 PLOTS = {a.name: a.plots for a in registry.REGISTRY.values()}
@@ -34,12 +38,19 @@ class _Required:
 
 REQUIRED = _Required()
 
+#: the keys of one segment of beam.magnetization, with their defaults (to is required)
+SEGMENT_KEYS = {"to": REQUIRED, "magnitude": 1.0, "angle_deg": 0.0}
+#: most segments a magnetization may have (each gets a Chebyshev grid of its own)
+MAX_SEGMENTS = 32
+
 
 @dataclass(frozen=True)
 class Key:
     """One scenario key: its kind, default, allowed values and meaning."""
 
-    kind: str  # number | int | bool | str | choice | choices | range | program | section | any
+    # number | int | bool | str | choice | choices | label | labels | range | program |
+    # segments | section | any
+    kind: str
     doc: str
     default: Any = None
     choices: tuple = ()
@@ -77,6 +88,14 @@ SCHEMA: dict[str, Key] = {
         }),
         "extensible": Key("bool", "Keep the P^2/2S stretching term and eps (Eq. 18a).",
                           default=True),
+        "magnetization": Key("segments", "Programmed magnetization: segments from the clamp "
+                             "{to: zeta at its end, magnitude: m relative to |B0r| (default 1; "
+                             "may be 0 or negative), angle_deg: direction phi to the undeformed "
+                             "axis, counterclockwise (default 0), or [start, end] turning "
+                             "linearly}; ends increasing, the last at 1. Default: the uniform "
+                             "beam (m = 1, phi = 0). fold_locus, family and critical_points "
+                             "need the uniform beam.",
+                             default=None),
     }),
     "field": _sec("The applied field.", {
         "alpha_deg": Key("range", "Field angle, degrees: a number, a list, or "
@@ -94,8 +113,8 @@ SCHEMA: dict[str, Key] = {
                        "pstar (or P)}, piecewise linear in between, constant after the last.",
                        analyses=("dynamics",)),
     }),
-    "branches": Key("choices", "Branches to keep and plot (default: all found).",
-                    choices=BRANCH_LABELS, analyses=("branches",)),
+    "branches": Key("labels", "Branches to keep and plot (default: all found).",
+                    analyses=("branches",)),
     "family": _sec("One branch over several angles or slendernesses (Figs. 2, 4, 9, 10).", {
         "branch": Key("choice", "Which branch.", default="B3", choices=("B2", "B3")),
         "stop_fraction": Key("number", "End each curve where theta_L reaches this fraction of "
@@ -121,8 +140,7 @@ SCHEMA: dict[str, Key] = {
                      hi=50),
     }, analyses=("critical_points",)),
     "initial": _sec("Initial state of a dynamic run: exactly one of branch, imperfection, from.", {
-        "branch": Key("choice", "Start on this static branch at (alpha_deg, pstar).",
-                      choices=BRANCH_LABELS),
+        "branch": Key("label", "Start on this static branch at (alpha_deg, pstar)."),
         "alpha_deg": Key("number", "Field angle of the starting equilibrium (default: the "
                          "program's first)."),
         "pstar": Key("number", "P* of the starting equilibrium (default: the program's first).",
@@ -231,6 +249,9 @@ def describe_keys(spec: dict | None = None, prefix: str = "") -> list[tuple[str,
             "range": ("number | {max}" if key.window else
                       "number | list | {from, to, num}"),
             "program": "list of {tau, alpha_deg, pstar | P}",
+            "segments": "list of {to, magnitude, angle_deg | [start, end]}",
+            "label": LABELS_TEXT,
+            "labels": "list of: " + LABELS_TEXT,
         }.get(key.kind, key.kind)
         if key.kind == "int" and key.choices:
             allowed = " | ".join(map(str, key.choices))
