@@ -14,7 +14,7 @@ from ..results import io
 from ..scenario.scenario_type import Scenario
 
 __all__ = ["N_of", "root_attrs", "fmt_cp", "static_failure", "guarded", "check_resolution",
-           "with_N", "diagrams_tree", "WALL_TIME"]
+           "with_N", "diagrams_tree", "beam_groups", "WALL_TIME"]
 
 #: the root attribute that receives a static run's wall time (s)
 WALL_TIME = "wall_time"
@@ -106,6 +106,17 @@ def check_resolution(sc: Scenario, tree: dict, compute, progress=None):
                     f"{sc.source}: numerics.N: {N} reaches the fold at {got} of {want} angles, "
                     f"N = {auto} at {more}: remove numerics.N (automatic) or set numerics.N: "
                     f"{auto}")
+
+
+def beam_groups(beam, N: int) -> dict:
+    """A programmed magnetization's ``/magnetization`` table and ``/grid/zeta`` (the nodes
+    every theta of the file is given at, a joint twice); nothing for the uniform beam."""
+    from ..model.cheb import grid_for
+
+    if beam.uniform:
+        return {}
+    return {**io.magnetization_tree(beam.magnetization),
+            "grid": {"zeta": grid_for(beam, N).zeta}}
 
 
 def diagrams_tree(diags) -> dict:

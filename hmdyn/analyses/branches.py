@@ -24,7 +24,16 @@ from ..errors import ScenarioError
 from ..model.physics import deg_text, pstar_to_P
 from ..scenario.checks import branches as validate  # its keys' checks, run by the loader
 from ..scenario.scenario_type import Scenario
-from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, fmt_cp, guarded, root_attrs
+from ._static import (
+    WALL_TIME,
+    N_of,
+    beam_groups,
+    check_resolution,
+    diagrams_tree,
+    fmt_cp,
+    guarded,
+    root_attrs,
+)
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "diagrams"]
 
@@ -56,6 +65,9 @@ def diagrams(sc: Scenario, say=None):
         summary.append(f"alpha = {deg_text(a)} deg, L/h = {beam.slenderness:.4g} "
                        f"(S = {beam.S:.6g}), P* in [0, {hi:g}]: branches "
                        f"{', '.join(d.labels())} ({time.perf_counter() - t0:.2f} s)")
+        if not beam.uniform:
+            summary.append(f"  magnetization: {beam.magnetization.describe()} (labels by "
+                           "birth: R from rest, F<k>a/b in a fold, P<k>+/- in a pitchfork)")
         for c in d.critical:
             summary.append("  " + fmt_cp(c) + f"  [{', '.join(c.branches)}]")
         for lab in d.labels():
@@ -69,6 +81,7 @@ def diagrams(sc: Scenario, say=None):
     tree = diagrams_tree(diags)
     tree.setdefault("@attrs", {})
     tree["@attrs"].update(root_attrs(sc, N=N))
+    tree.update(beam_groups(beam, N))
     return tree, summary
 
 

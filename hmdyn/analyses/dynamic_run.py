@@ -39,7 +39,7 @@ from ..dynamics.simulation import (
     space_error,
 )
 from ..errors import ScenarioError
-from ..model.cheb import BeamGrid, interp
+from ..model.cheb import BeamGrid, grid_for
 from ..model.physics import deg_text
 from ..scenario.resolve import DEFAULTS, N_MAX, TAIL_FRACTION, field_program, numerics
 from ..scenario.scenario_type import Scenario
@@ -62,7 +62,7 @@ def build(sc: Scenario, N: int | None = None):
     N0, rtol, atol = numerics(sc)
     N = int(N or N0)  # default = hmdyn.model.beam_model.DEFAULT_N (tests check they agree)
     dmp = sc.model.damping
-    model = BeamModel(sc.beam, BeamGrid(N), inertia=sc.model.inertia,
+    model = BeamModel(sc.beam, grid_for(sc.beam, N), inertia=sc.model.inertia,
                       c_visc=float(dmp.viscous), eta=float(dmp.kelvin_voigt))
     prog = field_program(sc)
     relax = 1.0
@@ -76,27 +76,32 @@ def build(sc: Scenario, N: int | None = None):
 
 
 def initial_state(sc: Scenario, N: int):
-    """``(theta_full, omega_full, description)`` on the grid of degree N."""
+    """``(theta_full, omega_full, description)`` on the grid of degree N (per segment)."""
     ini = sc.initial
-    z = BeamGrid(N).zeta
+    grid = grid_for(sc.beam, N)
+    z, rest = grid.zeta, np.zeros(grid.n_nodes)
     if ini.branch:
         a, p = ini.alpha_deg, ini.pstar  # as given, else the program's first breakpoint's
         try:
             th = statics.equilibrium(sc.beam, a, p, ini.branch, N=N)
         except ValueError as exc:
             raise ScenarioError(f"{sc.source}: initial.branch: {exc}") from None
-        return th, np.zeros(N + 1), (f"static {ini.branch} at alpha = {deg_text(a)} deg, "
-                                     f"P* = {p:g}")
+        return th, rest, f"static {ini.branch} at alpha = {deg_text(a)} deg, P* = {p:g}"
     if ini.imperfection is not None:
         amp = float(ini.imperfection)
         # first clamped-free mode shape of the rotation: theta(0) = 0, theta'(1) = 0
-        return amp * np.sin(0.5 * np.pi * z), np.zeros(N + 1), f"straight, tip imperfection {amp:g}"
+        return amp * np.sin(0.5 * np.pi * z), rest, f"straight, tip imperfection {amp:g}"
     from ..scenario.restart import restart_state
 
     src = Path(ini.from_path)
     th, om, zeta, tau = restart_state(sc)  # each kind of bad file is its own one-line error
-    if len(zeta) != N + 1:  # another resolution: interpolate the Chebyshev data
-        th, om = interp(th, z), interp(om, z)
+    if zeta.shape != z.shape or not np.array_equal(zeta, z):
+        # another resolution (or other segments): interpolate the Chebyshev data
+        try:
+            old = BeamGrid.from_zeta(zeta)
+        except ValueError as exc:
+            raise ScenarioError(f"{sc.source}: initial.from: {src}: /grid/zeta: {exc}") from None
+        th, om = old.interp(th, z), old.interp(om, z)
     return th, om, f"last state of {src.name} (tau = {tau:g} there)"
 
 
@@ -166,8 +171,9 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
 
     def run(options, progress=None):
         try:
-            return integrate(model, prog, th0[1:-1],
-                             omega0=None if model.inertia == "none" else om0[1:-1],
+            return integrate(model, prog, model.grid.interior(th0),
+                             omega0=(None if model.inertia == "none" else
+                                     model.grid.interior(om0)),
                              tau_end=tau_end, every=float(sc.output.every),
                              options=options, progress=progress)
         except IntegrationError as exc:  # hints in the scenario's own keys
@@ -180,7 +186,9 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
             integrated()
     sim = Simulation(result=res, initial=desc, accuracy=target,
                      model_desc=f"inertia {model.inertia}, c = {model.c_visc:g}, "
-                                f"eta = {model.eta:g}, extensible {sc.beam.extensible}")
+                                f"eta = {model.eta:g}, extensible {sc.beam.extensible}"
+                                + ("" if sc.beam.uniform else "; magnetization "
+                                   + sc.beam.magnetization.describe()))
     say("identifying events against the static branches")
     identify_events(sim, sc.beam, prog, N, model, known=sc.initial.branch)
     sim.windows = dense_windows(model, prog, res, sim.snaps, sim.final_static)

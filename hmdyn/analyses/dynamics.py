@@ -80,6 +80,7 @@ def tree(sim: Simulation, sc: Scenario) -> dict:
                                 time_scale_s=sc.physical.time_scale if sc.physical else None,
                                 c_visc=r.c_visc, eta=r.eta, initial=sim.initial),
         "grid": {"zeta": r.zeta},
+        **io.magnetization_tree(sc.beam.magnetization),
         "time": {"tau": r.tau},
         "field": {"alpha_deg": r.alpha_deg, "pstar": r.pstar},
         "state": {"theta": r.theta, "theta_tau": r.theta_tau},

@@ -16,7 +16,15 @@ from ..model.physics import deg_text, pstar_to_P
 from ..results import io
 from ..scenario.checks import verify as validate  # its keys' checks, run by the loader
 from ..scenario.scenario_type import Scenario
-from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, guarded, root_attrs
+from ._static import (
+    WALL_TIME,
+    N_of,
+    beam_groups,
+    check_resolution,
+    diagrams_tree,
+    guarded,
+    root_attrs,
+)
 from .dynamic_run import rehint, scenario_hint
 
 __all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "at_field", "FIELD_N"]
@@ -35,9 +43,10 @@ def _compute(sc: Scenario, say):
     lo, hi = sc.pstar_window()
     ver = sc.verify
     diags, rows, summary = [], [], []
+    N = N_of(sc, pstar_to_P(hi, sc.beam.S))
     for a in sc.alphas_deg:
         say(f"branch diagram at alpha = {deg_text(a)} deg")
-        d = statics.branch_diagram(sc.beam, a, hi, N=N_of(sc, pstar_to_P(hi, sc.beam.S)))
+        d = statics.branch_diagram(sc.beam, a, hi, N=N)
         diags.append(d)
         try:
             rows += stability.verify_diagram(d, samples=ver.samples, amplitude=ver.amplitude,
@@ -60,6 +69,7 @@ def _compute(sc: Scenario, say):
     tree = diagrams_tree(diags)
     tree.setdefault("@attrs", {}).update(root_attrs(sc))
     tree["verify"] = io.verify_tree(rows, stability.MARGIN)
+    tree.update(beam_groups(sc.beam, N))
     return tree, summary
 
 

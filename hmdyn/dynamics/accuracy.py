@@ -78,10 +78,11 @@ def choose(target: float, integrator: str = "cvode") -> tuple[int, float, float]
 TAIL_FLOOR = 1e-6
 
 
-def shapes_tail(theta) -> tuple[float, int]:
+def shapes_tail(theta, grid=None) -> tuple[float, int]:
     """Resolution of a set of shapes (rows of nodal theta on one Chebyshev grid): the largest
     of the last three Chebyshev coefficients over the rows, relative to the largest coefficient
-    of any row (floored at :data:`TAIL_FLOOR` rad), and the row where it is largest.
+    of any row (floored at :data:`TAIL_FLOOR` rad), and the row where it is largest. ``grid``:
+    the shapes' grid when it is split (a programmed magnetization), else one grid of their width.
 
     The same measure as :meth:`hmdyn.model.cheb.BeamGrid.tail`, which the fold locus holds below
     ``hmdyn.statics.RESOLUTION_TOL``; relative to the whole set, so a near-straight point of a
@@ -91,23 +92,34 @@ def shapes_tail(theta) -> tuple[float, int]:
     th = np.atleast_2d(np.asarray(theta, dtype=float))
     if th.size == 0:
         return 0.0, 0
-    c = np.abs(th @ BeamGrid(th.shape[1] - 1).Vinv.T)
+    if grid is None or not grid.breaks:
+        c = np.abs(th @ BeamGrid(th.shape[1] - 1).Vinv.T)
+    else:  # every segment's coefficients side by side
+        c = np.abs(grid.coefficients(th)).reshape(th.shape[0], grid.K, -1)
+        last = c[..., -3:].max(axis=(1, 2))
+        i = int(np.argmax(last))
+        return float(last[i] / max(float(c.max()), TAIL_FLOOR)), i
     last = c[:, -3:].max(axis=1)
     i = int(np.argmax(last))
     return float(last[i] / max(float(c.max()), TAIL_FLOOR)), i
 
 
-def tree_tail(tree: dict, path: str = "") -> tuple[float, str]:
+def tree_tail(tree: dict, path: str = "", grid=None) -> tuple[float, str]:
     """``(tail, where)``: the worst :func:`shapes_tail` over every ``theta`` array of a static
-    result tree (branches, family curves, fold loci), and where it is (group and P*)."""
+    result tree (branches, family curves, fold loci), and where it is (group and P*). The
+    shapes' grid is the tree's ``/grid/zeta`` when it has one (a programmed magnetization)."""
+    from ..model.cheb import BeamGrid
+
+    if grid is None and isinstance(tree.get("grid"), dict) and "zeta" in tree["grid"]:
+        grid = BeamGrid.from_zeta(tree["grid"]["zeta"])
     worst, where = 0.0, ""
     for k, v in tree.items():
         if isinstance(v, dict):
-            t, w = tree_tail(v, f"{path}/{k}")
+            t, w = tree_tail(v, f"{path}/{k}", grid)
             if t > worst:
                 worst, where = t, w
         elif k == "theta" and np.ndim(v) == 2 and np.shape(v)[1] >= 5:
-            t, i = shapes_tail(v)
+            t, i = shapes_tail(v, grid)
             if t > worst:
                 ps = tree.get("pstar")
                 at = f" at P* = {float(ps[i]):.6g}" if ps is not None and np.size(ps) > i else ""

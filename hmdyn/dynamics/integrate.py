@@ -300,7 +300,7 @@ def integrate(
         The semi-discrete beam.
     program : FieldProgram
         alpha(tau) and P*(tau).
-    theta0 : array_like, shape (N - 1,) or (N + 1,)
+    theta0 : array_like, shape (n,) or (n_nodes,)
         Initial theta at the interior nodes (all nodes accepted; the clamp and tip values are
         then recomputed from the boundary conditions).
     tau_end : float
@@ -364,9 +364,8 @@ def integrate(
 
 def _start_state(model: BeamModel, theta0, omega0, tau_end, every) -> np.ndarray:
     """The packed initial state, after checking the arguments of :func:`integrate`."""
-    n = model.n
-    theta0 = _interior(theta0, n, "theta0")
-    omega0 = None if omega0 is None else _interior(omega0, n, "omega0")
+    theta0 = _interior(theta0, model.grid, "theta0")
+    omega0 = None if omega0 is None else _interior(omega0, model.grid, "omega0")
     if not (np.isfinite(tau_end) and tau_end > 0):
         raise ValueError(f"tau_end must be a positive number, got {tau_end!r}")
     if not (np.isfinite(every) and every > 0):
@@ -519,12 +518,14 @@ def _solve_checked(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, 
     return ts, ys, yps, nfev, njev, message, fill
 
 
-def _interior(values, n: int, name: str) -> np.ndarray:
+def _interior(values, grid, name: str) -> np.ndarray:
     v = np.asarray(values, dtype=float)
-    if v.shape == (n + 2,):
-        v = v[1:-1]
+    n = grid.n
+    if v.shape == (grid.n_nodes,):
+        v = grid.interior(v)
     if v.shape != (n,):
-        raise ValueError(f"{name} must have {n} interior (or {n + 2} nodal) values, got {v.shape}")
+        raise ValueError(f"{name} must have {n} interior (or {grid.n_nodes} nodal) values, got "
+                         f"{v.shape}")
     if not np.all(np.isfinite(v)):
         raise ValueError(f"{name} must be finite")
     return v
@@ -546,7 +547,7 @@ def _assemble(model, program, t_out, Y, YP, opts, stats) -> DynamicResult:
         rate = np.array([model.rhs(yk, Pk, ak) for yk, Pk, ak in zip(Y, P, alpha, strict=True)])
     theta_full = model.full(theta)
     rate_full = model.full(rate)
-    dx, dy = tip(theta_full, grid, P[:, None], alpha[:, None], beam)
+    dx, dy = tip(theta_full, grid, P[:, None], alpha[:, None], beam, model._mag_full)
     if omega is not None:
         kinetic = model.kinetic_energy(theta, omega)
     else:

@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .. import statics
-from ..model.cheb import BeamGrid, interp
+from ..model.cheb import BeamGrid, grid_for, grid_of
 from ..model.physics import Beam, deg_text, pstar_to_P
 from .events import running_max
 
@@ -91,7 +91,7 @@ def perturbation_shapes(sys_: statics.Collocation, u, P: float, n_modes: int = 2
         v = V[:, k].real
         out.append((f"mode{len(out) + 1}", v))
     rng = np.random.default_rng(seed)
-    z = grid.zeta[1:-1]
+    z = grid.interior(grid.zeta)
     c = rng.normal(size=4) / np.arange(1, 5) ** 2  # smooth: energy falls with the mode number
     out.append(("random", sum(ck * np.sin((2 * k + 1) * np.pi * z / 2) for k, ck in enumerate(c))))
     scaled = []
@@ -145,7 +145,7 @@ def verify_equilibrium(model, label: str, theta_int, alpha_deg: float, pstar: fl
             r = _rate(t, d, 3 * amplitude, 50 * amplitude)
             if known is None:
                 known = statics.equilibria(beam, alpha_deg, pstar)
-            lab = _nearest(known, res.theta[-1])
+            lab = _nearest(known, res.theta[-1], grid)
             trials.append((name, "departs", r, lab, float(d[-1])))
         else:  # returns (or lingers): decay rate of the oscillation envelope
             env = running_max(d, t, 2.0 * period)  # +- one period
@@ -165,11 +165,12 @@ def verify_equilibrium(model, label: str, theta_int, alpha_deg: float, pstar: fl
                    lam, verdict, float(rate), ends, trials)
 
 
-def _nearest(known, theta_full) -> str:
-    """Label of the known equilibrium closest (max nodal difference) to a state."""
+def _nearest(known, theta_full, grid: BeamGrid) -> str:
+    """Label of the known equilibrium closest (max nodal difference) to a state on ``grid``."""
     best, dist = "", np.inf
     for lab, th in known:
-        d = float(np.max(np.abs(interp(theta_full, BeamGrid(len(th) - 1).zeta) - th)))
+        other = BeamGrid(len(th) // grid.K - 1, grid.breaks)  # the statics' grid
+        d = float(np.max(np.abs(grid.interp(theta_full, other.zeta) - th)))
         if d < dist:
             best, dist = lab, d
     return best
@@ -189,13 +190,13 @@ def verify_field(beam: Beam, alpha_deg: float, pstar: float, *, N: int = 16,
     """Every equilibrium at one field, each verified by perturbation."""
     from ..model.beam_model import BeamModel
 
-    model = BeamModel(beam, BeamGrid(N), **(model_kw or {}))
+    model = BeamModel(beam, grid_for(beam, N), **(model_kw or {}))
     out = []
-    z = BeamGrid(N).zeta
+    z = model.grid.zeta
     known = statics.equilibria(beam, alpha_deg, pstar)
     for label, th in known:
-        th_N = interp(th, z)
-        out.append(verify_equilibrium(model, label, th_N[1:-1], alpha_deg, pstar,
+        th_N = grid_of(beam, len(th)).interp(th, z)
+        out.append(verify_equilibrium(model, label, model.grid.interior(th_N), alpha_deg, pstar,
                                       amplitude=amplitude, tau_max=tau_max, known=known))
     return out
 
@@ -213,8 +214,9 @@ def verify_diagram(diagram, *, samples: int = 3, pstars=None, N: int = 16,
     from ..model.beam_model import BeamModel
 
     beam = diagram.beam
-    model = BeamModel(beam, BeamGrid(N))
-    z = BeamGrid(N).zeta
+    model = BeamModel(beam, grid_for(beam, N))
+    z = model.grid.zeta
+    src = grid_for(beam, diagram.N)
     known_at: dict[float, list] = {}
     out = []
     for lab in diagram.labels():
@@ -243,7 +245,7 @@ def verify_diagram(diagram, *, samples: int = 3, pstars=None, N: int = 16,
                     f"{lab} at alpha = {deg_text(diagram.alpha_deg)} deg, P* = {p:.6g} "
                     f"is {lab_k or 'no equilibrium'} in the diagram of that field (distance "
                     f"{dist:.2g} rad); try a larger N")
-            th = interp(b.theta[k], z)
-            out.append(verify_equilibrium(model, lab, th[1:-1], diagram.alpha_deg, p,
+            th = src.interp(b.theta[k], z)
+            out.append(verify_equilibrium(model, lab, model.grid.interior(th), diagram.alpha_deg, p,
                                           amplitude=amplitude, known=known))
     return out

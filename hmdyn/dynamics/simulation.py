@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import statics
-from ..model.cheb import BeamGrid
+from ..model.cheb import grid_for
 from ..model.physics import pstar_to_P
 from .events import accuracy_parts, locate_snaps, settle_time, snap_windows
 
@@ -44,8 +44,8 @@ class Simulation:
 def space_error(theta, grid) -> float:
     """Spatial truncation estimate (rad): the largest of the last three Chebyshev coefficients
     of theta, over all rows (times) given."""
-    c = np.abs(np.atleast_2d(np.asarray(theta)) @ grid.Vinv.T)
-    return float(np.max(c[:, -3:]))
+    c = np.abs(grid.coefficients(np.atleast_2d(np.asarray(theta))))
+    return float(np.max(c[..., -3:]))  # (of every segment of a programmed magnetization)
 
 
 #: dense output through a snap: at least this many samples per period of the first mode of
@@ -66,7 +66,7 @@ def dense_windows(model, prog, res, snaps, final=None) -> list[dict]:
     th = final["theta"] if final is not None else res.theta[0]
     P, a = res.pstar[-1] * res.S / 3.0, np.radians(res.alpha_deg[-1])
     try:
-        w = model.frequencies(th[1:-1], P, a)
+        w = model.frequencies(model.grid.interior(th), P, a)
         w1 = float(np.min(w[np.isfinite(w) & (w > 0)]))
     except Exception:  # noqa: BLE001 - no oscillatory mode (overdamped flow): steps only
         w1 = float("nan")
@@ -168,10 +168,10 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
     pts = prog.points
     # the settled state: the discrete equilibrium at the final field nearest the final state
     aF, pF = float(res.alpha_deg[-1]), float(res.pstar[-1])
-    grid = BeamGrid(N)
+    grid = grid_for(beam, N)
     sysF = statics.Collocation(beam, grid, alpha=np.radians(aF), param="P")
     try:
-        uF = statics.newton(sysF, res.theta[-1][1:-1], pstar_to_P(pF, beam.S))
+        uF = statics.newton(sysF, grid.interior(res.theta[-1]), pstar_to_P(pF, beam.S))
         labF, dF = statics.closest_branch(beam, aF, pF, grid.full(uF))
         sim.final_static = {"branch": labF, "theta": grid.full(uF),
                             "error": float(np.max(np.abs(res.theta[-1] - grid.full(uF)))),

@@ -200,6 +200,21 @@ class Magnetization:
         c, s = cos_sin_deg(phi)
         return m * c, m * s
 
+    def segment_function(self, k: int):
+        """``z -> (mc, ms)`` inside segment ``k`` as plain floats (the shooting's RK4 stages):
+        constant for a constant direction, ``m (cos, sin)(phi0 + slope (z - a))`` turning."""
+        seg = self.segments[k]
+        a, b = self.edges[k], self.edges[k + 1]
+        m, (p0, p1) = seg.magnitude, seg.angle_deg
+        if p0 == p1:
+            c, s = cos_sin_deg(p0)
+            const = (m * float(c), m * float(s))
+            return lambda z: const
+        slope = math.radians(p1 - p0) / (b - a)
+        phi0 = math.radians(p0)
+        return lambda z: (m * math.cos(phi0 + slope * (z - a)),
+                          m * math.sin(phi0 + slope * (z - a)))
+
     def nodal(self, grid):
         """``(mc, ms)`` at every node of ``grid`` (:class:`hmdyn.model.cheb.BeamGrid`), each
         node taking its value from the profile segment its grid segment lies in (so a joint's

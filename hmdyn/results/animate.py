@@ -1,4 +1,5 @@
-"""Animated GIF of a dynamic result: the deforming cantilever, the field and the branch diagram."""
+"""Animated GIF of a dynamic result: the deforming cantilever, the field and the branch diagram
+(and, for a programmed magnetization, its direction along the beam)."""
 
 from __future__ import annotations
 
@@ -16,8 +17,9 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Circle, FancyArrowPatch, Rectangle  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from ..model.cheb import BeamGrid, interp  # noqa: E402
+from ..model.cheb import BeamGrid  # noqa: E402
 from . import io  # noqa: E402
+from .beamart import arrows_of  # noqa: E402
 
 __all__ = ["animate", "frame_times"]
 
@@ -119,6 +121,8 @@ def _load(path: Path) -> dict:
             "extensible": bool(attrs.get("extensible", True)),
             "name": str(attrs.get("name", path.stem)),
             "static": tree.get("static", {}),
+            "arrows": arrows_of(tree),
+            "mag": io.read_magnetization(tree),
         }
     except KeyError as exc:
         raise io.ResultFileError(f"{path}: dynamic result lacks {exc}") from None
@@ -127,11 +131,16 @@ def _load(path: Path) -> dict:
     if d["tau"].size < 2 or d["theta"].shape != (d["tau"].size, d["zeta"].size):
         raise io.ResultFileError(f"{path}: the time history has fewer than 2 outputs or "
                                  f"/state/theta does not match /time/tau and /grid/zeta")
+    try:
+        d["grid"] = BeamGrid.from_zeta(d["zeta"])
+    except ValueError as exc:
+        raise io.ResultFileError(f"{path}: /grid/zeta: {exc}") from None
     return d
 
 
 def _shapes(d: dict, idx_lo, idx_hi, wt):
-    """Centerlines ``(frames, _N_DRAW)`` at the frame times, by linear interpolation in time."""
+    """Centerlines ``(frames, _N_DRAW)`` at the frame times, by linear interpolation in time,
+    and the nodal ``(theta, x, y)`` of each frame."""
     th0, th1 = d["theta"][idx_lo], d["theta"][idx_hi]
     t = wt[:, None]
     if d["theta_tau"] is not None:
@@ -147,13 +156,15 @@ def _shapes(d: dict, idx_lo, idx_hi, wt):
     P = (d["S"] * d["pstar_f"] / 3.0)[:, None]
     kappa = 1.0 / d["S"] if d["extensible"] else 0.0
     # Integrate spectrally at the nodes (exact for the discrete model), then interpolate the
-    # nodal x, y: interpolating theta first and integrating would be no more accurate.
-    stretch = 1.0 + P * kappa * np.cos(alpha - theta)
-    J0 = BeamGrid(d["zeta"].size - 1).J0
-    x = (stretch * np.cos(theta)) @ J0.T
-    y = (stretch * np.sin(theta)) @ J0.T
+    # nodal x, y: interpolating theta first and integrating would be no more accurate. The
+    # stretch is Eq. 18a (with a programmed magnetization's m cos phi at the nodes).
+    grid = d["grid"]
+    mc = 1.0 if d["mag"].uniform else d["mag"].nodal(grid)[0]
+    stretch = 1.0 + P * kappa * mc * np.cos(alpha - theta)
+    x = (stretch * np.cos(theta)) @ grid.J0.T
+    y = (stretch * np.sin(theta)) @ grid.J0.T
     z = np.linspace(0.0, 1.0, _N_DRAW)
-    return interp(x, z), interp(y, z)
+    return grid.interp(x, z), grid.interp(y, z), (theta, x, y)
 
 
 def _limits(x, y):
@@ -226,11 +237,12 @@ def _frame_data(d: dict, frames: int, warp: bool) -> dict:
     wt = np.clip((tf - tau[lo]) / np.where(tau[hi] > tau[lo], tau[hi] - tau[lo], 1.0), 0, 1)
     d["alpha_f"] = np.interp(tf, tau, d["alpha"])
     d["pstar_f"] = np.interp(tf, tau, d["pstar"])
-    xs, ys = _shapes(d, lo, hi, wt)
+    xs, ys, nodal = _shapes(d, lo, hi, wt)
     # Playback speed relative to uniform frames: local dtau per frame over the mean one.
     dtau_mean = (tau[-1] - tau[0]) / (frames - 1)
     speed = np.gradient(tf) / dtau_mean if dtau_mean > 0 else np.ones(frames)
-    return {"tf": tf, "xs": xs, "ys": ys, "thL_f": np.interp(tf, tau, d["theta_L"]),
+    return {"tf": tf, "xs": xs, "ys": ys, "nodal": nodal,
+            "thL_f": np.interp(tf, tau, d["theta_L"]),
             "speed": speed, "k_tip": np.searchsorted(tau, tf, side="right")}
 
 
@@ -251,6 +263,8 @@ class _Stage:
             self._inset_axes()
         self.moving = [self.trail, self.beam, self.tipdot, self.info, self.warp_txt,
                        self.arrow] + ([self.done, self.cur] if inset else [])
+        if self.mag_arrows is not None:
+            self.moving.append(self.mag_arrows)
         for art in self.moving:
             art.set_animated(True)  # left out of canvas.draw(): drawn per frame over the rest
         self.canvas.draw()
@@ -274,6 +288,11 @@ class _Stage:
         ax.add_collection(self.trail)
         (self.beam,) = ax.plot([], [], color="tab:blue", lw=3, solid_capstyle="round", zorder=5)
         (self.tipdot,) = ax.plot([], [], "o", color="tab:red", ms=4, zorder=6)
+        self.mag_arrows = None
+        if self.d["arrows"] is not None:  # the magnetization's direction along the beam
+            X, Y, U, V = self.d["arrows"].at(*(v[0] for v in f["nodal"]))
+            self.mag_arrows = ax.quiver(X, Y, U, V, color="tab:orange", angles="xy",
+                                        scale_units="xy", scale=1.0, width=0.006, zorder=6)
         self.info = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left",
                             fontsize=fs, family="monospace", zorder=7)
         self.warp_txt = ax.text(0.02, 0.02, "", transform=ax.transAxes, va="bottom", ha="left",
@@ -341,6 +360,10 @@ class _Stage:
         d, f = self.d, self.f
         tf = f["tf"]
         self.beam.set_data(f["xs"][i], f["ys"][i])
+        if self.mag_arrows is not None:
+            X, Y, U, V = self.d["arrows"].at(*(v[i] for v in f["nodal"]))
+            self.mag_arrows.set_offsets(np.column_stack([X, Y]))
+            self.mag_arrows.set_UVC(U, V)
         self.tipdot.set_data([f["xs"][i, -1]], [f["ys"][i, -1]])
         self._trail_at(i)
         a = np.radians(d["alpha_f"][i])

@@ -31,6 +31,8 @@ __all__ = [
     "locus_tree",
     "family_tree",
     "verify_tree",
+    "magnetization_tree",
+    "read_magnetization",
     "ResultFileError",
 ]
 
@@ -259,6 +261,34 @@ def diagram_tree(d) -> dict:
         "branches": {lab: _branch_group(d.branches[lab]) for lab in d.labels()},
         "folds": _cp_group(d.critical),
     }
+
+
+def magnetization_tree(magnetization) -> dict:
+    """``/magnetization/{to, magnitude, angle_start_deg, angle_end_deg}``: one row per segment
+    of a programmed magnetization (attribute ``description``); empty for the uniform beam (its
+    files are as they always were)."""
+    if magnetization.uniform:
+        return {}
+    segs = magnetization.segments
+    return {"magnetization": {
+        "@attrs": {"description": magnetization.describe()},
+        "to": np.array([s.to for s in segs]),
+        "magnitude": np.array([s.magnitude for s in segs]),
+        "angle_start_deg": np.array([s.angle_deg[0] for s in segs]),
+        "angle_end_deg": np.array([s.angle_deg[1] for s in segs])}}
+
+
+def read_magnetization(tree: dict):
+    """The :class:`~hmdyn.model.magnetization.Magnetization` of a result tree (the uniform one
+    when it has no ``/magnetization``)."""
+    from ..model.magnetization import UNIFORM, Magnetization
+
+    g = tree.get("magnetization")
+    if not isinstance(g, dict):
+        return UNIFORM
+    rows = zip(*(np.atleast_1d(g[k]) for k in ("to", "magnitude", "angle_start_deg",
+                                               "angle_end_deg")), strict=True)
+    return Magnetization.of([(float(t), float(m), (float(a), float(b))) for t, m, a, b in rows])
 
 
 def locus_tree(cps, mode: int = 1) -> dict:

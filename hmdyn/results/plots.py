@@ -15,15 +15,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..model.labels import label_key  # noqa: E402
 from ..model.physics import DEFAULT_DAMPING, deg_text  # noqa: E402
 from ..registry import REGISTRY  # noqa: E402
+from .beamart import arrows_of, color  # noqa: E402
 from .io import atomic_path, read_tree  # noqa: E402
 
 __all__ = ["save", "png_path", "plot_branches", "plot_shapes", "plot_family", "plot_locus",
            "plot_branch_tip_path", "plot_tip_path", "plot_verify", "draw_dynamic"]
 
-COLORS = {"B1": "#444444", "B2": "#1f77b4", "B3": "#d62728", "B4": "#2ca02c", "B5": "#9467bd",
-          "B6": "#8c564b", "B7": "#e377c2", "B8": "#bcbd22", "B9": "#17becf"}
 YLABEL = {"theta_L": r"free-end rotation $\theta_L$ (rad)", "dy": r"$\delta y$",
           "dx": r"$\delta x$", "energy": r"$U^*$", "min_eig": r"smallest eigenvalue of $H$"}
 
@@ -45,9 +45,10 @@ def _segments(x, y, stable):
 
 
 def _labelled(group):
-    """``(label, subgroup)`` pairs of a group of branches in B1, B2, ... order."""
+    """``(label, subgroup)`` pairs of a group of branches in B1, B2, ... (or R, F1a, ...)
+    order."""
     return sorted(((k, v) for k, v in group.items() if k != "@attrs"),
-                  key=lambda kv: int(kv[0][1:]))
+                  key=lambda kv: label_key(kv[0]))
 
 
 def _diagrams(tree):
@@ -69,10 +70,10 @@ def plot_branches(tree, quantity="theta_L", axis="pstar", labels=None):
                 continue
             x, y = np.asarray(b[axis]), np.asarray(b[quantity])
             for xs, ys, st in _segments(x, y, np.asarray(b["stable"]) > 0):
-                ax.plot(xs, ys, "-" if st else "--", color=COLORS.get(lab, "k"), lw=1.6)
+                ax.plot(xs, ys, "-" if st else "--", color=color(lab), lw=1.6)
             k = int(np.argmax(x))
             ax.annotate(lab, (x[k], y[k]), xytext=(4, 0), textcoords="offset points",
-                        color=COLORS.get(lab, "k"), fontsize=9, va="center")
+                        color=color(lab), fontsize=9, va="center")
         f = d.get("folds", {})
         if len(np.atleast_1d(f.get("pstar", []))):
             q = {"theta_L": f["theta_L"], "dy": f["dy"], "dx": f["dx"]}.get(quantity)
@@ -98,8 +99,10 @@ def plot_branches(tree, quantity="theta_L", axis="pstar", labels=None):
 
 
 def plot_shapes(tree, axis="pstar", labels=None, n_shapes=6):
-    """Deformed configurations along each branch (the paper's Figs. 5c-d, 6c-e)."""
+    """Deformed configurations along each branch (the paper's Figs. 5c-d, 6c-e); with a
+    programmed magnetization, arrows along each shape show its direction (theta + phi)."""
     title, d = _diagrams(tree)[0]
+    arrows = arrows_of(tree)
     labs = [lab for lab, _ in _labelled(d["branches"]) if not labels or lab in labels]
     fig, axes = plt.subplots(1, len(labs), figsize=(3.0 * len(labs), 3.4), squeeze=False)
     for ax, lab in zip(axes[0], labs, strict=True):
@@ -108,14 +111,18 @@ def plot_shapes(tree, axis="pstar", labels=None, n_shapes=6):
         picks = np.unique(np.linspace(0, len(ps) - 1, n_shapes).round().astype(int))
         cmap = plt.get_cmap("viridis")
         for j, k in enumerate(picks):
-            ax.plot(b["x"][k], b["y"][k], color=cmap(j / max(1, len(picks) - 1)), lw=1.4,
+            c = cmap(j / max(1, len(picks) - 1))
+            ax.plot(b["x"][k], b["y"][k], color=c, lw=1.4,
                     ls="-" if b["stable"][k] else "--",
                     label=f"{'P*' if axis == 'pstar' else 'P'}={ps[k]:.4g}")
+            if arrows is not None:
+                ax.quiver(*arrows.at(b["theta"][k], b["x"][k], b["y"][k]), color=c,
+                          angles="xy", scale_units="xy", scale=1.0, width=0.006, zorder=4)
         ax.plot([0, 0], [-0.08, 0.08], color="k", lw=3)  # the clamp
         ax.set_aspect("equal")
         ax.set_xlim(-1.05, 1.1)
         ax.set_ylim(-1.05, 1.05)
-        ax.set_title(lab, color=COLORS.get(lab, "k"))
+        ax.set_title(lab, color=color(lab))
         ax.legend(fontsize=6, loc="lower left")
         ax.grid(alpha=0.3)
     fig.suptitle(title or "deformed configurations, alpha = "
@@ -257,8 +264,8 @@ def plot_branch_tip_path(tree, labels=None):
             continue
         for xs, ys, st in _segments(np.asarray(b["dx"]), np.asarray(b["dy"]),
                                     np.asarray(b["stable"]) > 0):
-            ax.plot(xs, ys, "-" if st else "--", color=COLORS.get(lab, "k"))
-        ax.annotate(lab, (b["dx"][-1], b["dy"][-1]), color=COLORS.get(lab, "k"), fontsize=9)
+            ax.plot(xs, ys, "-" if st else "--", color=color(lab))
+        ax.annotate(lab, (b["dx"][-1], b["dy"][-1]), color=color(lab), fontsize=9)
     ax.set_aspect("equal")
     ax.set_xlabel(r"$\delta x$")
     ax.set_ylabel(r"$\delta y$")
@@ -318,11 +325,11 @@ def _plot_tip_against(tree, key, xlabel):
     for lab, g in sorted(tree.get("static", {}).items()):
         if lab == "@attrs":
             continue
-        ax.plot(g[key], g["theta_L"], "--", color=COLORS.get(lab, "C0"), lw=1.8, alpha=0.85,
+        ax.plot(g[key], g["theta_L"], "--", color=color(lab, "C0"), lw=1.8, alpha=0.85,
                 label=f"static {lab}")
         if f"fold_{key}" in g["@attrs"]:
             ax.plot(g["@attrs"][f"fold_{key}"], g["@attrs"]["fold_theta_L"], "o", mfc="white",
-                    mec=COLORS.get(lab, "C0"), ms=7, label=f"fold of {lab}")
+                    mec=color(lab, "C0"), ms=7, label=f"fold of {lab}")
     if key == "tau":
         _snap_marks(ax, tree, lambda i: tree["events"]["snap"]["tau"][i])
     elif x[-1] < x[0]:

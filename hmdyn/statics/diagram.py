@@ -221,7 +221,14 @@ def _shooting_seeds(sys_: Collocation, pmax: float) -> list[tuple[float, np.ndar
     """
     beam, alpha = sys_.beam, sys_.alpha
     out = []
-    for g in shooting.scan(pmax, alpha, beam):
+    guesses, lo, hi = shooting.scan(pmax, alpha, beam, brackets=True)
+    if not beam.uniform and guesses.size:
+        # a profile's folds can be sharp (theta_L moving by tens of rad per unit s): a coarse
+        # guess's shape polishes on the collocation to the neighbouring root, so the guesses
+        # are polished by shooting inside their brackets first (a failed one is no root)
+        guesses = shooting.solve_bracketed(pmax, alpha, beam, guesses, lo, hi)
+        guesses = guesses[np.isfinite(guesses)]
+    for g in guesses:
         th = _shot_shape(sys_, g, pmax)
         u = _seed_from_shot(sys_, g, pmax, th)
         if u is None:

@@ -92,8 +92,8 @@ def _rk4(x, P, alpha, beam, n, variational, store):
     for z0, z1, k, m in _pieces(beam, n):
         h = (z1 - z0) / m
 
-        def coef(z, k=k):  # the segment's own coefficients (a joint's one-sided limit)
-            return None if k is None else beam.magnetization.coefficients(z, k)
+        # the segment's own coefficients (a joint's one-sided limit)
+        coef = (lambda z: None) if k is None else beam.magnetization.segment_function(k)
 
         for i in range(m):
             z = z0 + i * h
@@ -152,10 +152,13 @@ def solve(
     tol: float = 1e-12,
     maxiter: int = 30,
     n_steps: int | None = None,
+    bounds=None,
 ):
     """Newton-Raphson on ``theta'(1; s) = 0`` from the guess(es) ``s0``; returns ``theta'(0)``.
 
-    Vectorised: an array of guesses is iterated as one fan of shots.
+    Vectorised: an array of guesses is iterated as one fan of shots. ``bounds = (lo, hi)``
+    keeps each iterate inside its bracket (near a fold theta_L moves fast with s, and a free
+    Newton step from a coarse guess can land on the neighbouring root).
 
     Raises
     ------
@@ -171,7 +174,7 @@ def solve(
                        alpha, beam, n, True, False)
         r, dr = x[1], x[3]
         step = np.where(dr != 0.0, r / np.where(dr != 0.0, dr, 1.0), 0.0)
-        s = s - step
+        s = s - step if bounds is None else np.clip(s - step, *bounds)
         if np.all(np.abs(step) <= tol * np.maximum(1.0, np.abs(s))):
             return float(s[0]) if scalar else s
     raise RuntimeError(
@@ -198,12 +201,14 @@ def s_bound(P: float, beam: Beam) -> float:
     return float(np.sqrt(4.0 * abs(P) + P * P * beam.kappa)) * (1.0 + 1e-9)
 
 
-def scan(P: float, alpha: float, beam: Beam, *, n_scan: int = 1201, n_steps: int = 200):
+def scan(P: float, alpha: float, beam: Beam, *, n_scan: int = 1201, n_steps: int = 200,
+         brackets: bool = False):
     """Guesses of every root ``s`` of ``theta'(1; s)`` on ``|s| <= s_bound``, unpolished.
 
     A fan of ``n_scan`` coarse RK4 shots (no trajectory stored) brackets the sign changes and a
     secant step inside each bracket gives the guess. Roots closer together than the scan
-    spacing (a fold within about 1e-6 of P) can be missed.
+    spacing (a fold within about 1e-6 of P) can be missed. ``brackets``: also return the
+    brackets ``(lo, hi)``, widened by half the spacing (the coarse residual's error).
     """
     sb = s_bound(P, beam)
     n_scan = max(int(n_scan), int(40 * sb) + 1)
@@ -214,8 +219,41 @@ def scan(P: float, alpha: float, beam: Beam, *, n_scan: int = 1201, n_steps: int
     idx = np.nonzero((r[:-1] == 0.0) | (np.sign(r[:-1]) * np.sign(r[1:]) < 0))[0]
     denom = r[idx + 1] - r[idx]
     safe = np.where(denom != 0.0, denom, 1.0)
-    return np.where(denom != 0.0, grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / safe,
-                    grid[idx])
+    guess = np.where(denom != 0.0, grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / safe,
+                     grid[idx])
+    if not brackets:
+        return guess
+    h = 0.5 * (grid[1] - grid[0])
+    return guess, grid[idx] - h, grid[idx + 1] + h
+
+
+def solve_bracketed(P: float, alpha: float, beam: Beam, guess, lo, hi, *, tol: float = 1e-12,
+                    maxiter: int = 30, n_steps: int | None = None) -> np.ndarray:
+    """Newton on ``theta'(1; s) = 0`` from each guess kept inside its bracket ``[lo, hi]`` of
+    :func:`scan`, then free for the guesses that did not converge so (a root the coarse scan
+    placed outside its bracket); NaN where neither converges. Vectorised over the guesses."""
+    s = np.array(np.atleast_1d(guess), dtype=float)
+    lo, hi = np.atleast_1d(lo), np.atleast_1d(hi)
+    n = default_steps(P) if n_steps is None else int(n_steps)
+    done = np.zeros(s.size, dtype=bool)
+    for bounded in (True, False):
+        todo = ~done
+        for _ in range(maxiter):
+            if not todo.any():
+                break
+            z = s[todo]
+            x, _, _ = _rk4([np.zeros(z.size), z.copy(), np.zeros(z.size), np.ones(z.size)],
+                           P, alpha, beam, n, True, False)
+            step = np.where(x[3] != 0.0, x[1] / np.where(x[3] != 0.0, x[3], 1.0), 0.0)
+            new = z - step
+            s[todo] = np.clip(new, lo[todo], hi[todo]) if bounded else new
+            conv = np.abs(step) <= tol * np.maximum(1.0, np.abs(new))
+            idx = np.nonzero(todo)[0]
+            done[idx[conv]] = True
+            todo[idx[conv]] = False
+        if bounded:
+            s[~done] = np.atleast_1d(guess)[~done]  # restart the free Newton from the guess
+    return np.where(done, s, np.nan)
 
 
 def all_equilibria(P: float, alpha: float, beam: Beam, *, n_steps: int | None = None):
@@ -223,10 +261,18 @@ def all_equilibria(P: float, alpha: float, beam: Beam, *, n_steps: int | None = 
 
     See :func:`scan` for how the roots are bracketed.
     """
-    guess = scan(P, alpha, beam)
+    guess, lo, hi = scan(P, alpha, beam, brackets=True)
     if guess.size == 0:
         return np.empty(0)
-    s = np.sort(solve(P, alpha, beam, guess, n_steps=n_steps))
+    if beam.uniform:
+        s = np.sort(solve(P, alpha, beam, guess, n_steps=n_steps))
+    else:  # a profile's folds can be sharp: each root polished inside its own bracket
+        s = solve_bracketed(P, alpha, beam, guess, lo, hi, n_steps=n_steps)
+        if np.isnan(s).any():
+            raise RuntimeError(f"shooting Newton did not converge at P={P:g}, "
+                               f"alpha={np.degrees(alpha):g} deg from {np.isnan(s).sum()} of "
+                               f"{s.size} guesses of the scan")
+        s = np.sort(s)
     keep = np.concatenate([[True], np.diff(s) > 1e-8 * max(1.0, s_bound(P, beam))])
     return s[keep]
 
