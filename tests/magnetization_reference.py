@@ -85,7 +85,7 @@ def s_max(P, profile, kappa):
     return np.sqrt(2 * (2 * g + 2 * len(profile) * g + 2 * abs(P) * turn + 1e-12))
 
 
-def equilibria(P, alpha, profile, kappa, *, n_scan=4001, steps=1000):
+def equilibria(P, alpha, profile, kappa, *, n_scan=2001, steps=600):
     """Every equilibrium at one field: ``[(theta_L, s, n_unstable)]`` sorted by theta_L.
 
     The roots of theta'(1; s) on a fan of ``n_scan`` shots over |s| <= :func:`s_max`, each
