@@ -226,7 +226,10 @@ def _shooting_seeds(sys_: Collocation, pmax: float) -> list[tuple[float, np.ndar
         # a profile's folds can be sharp (theta_L moving by tens of rad per unit s): a coarse
         # guess's shape polishes on the collocation to the neighbouring root, so the guesses
         # are polished by shooting inside their brackets first (a failed one is no root)
-        guesses = shooting.solve_bracketed(pmax, alpha, beam, guesses, lo, hi)
+        # (at the seeds' own resolution, max(200, 40 sqrt(P)) steps: Newton on the collocation
+        # polishes them)
+        guesses = shooting.solve_bracketed(pmax, alpha, beam, guesses, lo, hi, tol=1e-10,
+                                           n_steps=max(200, int(40 * np.sqrt(abs(pmax)))))
         guesses = guesses[np.isfinite(guesses)]
     for g in guesses:
         th = _shot_shape(sys_, g, pmax)
