@@ -14,4 +14,4 @@ beam:
 field: {alpha_deg: 90, pstar: 0.06}
 branches: [R, F1a]
 output:
-  plots: [theta_L, shapes, min_eig]
+  plots: [theta_L, shapes]

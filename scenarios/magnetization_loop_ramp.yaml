@@ -19,4 +19,4 @@ initial: {imperfection: 0}
 numerics: {N: 40, rtol: 1.0e-7, atol: 1.0e-9}
 output:
   every: 0.5
-  plots: [tip, energy, field, tip_path]
+  plots: [tip, tip_path]

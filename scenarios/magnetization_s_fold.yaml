@@ -16,4 +16,4 @@ beam:
 field: {alpha_deg: 90, pstar: 0.04}
 branches: [R, F1a, F1b]
 output:
-  plots: [theta_L, shapes, min_eig]
+  plots: [theta_L, shapes]

@@ -143,19 +143,26 @@ def _check_range(ctx, path, v, key: Key):
     ctx.fail(path, f"{_fmt(v)} is not allowed (allowed: {forms})")
 
 
+def _entries(ctx, path, v, allowed: tuple, form: str):
+    """``(i, path[i], entry)`` of a list of mappings (breakpoints, segments), each checked to be
+    a mapping of known keys (with a did-you-mean)."""
+    for i, entry in enumerate(v):
+        p = f"{path}[{i}]"
+        if not isinstance(entry, dict):
+            ctx.fail(p, f"{_fmt(entry)} must be a mapping {form}")
+        for k in entry:
+            if k not in allowed:
+                ctx.fail(f"{p}.{_kfmt(k)}", f"unknown key{_closest(k, allowed)} "
+                         f"(allowed: {', '.join(allowed)})")
+        yield i, p, entry
+
+
 def _check_program(ctx, path, v):
     if not isinstance(v, list) or not v:
         ctx.fail(path, "must be a non-empty list of breakpoints {tau, alpha_deg, pstar}")
     out = []
-    allowed = ("tau", "alpha_deg", "pstar", "P")
-    for i, bp in enumerate(v):
-        p = f"{path}[{i}]"
-        if not isinstance(bp, dict):
-            ctx.fail(p, f"{_fmt(bp)} must be a mapping {{tau, alpha_deg, pstar}}")
-        for k in bp:
-            if k not in allowed:
-                ctx.fail(f"{p}.{_kfmt(k)}", f"unknown key{_closest(k, allowed)} "
-                         f"(allowed: {', '.join(allowed)})")
+    for i, p, bp in _entries(ctx, path, v, ("tau", "alpha_deg", "pstar", "P"),
+                             "{tau, alpha_deg, pstar}"):
         for k in ("tau", "alpha_deg"):
             if k not in bp:
                 ctx.fail(p, f"missing key {k}")
@@ -189,14 +196,7 @@ def _check_segments(ctx, path, v):
     if len(v) > MAX_SEGMENTS:
         ctx.fail(path, f"a list of {len(v)} segments (allowed: at most {MAX_SEGMENTS})")
     out, prev = [], 0.0
-    for i, seg in enumerate(v):
-        p = f"{path}[{i}]"
-        if not isinstance(seg, dict):
-            ctx.fail(p, f"{_fmt(seg)} must be a mapping {form}")
-        for k in seg:
-            if k not in SEGMENT_KEYS:
-                ctx.fail(f"{p}.{_kfmt(k)}", f"unknown key{_closest(k, SEGMENT_KEYS)} "
-                         f"(allowed: {', '.join(SEGMENT_KEYS)})")
+    for _, p, seg in _entries(ctx, path, v, tuple(SEGMENT_KEYS), form):
         if "to" not in seg:
             ctx.fail(p, "missing key to (the zeta where the segment ends)")
         to, m = seg["to"], seg.get("magnitude", SEGMENT_KEYS["magnitude"])
