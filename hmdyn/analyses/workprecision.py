@@ -57,7 +57,7 @@ from ..dynamics.events import (
 )
 from ..dynamics.integrate import IntegrationError, SolverOptions, integrate
 from ..model.beam_model import BeamModel
-from ..model.cheb import BeamGrid
+from ..model.cheb import grid_for
 from ..results import io
 from ..scenario import DEFAULT_DAMPING
 from ..version import __version__
@@ -218,7 +218,7 @@ class Starts(dict):
         from .dynamic_run import initial_state
 
         th, _, _ = initial_state(self.sc, N)
-        self[N] = th[1:-1]
+        self[N] = grid_for(self.sc.beam, N).interior(th)
         return self[N]
 
 
@@ -235,7 +235,7 @@ def run_cell(sc, starts: Starts, cfg: Config, every: float, N: int | None = None
     degree) integrated over the scenario's program from ``starts``."""
     prog, tau_end, _, _ = scene(sc)
     N = N or cfg.N
-    model = BeamModel(sc.beam, BeamGrid(N), cfg.inertia, cfg.c_visc, cfg.eta)
+    model = BeamModel(sc.beam, grid_for(sc.beam, N), cfg.inertia, cfg.c_visc, cfg.eta)
     return integrate(model, prog, starts[N], tau_end=tau_end, every=every,
                      options=options or cfg.options())
 
@@ -300,20 +300,20 @@ def errors(res, ref, prog, snaps=None) -> dict:
 def static_convergence(sc, Ns: Iterable[int], repeat: int = 5) -> list[dict]:
     """Tip angle of the starting equilibrium against N: error to N = 128, and the solve time
     (best of ``repeat``); the RK4 shooting reference is reported alongside."""
-    from ..model.cheb import interp
-
     a0, p0 = sc.initial.alpha_deg, sc.initial.pstar  # as given, else the program's first
     th48 = _branch_state(sc)
     P, alpha = sc.beam.P(p0), math.radians(a0)
 
     def start(model):  # Newton on the discrete Eq. 18b from the N = 48 state
-        return model.equilibrium(interp(th48, model.grid.zeta)[1:-1], P, alpha)
+        g = model.grid
+        return model.equilibrium(g.interior(grid_for(sc.beam, 48).interp(th48, g.zeta)), P,
+                                 alpha)
 
-    ref_model = BeamModel(sc.beam, BeamGrid(128))
+    ref_model = BeamModel(sc.beam, grid_for(sc.beam, 128))
     th_ref = ref_model.full(start(ref_model))[-1]
     rows = []
     for N in Ns:
-        model = BeamModel(sc.beam, BeamGrid(N))
+        model = BeamModel(sc.beam, grid_for(sc.beam, N))
         guess = start(model)
         best = math.inf
         for _ in range(repeat):
