@@ -191,3 +191,31 @@ def test_the_shapes_figure_draws_the_magnetization_along_the_beam(tmp_path):
         assert np.max(np.abs(d)) < 1e-4
         if k == 0:
             assert np.allclose(V, 0.0) and np.all((U > 0) == (arrows.zeta < 0.5))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, files", [
+    ("magnetization_s_fold", ("_theta_L.png", "_shapes.png")),
+    ("magnetization_loop", ("_theta_L.png", "_shapes.png")),
+    ("magnetization_loop_ramp", ("_tip.png", "_tip_path.png", ".gif")),
+])
+def test_the_shipped_designs_run_and_draw_their_figures(tmp_path, name, files):
+    """``hmdyn run NAME.yaml`` of each shipped design (the shipped file, found by name) writes
+    its result and figures; the S beam's branch from rest turns both ways (up over the clamp
+    half, down over the tip half), the loop's tip turns by more than 3.5 rad clockwise."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "hmdyn", "run", f"{name}.yaml", "-o",
+                        str(tmp_path), "-q"], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for f in files:
+        assert (tmp_path / f"{name}{f}").stat().st_size > 10_000, f
+    res = hmdyn.open(tmp_path / f"{name}.h5")
+    if name == "magnetization_s_fold":
+        th = res.tree["branches"]["R"]["theta"][-1]
+        assert th.max() > 1.0 and th[-1] < -1.0  # measured +1.14 and -1.52 rad at P* = 0.04
+    elif name == "magnetization_loop":
+        assert res.tree["branches"]["R"]["theta_L"][-1] < -3.5  # measured -4.08 at P* = 0.06
+    else:
+        assert res.theta_L[-1] < -3.5 and not res.snaps  # measured -4.08, no snap
