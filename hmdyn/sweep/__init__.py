@@ -84,6 +84,8 @@ def _table_tree(sw: Sweep, rows: list[dict], extra: dict, static: dict) -> dict:
         vals = [dict(by_index[r["index"]].overrides)[k] for r in rows]
         if vals and all(isinstance(v, str) for v in vals):
             cells["params"][k] = list(vals)
+        elif any(isinstance(v, list | tuple) for v in vals):  # a turning angle_deg: as text
+            cells["params"][k] = [str(v) for v in vals]
         elif vals and all(isinstance(v, bool) for v in vals):
             cells["params"][k] = np.array(vals, dtype=bool)
         else:
