@@ -5,7 +5,9 @@
 - :mod:`.outputs`: the files of one run written as one set (:class:`~.outputs.ResultSet`), the
   rules of output names and paths, and the one-line text of an operating system's error;
 - :mod:`.plots`: every figure, drawn from a result file's tree (never from the model);
-- :mod:`.animate`: the animated GIF of a dynamic run, from its result file.
+- :mod:`.animate`: the animated GIF of a dynamic run, from its result file;
+- :mod:`.beamart`: what both draw on a beam: the branches' colours and a programmed
+  magnetization's direction along the deformed beam.
 
 May import: :mod:`hmdyn.model` (the grid and the geometry to draw a beam), the shared leaves
 :mod:`hmdyn.errors`, :mod:`hmdyn.interrupts`, :mod:`hmdyn.registry` and :mod:`hmdyn.version`.

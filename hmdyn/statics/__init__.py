@@ -8,6 +8,7 @@
   :class:`BranchDiagram`) and the helpers that build them;
 - :mod:`.diagram`: every branch at one angle, labelled B1..B5 and checked against shooting
   (:func:`branch_diagram`);
+- :mod:`.birth`: the labels by birth of a programmed beam's branches (R, F<k>a/b, P<k>+/-);
 - :mod:`.tracing`: B2 or B3 alone (:func:`trace_branch`);
 - :mod:`.folds`: fold loci and the critical points at one angle (:func:`fold_locus`,
   :func:`critical_points`);
