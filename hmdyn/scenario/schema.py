@@ -164,7 +164,8 @@ SCHEMA: dict[str, Key] = {
         }),
     }, analyses=("dynamics",)),
     "numerics": _sec("Discretisation and solver settings.", {
-        "N": Key("int", "Chebyshev degree (N + 1 nodes).", default=None, lo=4, hi=512),
+        "N": Key("int", "Chebyshev degree (N + 1 nodes; per segment of beam.magnetization).",
+                 default=None, lo=4, hi=512),
         "integrator": Key("choice", "SUNDIALS integrator.", default="cvode",
                           choices=("cvode", "ida"), analyses=("dynamics",)),
         "rtol": Key("number", "Relative tolerance.", default=None, lo=0.0, hi=1.0,
