@@ -31,6 +31,7 @@ from ..dynamics.events import (
     snap_windows,
     step_motion,
 )
+from ..dynamics.response import periodic_response
 from ..dynamics.simulation import (
     Simulation,
     dense_windows,
@@ -53,8 +54,9 @@ __all__ = ["simulate", "build", "initial_state", "summary", "rehint", "scenario_
            "running_max", "snap_windows", "step_motion"]
 
 
-def build(sc: Scenario, N: int | None = None):
-    """``(model, program, options, N)`` of a dynamic scenario (N overrides the scenario's)."""
+def build(sc: Scenario, N: int | None = None, program=None):
+    """``(model, program, options, N)`` of a dynamic scenario (N overrides the scenario's;
+    ``program``: its field program when already built, :func:`field_program`)."""
     from ..dynamics.integrate import SolverOptions
     from ..model.beam_model import BeamModel
 
@@ -64,7 +66,7 @@ def build(sc: Scenario, N: int | None = None):
     dmp = sc.model.damping
     model = BeamModel(sc.beam, BeamGrid(N), inertia=sc.model.inertia,
                       c_visc=float(dmp.viscous), eta=float(dmp.kelvin_voigt))
-    prog = field_program(sc)
+    prog = field_program(sc) if program is None else program
     relax = 1.0
     if num.accuracy is not None:  # the study's ring-down schedule, where it chose one
         from ..dynamics import accuracy
@@ -75,12 +77,18 @@ def build(sc: Scenario, N: int | None = None):
     return model, prog, opts, N
 
 
-def initial_state(sc: Scenario, N: int):
-    """``(theta_full, omega_full, description)`` on the grid of degree N."""
+def initial_state(sc: Scenario, N: int, program=None):
+    """``(theta_full, omega_full, description)`` on the grid of degree N (``program``: the
+    field program, whose field at tau = 0 a start on a branch takes when neither the scenario
+    nor its breakpoints give one: a drive table's first row)."""
     ini = sc.initial
     z = BeamGrid(N).zeta
     if ini.branch:
         a, p = ini.alpha_deg, ini.pstar  # as given, else the program's first breakpoint's
+        if a is None or p is None:
+            prog = field_program(sc) if program is None else program
+            a = float(prog.alpha_deg(0.0)) if a is None else a
+            p = float(prog.pstar(0.0)) if p is None else p
         try:
             th = statics.equilibrium(sc.beam, a, p, ini.branch, N=N)
         except ValueError as exc:
@@ -140,26 +148,28 @@ def scenario_hint(status, sc: Scenario, max_order: int | None = None) -> str:
 
 def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | None = None,
              say: Callable[[str], None] | None = None,
-             integrated: Callable[[], None] | None = None) -> Simulation:
+             integrated: Callable[[], None] | None = None, program=None) -> Simulation:
     """Run a dynamic scenario and find its events (no files written).
 
     ``progress(tau, alpha_deg, pstar)`` is called during the integration, ``integrated()`` once
-    it is over (the CLI closes its progress bar there), ``say(text)`` for status lines.
+    it is over (the CLI closes its progress bar there), ``say(text)`` for status lines;
+    ``program``: the scenario's field program when already built (:func:`field_program`).
     """
     from ..dynamics.integrate import IntegrationError, integrate
 
     say = say or (lambda m: None)
-    model, prog, opts, N = build(sc)
-    th0, om0, desc = initial_state(sc, N)
+    prog = field_program(sc) if program is None else program
+    model, prog, opts, N = build(sc, program=prog)
+    th0, om0, desc = initial_state(sc, N, prog)
     target = sc.numerics.accuracy
     if target is not None:
         # the presets come from the flagship; a scene with sharper shapes needs a larger N
         while space_error(th0, model.grid) > TAIL_FRACTION * target and N < N_MAX:
             N = min(N_MAX, int(np.ceil(1.5 * N / 2) * 2))
-            model, prog, opts, N = build(sc, N)
-            th0, om0, desc = initial_state(sc, N)
+            model, prog, opts, N = build(sc, N, prog)
+            th0, om0, desc = initial_state(sc, N, prog)
         say(f"accuracy {target:g}: N = {N}, rtol = {opts.rtol:g}, atol = {opts.atol:g}")
-    tau_end = float(prog.breakpoints[-1])
+    tau_end = float(prog.end)
     if tau_end <= 0:
         raise ScenarioError(f"{sc.source}: field.program: the last breakpoint must be at tau > 0")
     say(f"integrating {tau_end:g} tau with {opts.integrator.upper()}, N = {N}")
@@ -178,12 +188,13 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     finally:
         if integrated is not None:
             integrated()
-    sim = Simulation(result=res, initial=desc, accuracy=target,
+    sim = Simulation(result=res, initial=desc, accuracy=target, program=prog,
                      model_desc=f"inertia {model.inertia}, c = {model.c_visc:g}, "
                                 f"eta = {model.eta:g}, extensible {sc.beam.extensible}")
     say("identifying events against the static branches")
     identify_events(sim, sc.beam, prog, N, model, known=sc.initial.branch)
     sim.windows = dense_windows(model, prog, res, sim.snaps, sim.final_static)
+    sim.response = periodic_response(model, prog, res)
     if sc.numerics.error_estimate:
         say("estimating the error (rerun at rtol / 10)")
         tight = replace(opts, rtol=max(opts.rtol / 10.0, 1e-14), atol=opts.atol / 10.0,
@@ -192,16 +203,28 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
         sim.estimates = estimate(res, res2, model.grid, sim.snaps,
                                   locate_snaps(model, prog, res2))
         sim.error_estimate = sim.estimates["error_estimate"]
+        if sim.response is not None:  # the steady response's own uncertainty
+            r2 = periodic_response(model, prog, res2)
+            d = {k: abs(sim.response[k] - r2[k]) for k in ("mean", "amplitude", "phase_deg")}
+            d["phase_deg"] = abs((d["phase_deg"] + 180.0) % 360.0 - 180.0)  # across +-180
+            sim.response.update({f"{k}_err": v for k, v in d.items()})
     return sim
 
 
-def summary(sim: Simulation, sc: Scenario) -> list[str]:
-    """Human-readable lines: the accuracy and its verdict first, then the solver work, each snap
-    (with its timing uncertainty) next to the static fold, settling."""
-    r = sim.result
-    e = sim.estimates
-    lines = [f"{sc.name}: {r.integrator.upper()}, N = {r.N}, rtol = {r.rtol:g}, atol = {r.atol:g},"
-             f" max order {r.max_order}; {sim.model_desc}"]
+def _in_s(sc: Scenario, tau: float, fmt: str = ".6g") -> str:
+    """`` (t = ... s)`` of a time in tau for a physical beam with a density, else ''."""
+    T0 = sc.physical.time_scale if sc.physical is not None else None
+    return f" ({tau * T0:{fmt}} s)" if T0 else ""
+
+
+def _in_mT(sc: Scenario, pstar: float) -> str:
+    """`` (|Ba| = ... mT)`` of a P* for a physical beam, else ''."""
+    phys = sc.physical
+    return f" (|Ba| = {phys.Ba_of_pstar(pstar) * 1e3:.6g} mT)" if phys is not None else ""
+
+
+def _accuracy_lines(sim: Simulation) -> list[str]:
+    e, lines = sim.estimates, []
     if e:
         verdict = ""
         if sim.accuracy is not None:
@@ -224,31 +247,80 @@ def summary(sim: Simulation, sc: Scenario) -> list[str]:
     elif sim.accuracy is not None:
         lines.append(f"  accuracy target {sim.accuracy:g} rad: not checked "
                      "(numerics.error_estimate is off)")
-    lines += [f"  start: {sim.initial}",
-              f"  integrated tau 0..{r.tau[-1]:g} in {r.wall_time:.3f} s ({r.n_steps} steps, "
-              f"{r.n_rhs} RHS, {r.n_jac} Jacobians)"
-              + (f"; tolerances relaxed up to {r.relax:g}x through {r.relaxed_tau:.1f} tau of "
-                 "ring-down" if r.relax > 1.0 else "")
-              + (f"; at rest on a stable equilibrium through {r.rest_tau:.1f} tau of holds "
-                 "(not integrated)" if r.rest_tau > 0 else "")]
+    return lines
+
+
+def _snap_lines(sim: Simulation, sc: Scenario) -> list[str]:
+    e, lines = sim.estimates, []
+
     def pm(key):  # the onset's uncertainty in one quantity, shown where it moves
         d = e.get(key, float("nan"))
         return f" +- {d:.1e}" if np.isfinite(d) and (d > 0 or key == "onset_tau") else ""
 
     for s in sim.snaps:
         line = (f"  snap {s['branch_from']} -> {s['branch_to']} at tau = {s['tau']:.4f}"
-                f"{pm('onset_tau')}: alpha = {s['alpha_deg']:.5f}{pm('onset_alpha_deg')} deg, "
-                f"P* = {s['pstar']:.6g}{pm('onset_pstar')}")
+                f"{pm('onset_tau')}{_in_s(sc, s['tau'])}: alpha = {s['alpha_deg']:.5f}"
+                f"{pm('onset_alpha_deg')} deg, P* = {s['pstar']:.6g}{pm('onset_pstar')}"
+                f"{_in_mT(sc, s['pstar'])}")
+        if np.isfinite(s.get("drive_phase_deg", np.nan)):
+            line += f", drive phase {s['drive_phase_deg']:.1f} deg at the onset"
         tr = sim.tracks.get(s["branch_from"])
         if tr is not None and tr.fold is not None:
             f = tr.fold
             line += (f"; static fold of {s['branch_from']} at alpha = {f['alpha_deg']:.3f} deg,"
                      f" P* = {f['pstar']:.6g} (tau = {f['tau']:.2f}); the snap lags the fold by "
-                     f"{s['tau'] - f['tau']:.2f} tau")
+                     f"{s['tau'] - f['tau']:.2f} tau{_in_s(sc, s['tau'] - f['tau'], '.3g')}")
         lines.append(line)
     if not sim.snaps:
         lines.append("  no snap (the kinetic energy never rose above its quasi-static level)")
-    if sim.final_static is not None:
+    return lines
+
+
+def _response_line(sim: Simulation, sc: Scenario) -> str:
+    """The steady response to an oscillation (:mod:`hmdyn.dynamics.response`)."""
+    rs, o = sim.response, sc.field.oscillation
+    hz = o.frequency / sc.physical.time_scale if "frequency_hz" in o.si else None
+    head = (f"  periodic response of theta_L at f = {rs['frequency']:.6g} per tau"
+            + (f" ({hz:.6g} Hz)" if hz is not None else ""))
+    if rs["fit_periods"] == 0:
+        return (f"{head}: not measured ({rs['periods']} whole periods after the drive's rise; "
+                "it needs two: lengthen field.program)")
+
+    def pm(key):
+        d = rs.get(f"{key}_err", np.nan)
+        return f" +- {d:.1e}" if np.isfinite(d) else ""
+
+    on = f" about {sim.final_static['branch']}" if sim.final_static else ""
+    verdict = ("periodic" if rs["periodic"] else "NOT periodic (lengthen field.program, or a "
+               "snap, or a response at another period)")
+    return (f"{head}, last {rs['fit_periods']} periods (tau {rs['tau_start']:.6g}.."
+            f"{rs['tau_end']:.6g}){on}: mean {rs['mean']:.7g}{pm('mean')} rad, amplitude "
+            f"{rs['amplitude']:.6g}{pm('amplitude')} rad, phase {rs['phase_deg']:.2f}"
+            f"{pm('phase_deg')} deg against the drive; {verdict}: period-to-period change "
+            f"{rs['drift']:.1e} rad")
+
+
+def summary(sim: Simulation, sc: Scenario) -> list[str]:
+    """Human-readable lines: the accuracy and its verdict first, then the solver work, each snap
+    (with its timing uncertainty) next to the static fold, settling, or the periodic response
+    under an oscillation; times and fields in SI as well for a physical beam."""
+    r = sim.result
+    lines = [f"{sc.name}: {r.integrator.upper()}, N = {r.N}, rtol = {r.rtol:g}, atol = {r.atol:g},"
+             f" max order {r.max_order}; {sim.model_desc}"]
+    lines += _accuracy_lines(sim)
+    T0 = sc.physical.time_scale if sc.physical is not None else None
+    span = f" (0..{r.tau[-1] * T0:.6g} s)" if T0 else ""
+    lines += [f"  start: {sim.initial}",
+              f"  integrated tau 0..{r.tau[-1]:g}{span} in {r.wall_time:.3f} s ({r.n_steps} "
+              f"steps, {r.n_rhs} RHS, {r.n_jac} Jacobians)"
+              + (f"; tolerances relaxed up to {r.relax:g}x through {r.relaxed_tau:.1f} tau of "
+                 "ring-down" if r.relax > 1.0 else "")
+              + (f"; at rest on a stable equilibrium through {r.rest_tau:.1f} tau of holds "
+                 "(not integrated)" if r.rest_tau > 0 else "")]
+    lines += _snap_lines(sim, sc)
+    if sim.response is not None:
+        lines.append(_response_line(sim, sc))
+    elif sim.final_static is not None:
         fs = sim.final_static
         st = f"settled by tau = {sim.settle['tau']:.2f}" if sim.settle else "NOT settled"
         lines.append(f"  {st} on {fs['branch']}: final state vs the static equilibrium "
@@ -256,13 +328,13 @@ def summary(sim: Simulation, sc: Scenario) -> list[str]:
     return lines
 
 
-def _progress_bar(sc: Scenario, enabled: bool):
-    """A tqdm bar over tau with the current field; it appears only after 2 s."""
+def _progress_bar(tau_end: float, enabled: bool):
+    """A tqdm bar over tau (up to ``tau_end``) with the current field; it appears only after
+    2 s."""
     if not enabled:
         return None, lambda: None
     from tqdm import tqdm
 
-    tau_end = sc.field.program[-1].tau
     # leave=True: closing the bar ends its line, so the next message starts on a line of its
     # own (a cleared bar left the cursor inside a line that a wrapped bar had overrun)
     bar = tqdm(total=tau_end, unit="tau", delay=2.0, leave=True, dynamic_ncols=True,

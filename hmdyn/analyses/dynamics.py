@@ -32,7 +32,7 @@ import numpy as np
 from ..results import io
 from ..scenario.checks import dynamics as validate  # its keys' checks, run by the loader
 from ..scenario.scenario_type import Scenario
-from .dynamic_run import SETTLE_TOL, Simulation, _progress_bar, simulate, summary
+from .dynamic_run import SETTLE_TOL, Simulation, _progress_bar, field_program, simulate, summary
 
 __all__ = ["validate", "compute", "check", "draw", "tree", "WALL_TIME"]
 
@@ -43,8 +43,9 @@ WALL_TIME = "wall_time_total"
 
 def compute(sc: Scenario, say=None):
     """Simulate (with a progress bar over tau when ``say`` is given); the tree and summary."""
-    tick, close = _progress_bar(sc, enabled=say is not None)
-    sim = simulate(sc, progress=tick, say=say, integrated=close)
+    prog = field_program(sc)  # a drive table is read once
+    tick, close = _progress_bar(prog.end, enabled=say is not None)
+    sim = simulate(sc, progress=tick, say=say, integrated=close, program=prog)
     return tree(sim, sc), summary(sim, sc)
 
 
@@ -78,6 +79,9 @@ def tree(sim: Simulation, sc: Scenario) -> dict:
                                 S=sc.beam.S, slenderness=sc.beam.slenderness,
                                 extensible=sc.beam.extensible, inertia=r.inertia,
                                 time_scale_s=sc.physical.time_scale if sc.physical else None,
+                                length_m=sc.physical.L if sc.physical else None,
+                                field_scale_T=(sc.physical.Ba_of_pstar(1.0) if sc.physical
+                                               else None),
                                 c_visc=r.c_visc, eta=r.eta, initial=sim.initial),
         "grid": {"zeta": r.zeta},
         "time": {"tau": r.tau},
@@ -119,6 +123,9 @@ def tree(sim: Simulation, sc: Scenario) -> dict:
                                      "tau_end": float(w["tau"][-1]),
                                      "spacing": w["spacing"]}}
             for k, w in enumerate(sim.windows)}
+    _drive_groups(tree, sim)
+    if sc.physical is not None:
+        _si_companions(tree, sc.physical)
     if sim.final_static is not None:
         fs = sim.final_static
         tree["events"]["final"] = {"@attrs": {"branch": fs["branch"], "error": fs["error"]},
@@ -132,3 +139,40 @@ def tree(sim: Simulation, sc: Scenario) -> dict:
                 g["@attrs"].update({f"fold_{k}": v for k, v in tr.fold.items()})
             tree["static"][lab] = g
     return tree
+
+
+#: the SI companion of each dimensionless dataset of a physical scene: (name, unit scale)
+_SI = {"tau": "t_s", "pstar": "Ba_T", "dx": "dx_m", "dy": "dy_m"}
+
+
+def _si_companions(tree: dict, phys) -> None:
+    """Beside the dimensionless arrays of a physical scene, their values in SI: ``t_s``
+    (``tau T0``, with a density), ``Ba_T`` (``P* G mu0 / |B0r|``), ``dx_m`` and ``dy_m``
+    (``dx L``): in /time, /field, /tip, /events/snap and every /windows/wNN."""
+    conv = {"tau": (lambda t: t * phys.time_scale) if phys.rho is not None else None,
+            "pstar": phys.Ba_of_pstar, "dx": lambda d: d * phys.L, "dy": lambda d: d * phys.L}
+    groups = [tree["time"], tree["field"], tree["tip"], tree["events"]["snap"]]
+    groups += [w for k, w in tree.get("windows", {}).items() if k != "@attrs"]
+    for g in groups:
+        for k, name in _SI.items():
+            if k in g and conv[k] is not None:
+                g[name] = conv[k](np.asarray(g[k], dtype=float))
+
+
+def _drive_groups(tree: dict, sim: Simulation) -> None:
+    """``/response`` (the steady response to an oscillation) and ``/field/table`` (the samples
+    of a drive table, with the file's path and SHA-256)."""
+    rs = sim.response
+    if getattr(sim.program, "oscillation", None) is not None:  # the drive's phase at each onset
+        tree["events"]["snap"]["drive_phase_deg"] = np.array(
+            [s["drive_phase_deg"] for s in sim.snaps], dtype=float)
+    if rs is not None:
+        per = ("period_end", "period_mean", "period_amplitude", "period_phase_deg")
+        tree["response"] = {**{k: np.asarray(rs[k], dtype=float) for k in per},
+                            "@attrs": {k: v for k, v in rs.items() if k not in per}}
+    table = getattr(sim.program, "table", None)
+    if table is not None:
+        tree["field"]["table"] = {"tau": np.array(table.tau),
+                                  "alpha_deg": np.array(table.alpha_deg),
+                                  "pstar": np.array(table.pstar),
+                                  "@attrs": {"source": table.source, "sha256": table.sha256}}

@@ -61,21 +61,7 @@ def _output_times(tau_end: float, every: float) -> np.ndarray:
     t[-1] = min(t[-1], tau_end)
     return t
 
-class _Piece:
-    """The field on one program piece as two linear functions (cheaper than np.interp)."""
-
-    __slots__ = ("t0", "a0", "da", "P0", "dP")
-
-    def __init__(self, program: FieldProgram, k: int, S: float):
-        t0, _, a0, da, p0, dp = program.segment(k)
-        self.t0, self.a0, self.da = t0, a0, da
-        self.P0, self.dP = p0 * S / 3.0, dp * S / 3.0  # P = S P* / 3 (Eq. 15, physics.md)
-
-    def field(self, t: float):
-        dt = t - self.t0
-        return self.P0 + self.dP * dt, self.a0 + self.da * dt
-
-def _cvode_solver(model: BeamModel, piece: _Piece, opts: dict, watch: _Watch):
+def _cvode_solver(model: BeamModel, piece, opts: dict, watch: _Watch):
     rhs, jac, field = model.rhs, model.rhs_jacobian, piece.field
 
     def rhsfn(t, y, yp):
@@ -90,7 +76,7 @@ def _cvode_solver(model: BeamModel, piece: _Piece, opts: dict, watch: _Watch):
     return sksundae.cvode.CVODE(rhsfn, jacfn=jacfn, **opts)
 
 
-def _ida_solver(model: BeamModel, piece: _Piece, opts: dict, watch: _Watch):
+def _ida_solver(model: BeamModel, piece, opts: dict, watch: _Watch):
     res, jac, field = model.residual, model.residual_jacobian, piece.field
 
     def resfn(t, y, yp, r):
@@ -229,7 +215,7 @@ def _solve_piece(make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fa
     def consistent(yy, t):
         return model.consistent_yp(yy, *piece.field(t))
 
-    held = rest and piece.da == 0.0 and piece.dP == 0.0  # a hold: constant field
+    held = rest and piece.held  # a hold: constant field
     t, fill = t0, None
     while True:
         hold = (hold_rest(model, *piece.field(t), y, sun_opts["rtol"], sun_opts["atol"])
@@ -348,7 +334,7 @@ def integrate(
     tau_end = float(tau_end)
     t_out, piece_ends = _output_grid(program, tau_end, float(every))
     fail = _Fail(opts, program)
-    P0, a0 = _Piece(program, 0, model.beam.S).field(0.0)
+    P0, a0 = program.piece(0, model.beam.S).field(0.0)
     _warm_up(model, y, opts.integrator == "ida", P0, a0, fail)
     tic = time.perf_counter()
     lam0 = (_spectrum(model, y, P0, a0)
@@ -430,19 +416,22 @@ def _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail):
     n_theta = model.n if model.second_order else None
     relaxed = 0.0  # tau spent at the relaxed tolerances
     at_rest = 0.0  # tau of holds at rest, not integrated (hmdyn.dynamics.rest)
+    # the ring-down schedule presumes a quiet, quasi-static run that a transient interrupts; a
+    # drive (an oscillation, a table) keeps the beam moving, so its runs keep the tolerances
+    relax = opts.relax if program.linear else 1.0
     for t1 in piece_ends:
-        piece = _Piece(program, int(np.searchsorted(bps, t0, side="right")) - 1, S)
+        piece = program.piece(int(np.searchsorted(bps, t0, side="right")) - 1, S)
         # the step cap follows the state at the start of each piece (a buckling start on the
         # straight beam has other slow modes than the branch it ends on)
         lam = lam0 if t0 == 0.0 else None
-        if opts.relax > 1.0 and model.second_order and lam is None:
+        if relax > 1.0 and model.second_order and lam is None:
             lam = _spectrum(model, y, *piece.field(t0))
         max_step = (opts.max_step if opts.max_step is not None
                     else auto_max_step(model, y, *piece.field(t0), lam))
         steps_used.append(max_step)
         sun_opts = _sundials_options(model, opts, fail.max_order, max_step)
-        ctl = (_Transient(model, lam, opts.relax)
-               if opts.relax > 1.0 and model.second_order else None)
+        ctl = (_Transient(model, lam, relax)
+               if relax > 1.0 and model.second_order else None)
         ts, ys, yps, nfev, njev, message, fill = _solve_checked(
             make, model, piece, sun_opts, ctl, watch, y, t0, t1, is_ida, fail, opts)
         n_steps += ts.size - 1
@@ -473,7 +462,7 @@ def _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail):
         fail(f"only {k_out} of {t_out.size} outputs were produced", t0, "INTERNAL")
     stats = dict(n_steps=n_steps, n_rhs=n_rhs, n_jac=n_jac, message=message,
                  max_order=int(fail.max_order), max_step=float(max(steps_used)),
-                 relax=float(opts.relax), relaxed_tau=float(relaxed),
+                 relax=float(relax), relaxed_tau=float(relaxed),
                  rest_tau=float(at_rest),
                  steps=StepHistory(tuple(history), n_theta, is_ida))
     return Y, YP if is_ida else None, stats

@@ -39,6 +39,8 @@ class Simulation:
     estimates: dict = field(default_factory=dict)  # the parts of the estimate (see _estimate)
     accuracy: float | None = None  # numerics.accuracy, when the scenario gave one
     windows: list[dict] = field(default_factory=list)  # dense samples through each snap
+    response: dict | None = None  # the steady response to an oscillation (dynamics.response)
+    program: object = None  # the field program integrated (hmdyn.dynamics.field.FieldProgram)
 
 
 def space_error(theta, grid) -> float:
@@ -165,7 +167,7 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
     starts on, when it starts on one), the branches followed along the program, settling."""
     res = sim.result
     start = known
-    pts = prog.points
+    pts = prog.track_points or ()  # none for a drive table (its cubic is no breakpoint path)
     # the settled state: the discrete equilibrium at the final field nearest the final state
     aF, pF = float(res.alpha_deg[-1]), float(res.pstar[-1])
     grid = BeamGrid(N)
@@ -190,7 +192,8 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
             continue
         sim.snaps.append({"tau": ev["tau"], "alpha_deg": ev["alpha_deg"], "pstar": ev["pstar"],
                           "tau_peak": ev["tau_peak"], "branch_from": lab_from,
-                          "branch_to": lab_to, "match_from": d_from, "match_to": d_to})
+                          "branch_to": lab_to, "match_from": d_from, "match_to": d_to,
+                          "drive_phase_deg": float(prog.drive_phase_deg(ev["tau"]))})
         known = lab_to
     # static branches followed along the program: the one left and the one settled on
     if start and len(pts) > 1:

@@ -136,7 +136,7 @@ def _source_path_problem(text) -> str | None:
     control character, an empty text or a component beyond the file-system limits is not.
     """
     if not isinstance(text, str) or not text.strip():
-        return "must be the path of a result file, got an empty text"
+        return "must be the path of a file, got an empty text"
     bad = _bad_char(text, separators="")
     if bad:
         return (f"{_clip(text)} contains {_char_word(bad[1])} at position {bad[0]} "
@@ -155,7 +155,7 @@ def check_scenario_paths(sc, fail) -> None:
 
     ``name`` (default: the scenario file's stem) must be one safe file name
     (:func:`name_problem`); the figure names are ``<name>_<plot>`` with plot names from a fixed
-    list, so they are safe with it; ``initial.from`` must be a plain path
+    list, so they are safe with it; ``initial.from`` and ``field.table`` must be plain paths
     (:func:`_source_path_problem`) and, when it exists, a regular file (reading a pipe would
     block for ever).
     """
@@ -164,17 +164,20 @@ def check_scenario_paths(sc, fail) -> None:
         given = isinstance(sc.data.get("name"), str) and sc.data.get("name")
         fail("name" if given else "name (not given, so the scenario file's stem; give name:)",
              bad)
-    src = None if sc.initial is None else sc.initial.from_path
-    if src is not None:
+    inputs = [("initial.from", None if sc.initial is None else sc.initial.from_path,
+               "a result file of an 'analysis: dynamics' run"),
+              ("field.table", sc.field.table, "a CSV file of the drive")]
+    for key, src, what in inputs:
+        if src is None:
+            continue
         bad = _source_path_problem(src)
         if bad:
-            fail("initial.from", bad)
+            fail(key, bad)
         src = Path(src)
         src = src if src.is_absolute() else Path(sc.base_dir) / src
         if src.exists() and not src.is_file():  # a pipe would block the read for ever
             kind = "a folder" if src.is_dir() else "not a regular file (a pipe or a device)"
-            fail("initial.from", f"{one_line(str(src))} is {kind}; give a result file of an "
-                 f"'analysis: dynamics' run")
+            fail(key, f"{one_line(str(src))} is {kind}; give {what}")
 
 
 def os_error_text(exc: OSError) -> str:

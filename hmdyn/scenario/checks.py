@@ -81,8 +81,10 @@ def dynamics(sc) -> None:
     """A field program; exactly one start (``initial``); an accuracy target instead of N and
     tolerances, and one the work-precision study validated; damping where the model has no
     inertia. (The pre-flight reads the file of ``initial.from``.)"""
-    if not sc.field.program:
-        refuse(sc, "field.program", "missing required key (a list of {tau, alpha_deg, pstar})")
+    if not sc.field.program and not sc.field.table:
+        refuse(sc, "field.program", "missing required key (a list of {tau, alpha_deg, pstar}; "
+               "or field.table, a CSV file)")
+    _check_drive(sc)
     ini = sc.data["initial"]
     given = [k for k in ("branch", "imperfection", "from") if ini.get(k) is not None]
     if len(given) != 1:
@@ -95,6 +97,31 @@ def dynamics(sc) -> None:
     dmp = sc.model.damping
     if sc.model.inertia == "none" and dmp.viscous <= 0 and dmp.kelvin_voigt <= 0:
         refuse(sc, "model.damping.viscous", "inertia: none (overdamped) needs viscous > 0")
+
+
+def _check_drive(sc) -> None:
+    """``field.table`` instead of ``field.program``, never with ``field.oscillation``; an
+    oscillation that starts before the program ends and whose P* amplitude leaves P* >= 0."""
+    f = sc.field
+    if f.table and f.program:
+        refuse(sc, "field.table", "give field.program or field.table, not both")
+    osc = f.oscillation
+    if osc is None:
+        return
+    if f.table:
+        refuse(sc, "field.oscillation", "goes with field.program, not with field.table (add "
+               "the oscillation to the table's columns)")
+    end = f.program[-1].tau
+    if not osc.start < end:
+        key = "start_s" if "start_s" in osc.si else "start"
+        refuse(sc, f"field.oscillation.{key}", f"the drive starts at tau = {osc.start:g}, not "
+               f"before the program ends (tau = {end:g}; allowed: start < the last breakpoint)")
+    low = min(b.pstar for b in f.program)
+    if osc.pstar > low:
+        key = next((k for k in ("Ba_T", "Ba_mT") if k in osc.si), "pstar")
+        refuse(sc, f"field.oscillation.{key}", f"gives an amplitude P* = {osc.pstar:g} above "
+               f"the program's smallest P* ({low:g}): P* would turn negative (allowed: an "
+               "amplitude up to the smallest P* of field.program)")
 
 
 def _check_accuracy(sc) -> None:

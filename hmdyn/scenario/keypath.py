@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 from ..errors import ScenarioError
 from ..errors import closest as _closest
+from .schema import STRENGTH_KEYS, TIME_KEYS
 
 __all__ = ["parse", "assign", "short", "fail"]
 
@@ -73,7 +74,7 @@ def parse(schema: dict, source: str, where: str, key: str) -> list[tuple[str, in
                 fail(source, where, f"{key}: name one key of a breakpoint, e.g. "
                      f"{'.'.join(parts[:i] + [name])}[1].tau, or [*] for every breakpoint")
             out.append((name, "*" if idx == "*" else int(idx)))
-            spec = {c: _BREAKPOINT_KEY for c in ("tau", "alpha_deg", "pstar", "P")}
+            spec = {c: _BREAKPOINT_KEY for c in (*TIME_KEYS, "alpha_deg", *STRENGTH_KEYS)}
             k = None
             continue
         if idx is not None:

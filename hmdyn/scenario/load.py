@@ -24,6 +24,9 @@ from .schema import (  # noqa: F401 - the schema's names, re-exported
     REQUIRED,
     SCHEMA,
     SCHEMA_VERSION,
+    SI_KEYS,
+    STRENGTH_KEYS,
+    TIME_KEYS,
     Key,
     _sec,
     describe_keys,
@@ -139,11 +142,19 @@ def _check_range(ctx, path, v, key: Key):
     ctx.fail(path, f"{_fmt(v)} is not allowed (allowed: {forms})")
 
 
+def _one_of(ctx, p, bp, keys):
+    given = [k for k in keys if k in bp]
+    if len(given) != 1:
+        ctx.fail(p, f"give exactly one of {', '.join(keys)}"
+                 + (f" (got {', '.join(given)})" if given else ""))
+    return given[0]
+
+
 def _check_program(ctx, path, v):
     if not isinstance(v, list) or not v:
         ctx.fail(path, "must be a non-empty list of breakpoints {tau, alpha_deg, pstar}")
     out = []
-    allowed = ("tau", "alpha_deg", "pstar", "P")
+    allowed = (*TIME_KEYS, "alpha_deg", *STRENGTH_KEYS)
     for i, bp in enumerate(v):
         p = f"{path}[{i}]"
         if not isinstance(bp, dict):
@@ -152,23 +163,30 @@ def _check_program(ctx, path, v):
             if k not in allowed:
                 ctx.fail(f"{p}.{_kfmt(k)}", f"unknown key{_closest(k, allowed)} "
                          f"(allowed: {', '.join(allowed)})")
-        for k in ("tau", "alpha_deg"):
+        tk = _one_of(ctx, p, bp, TIME_KEYS) if any(k in bp for k in TIME_KEYS) else "tau"
+        for k in (tk, "alpha_deg"):
             if k not in bp:
                 ctx.fail(p, f"missing key {k}")
             if not _is_number(bp[k]):
                 ctx.fail(f"{p}.{k}", f"{_fmt(bp[k])} is not a finite number")
-        if ("pstar" in bp) == ("P" in bp):
-            ctx.fail(p, "give exactly one of pstar, P")
-        fk = "pstar" if "pstar" in bp else "P"
+        fk = _one_of(ctx, p, bp, STRENGTH_KEYS)
         if not _is_number(bp[fk]) or bp[fk] < 0:
             ctx.fail(f"{p}.{fk}", f"{_fmt(bp[fk])} must be a number >= 0")
-        if i == 0 and bp["tau"] != 0:
-            ctx.fail(f"{p}.tau", f"{_fmt(bp['tau'])}: the first breakpoint must be at tau = 0")
-        if i > 0 and not bp["tau"] > out[-1]["tau"]:
-            ctx.fail(f"{p}.tau", f"{_fmt(bp['tau'])} must be greater than the previous "
-                     f"breakpoint's tau ({out[-1]['tau']:g})")
-        out.append({"tau": float(bp["tau"]), "alpha_deg": float(bp["alpha_deg"]),
-                    fk: float(bp[fk])})
+        if out:  # one time unit and one kind of strength (P* and P, or tesla) in a program
+            tk0 = next(k for k in TIME_KEYS if k in out[0])
+            si0 = any(k in out[0] for k in SI_KEYS[1:])
+            if tk != tk0 or (fk in SI_KEYS) != si0:
+                mixed = f"{tk} after {tk0}" if tk != tk0 else f"{fk} after " + next(
+                    k for k in STRENGTH_KEYS if k in out[0])
+                ctx.fail(f"{p}.{tk if tk != tk0 else fk}", f"mixes units in one program ("
+                         f"{mixed}): give every breakpoint's time as {tk0} and its field "
+                         f"as {'Ba_T or Ba_mT' if si0 else 'pstar or P'}")
+        if i == 0 and bp[tk] != 0:
+            ctx.fail(f"{p}.{tk}", f"{_fmt(bp[tk])}: the first breakpoint must be at {tk} = 0")
+        if i > 0 and not bp[tk] > out[-1][tk]:
+            ctx.fail(f"{p}.{tk}", f"{_fmt(bp[tk])} must be greater than the previous "
+                     f"breakpoint's {tk} ({out[-1][tk]:g})")
+        out.append({tk: float(bp[tk]), "alpha_deg": float(bp["alpha_deg"]), fk: float(bp[fk])})
     if len(out) < 2:
         ctx.fail(path, "needs at least two breakpoints (the first at tau = 0, the last at the "
                  "end of the run); add one with the tau where the run ends")
@@ -291,6 +309,45 @@ def _beam(ctx: _Ctx, b: dict) -> tuple[Beam, Physical | None]:
     return Beam(S=S, extensible=b["extensible"]), phys
 
 
+def _needs_physical(ctx, path: str, k: str, phys: Physical | None):
+    if phys is None:
+        ctx.fail(path, f"{k} needs beam.physical (the beam in SI units: L, h, E or G, Br, rho)")
+    if k in ("t_s", "frequency_hz", "start_s") and phys.rho is None:
+        ctx.fail(path, f"{k} needs beam.physical.rho (the time unit T0 = sqrt(rho A L^4 / "
+                 "(E I)) of docs/physics.md)")
+
+
+def _check_units(ctx, data: dict, raw: dict, phys: Physical | None):
+    """The SI keys of a dynamic run's field (breakpoints in t_s and Ba_T or Ba_mT, an
+    oscillation in Hz, tesla or seconds) need ``beam.physical`` (times its ``rho``); the
+    oscillation's alternatives are exclusive; an absent (or empty) ``field.oscillation``
+    stays None."""
+    f = data.get("field")
+    if not f or "oscillation" not in f:
+        return
+    rf = raw.get("field") if isinstance(raw.get("field"), dict) else {}
+    if not rf.get("oscillation"):
+        f["oscillation"] = None
+    for i, bp in enumerate(f.get("program") or ()):
+        for k in SI_KEYS:
+            if k in bp:
+                _needs_physical(ctx, f"field.program[{i}].{k}", k, phys)
+    osc = f["oscillation"]
+    if osc is None:
+        return
+    p = "field.oscillation"
+    for group in (("frequency", "frequency_hz"), ("pstar", "Ba_T", "Ba_mT"),
+                  ("start", "start_s")):
+        given = [k for k in group if osc.get(k) is not None]
+        if len(given) > 1:
+            ctx.fail(p, f"give only one of {', '.join(group)} (got {', '.join(given)})")
+        if group[0] == "frequency" and not given:
+            ctx.fail(p, "missing frequency (cycles per unit tau) or frequency_hz")
+    for k in ("Ba_T", "Ba_mT", "frequency_hz", "start_s"):
+        if osc.get(k) is not None:
+            _needs_physical(ctx, f"{p}.{k}", k, phys)
+
+
 def loads(text: str, source: str = "<string>", name: str | None = None) -> Scenario:
     """Validate scenario YAML text. ``source`` names the file in error messages."""
     raw = _parse(text, source)
@@ -307,6 +364,7 @@ def loads(text: str, source: str = "<string>", name: str | None = None) -> Scena
     ctx.analysis = first["analysis"]
     data = _walk(ctx, SCHEMA, raw, "")
     beam, phys = _beam(ctx, data["beam"])
+    _check_units(ctx, data, raw, phys)
     nm = data.get("name") or name or Path(source).stem
     sc = Scenario(name=nm, analysis=ctx.analysis, beam=beam, physical=phys, data=data,
                   text=text, source=source, base_dir=str(Path(source).resolve().parent),

@@ -5,7 +5,8 @@
 It estimates the memory and the output size a run needs, from the sizes that dominate them
 (dense Chebyshev operators and stored shapes for the statics, the stored state history for a
 dynamic run, the GIF frames), and refuses above ``limits.memory_gib`` / ``limits.output_gib``,
-naming the key that drives the size; and it reads the restart file of ``initial.from``.
+naming the key that drives the size; it reads the restart file of ``initial.from`` and the
+drive table of ``field.table``, and it checks an oscillation's step budget and output spacing.
 """
 
 from __future__ import annotations
@@ -113,17 +114,34 @@ def _static(sc: Scenario) -> Estimate:
     return Estimate(memory, output, N, f"Chebyshev degree N = {N:.6g}", key)
 
 
+#: bytes per row of a drive table held during a run (its columns, the spline's coefficients
+#: and the integrator's copy of them, with a margin)
+TABLE_ROW = 256
+
+
+def _span(sc: Scenario) -> tuple[float, int]:
+    """``(tau_end, table rows)`` of a dynamic scenario; ``field.table`` is read (and checked)
+    for it."""
+    if sc.field.table:
+        from .drive_table import read_table
+
+        table = read_table(sc)
+        return table.tau[-1], len(table.tau)
+    return sc.field.program[-1].tau, 0
+
+
 def _dynamic(sc: Scenario) -> Estimate:
     from .resolve import N_MAX, numerics
 
     N, _, _ = numerics(sc)
     if sc.numerics.accuracy is not None:
         N = max(N, N_MAX)  # an accuracy target may raise N up to N_MAX (hmdyn.scenario.resolve)
-    tau_end = sc.field.program[-1].tau
+    tau_end, rows = _span(sc)
     every = float(sc.output.every)
     n_out = math.floor(tau_end / every * (1 + 1e-12)) + 2.0
     state = n_out * (N + 1) * 8.0
-    memory = BASE + DYNAMIC_COPIES * state + DYNAMIC_SERIES * n_out * 8.0
+    memory = (BASE + DYNAMIC_COPIES * state + DYNAMIC_SERIES * n_out * 8.0
+              + TABLE_ROW * rows)
     output = 2 * state + 16 * n_out * 8.0  # theta, theta_tau; the per-time series
     key = "numerics.N" if N + 1 > n_out else "output.every"
     what = f"{n_out:.6g} output times of {N + 1} nodes"
@@ -166,11 +184,49 @@ def _check_limits(sc: Scenario, est: Estimate):
                 f"or raise limits.{kind}_gib"))
 
 
+#: the fewest solver steps one period of an oscillation costs: CVODE on a sine drive around B2
+#: at 120 deg (N = 16) took 56-74 steps per period at rtol 1e-6, 100-190 at 4.7e-8, and 20-26
+#: at 1e-3 (benchmarks/bench_drive.py); the floor stays below all of them, so the pre-flight
+#: refuses only runs that cannot fit the step budget
+DRIVE_STEPS_MIN = 10
+#: the most an output interval may span of a drive period: coarser histories alias the drive
+OUTPUTS_PER_PERIOD = 8
+
+
+def _check_drive(sc: Scenario) -> None:
+    """An oscillation's step budget (its periods times :data:`DRIVE_STEPS_MIN` within the
+    integrator's ``max_total_steps``) and output spacing (at least
+    :data:`OUTPUTS_PER_PERIOD` outputs per period), before the run starts."""
+    osc = sc.field.oscillation if sc.analysis == "dynamics" else None
+    if osc is None:
+        return
+    from ..dynamics.solver_options import SolverOptions
+
+    key = "frequency_hz" if "frequency_hz" in osc.si else "frequency"
+    given = sc.get(f"field.oscillation.{key}")
+    every, T = float(sc.output.every), osc.period
+    if every > T / OUTPUTS_PER_PERIOD * (1 + 1e-12):
+        raise ScenarioError(one_line(
+            f"{sc.source}: output.every = {excerpt(every)}: samples the drive (period "
+            f"{T:.4g} tau, field.oscillation.{key} = {excerpt(given)}) {T / every:.3g} times a "
+            f"period, and the histories would alias it (allowed: output.every <= period / "
+            f"{OUTPUTS_PER_PERIOD} = {T / OUTPUTS_PER_PERIOD:.4g})"))
+    periods = (sc.field.program[-1].tau - osc.start) / T
+    budget = SolverOptions().max_total_steps
+    if periods * DRIVE_STEPS_MIN > budget:
+        raise ScenarioError(one_line(
+            f"{sc.source}: field.oscillation.{key} = {excerpt(given)}: the run spans "
+            f"{periods:.3g} drive periods, at least {periods * DRIVE_STEPS_MIN:.3g} solver "
+            f"steps ({DRIVE_STEPS_MIN} a period), above the budget of {budget} steps: lower the "
+            "frequency or shorten field.program"))
+
+
 def preflight(sc: Scenario) -> Estimate:
     """Check what can be checked before the work starts; raise :class:`ScenarioError` (one line)
     or return the :class:`Estimate` of the run."""
     est = estimate(sc)
     _check_limits(sc, est)
+    _check_drive(sc)
     if sc.analysis == "dynamics" and sc.initial.from_path is not None:
         restart_state(sc)
     return est

@@ -33,10 +33,20 @@ def numerics(sc: Scenario) -> tuple[int, float, float]:
 
 
 def field_program(sc: Scenario):
-    """The scenario's ``field.program`` as a :class:`hmdyn.dynamics.field.FieldProgram`."""
-    from ..dynamics.field import FieldProgram
+    """The scenario's field as a :class:`hmdyn.dynamics.field.FieldProgram`: ``field.program``
+    with ``field.oscillation`` on top, or the drive of ``field.table`` (read and checked,
+    :func:`hmdyn.scenario.drive_table.read_table`)."""
+    from ..dynamics.field import FieldProgram, Oscillation
 
-    return FieldProgram(tuple((b.tau, b.alpha_deg, b.pstar) for b in sc.field.program))
+    if sc.field.table:
+        from .drive_table import read_table
+
+        return FieldProgram((), table=read_table(sc))
+    o = sc.field.oscillation
+    osc = None if o is None else Oscillation(
+        alpha_deg=o.alpha_deg, pstar=o.pstar, frequency=o.frequency, phase_deg=o.phase_deg,
+        start=o.start, ramp_periods=o.ramp_periods)
+    return FieldProgram(tuple((b.tau, b.alpha_deg, b.pstar) for b in sc.field.program), osc)
 
 
 #: an accuracy target raises N until the Chebyshev tail of the initial state is this fraction

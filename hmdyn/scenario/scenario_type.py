@@ -54,7 +54,7 @@ class Scenario:
                                                                         compare=False)
 
     def __post_init__(self):
-        for k, v in sections.build(self.data, self.beam).items():
+        for k, v in sections.build(self.data, self.beam, self.physical).items():
             object.__setattr__(self, k, v)
 
     def get(self, dotted: str, default=None):

@@ -10,8 +10,8 @@ from typing import Any
 from .. import registry
 from ..model.physics import DEFAULT_C_VISC, DEFAULT_DAMPING, DEFAULT_ETA
 
-__all__ = ["SCHEMA", "Key", "REQUIRED", "describe_keys", "ANALYSES", "BRANCH_LABELS", "PLOTS",
-           "SCHEMA_VERSION", "key", "DEFAULT_DAMPING"]
+__all__ = ["SCHEMA", "Key", "TIME_KEYS", "STRENGTH_KEYS", "SI_KEYS", "REQUIRED", "describe_keys",
+           "ANALYSES", "BRANCH_LABELS", "PLOTS", "SCHEMA_VERSION", "key", "DEFAULT_DAMPING"]
 
 
 SCHEMA_VERSION = 1
@@ -53,6 +53,13 @@ class Key:
     window: bool = False  # range: a P* window (a number or {max}), not a list of values
 
 
+#: the keys of a breakpoint of field.program: its time (one of), angle, and field strength (one
+#: of); the SI ones (t_s, Ba_T, Ba_mT) need beam.physical (hmdyn.scenario.load._check_units)
+TIME_KEYS = ("tau", "t_s")
+STRENGTH_KEYS = ("pstar", "P", "Ba_T", "Ba_mT")
+SI_KEYS = ("t_s", "Ba_T", "Ba_mT")
+
+
 def _sec(doc, children, analyses=ANALYSES):
     return Key("section", doc, default={}, children=children, analyses=analyses)
 
@@ -90,9 +97,36 @@ SCHEMA: dict[str, Key] = {
                      analyses=("branches", "family", "verify"), window=True),
         "P": Key("range", "Instead of pstar: P = A L^2 |B0r||Ba| / (E I mu0) (Eq. 15), "
                  "P = S P*/3.", analyses=("branches", "family", "verify"), window=True),
-        "program": Key("program", "Field history: a list of breakpoints {tau, alpha_deg, "
-                       "pstar (or P)}, piecewise linear in between, constant after the last.",
-                       analyses=("dynamics",)),
+        "program": Key("program", "Field history: a list of breakpoints {tau (or t_s), "
+                       "alpha_deg, pstar (or P, Ba_T, Ba_mT)}, piecewise linear in between, "
+                       "constant after the last; t_s (s) and Ba_T / Ba_mT (tesla, millitesla) "
+                       "need beam.physical (t_s its rho).", analyses=("dynamics",)),
+        "oscillation": _sec("A drive added to field.program, evaluated at any time (no "
+                            "breakpoint per period): alpha_deg += A e sin(psi), P* += B e "
+                            "sin(psi), psi = 2 pi f (tau - start) + phase.", {
+            "alpha_deg": Key("number", "A: amplitude of the field angle, degrees.", lo=0.0,
+                             lo_inclusive=True),
+            "pstar": Key("number", "B: amplitude of P*.", lo=0.0, lo_inclusive=True),
+            "Ba_T": Key("number", "Instead of pstar: amplitude of |Ba|, T (beam.physical).",
+                        lo=0.0, lo_inclusive=True),
+            "Ba_mT": Key("number", "Instead of pstar: amplitude of |Ba|, mT (beam.physical).",
+                         lo=0.0, lo_inclusive=True),
+            "frequency": Key("number", "f: cycles per unit tau.", lo=0.0),
+            "frequency_hz": Key("number", "Instead of frequency: Hz (beam.physical with rho).",
+                                lo=0.0),
+            "phase_deg": Key("number", "The drive's phase at start, degrees.", default=0.0),
+            "start": Key("number", "tau where the drive begins (e = 0 before).", lo=0.0,
+                         lo_inclusive=True),
+            "start_s": Key("number", "Instead of start: seconds (beam.physical with rho).",
+                           lo=0.0, lo_inclusive=True),
+            "ramp_periods": Key("number", "Envelope e rising smoothly, (1 - cos) / 2, over "
+                                "this many periods from start; 0: e jumps to 1 at start.",
+                                default=0.0, lo=0.0),
+        }, analyses=("dynamics",)),
+        "table": Key("str", "Instead of field.program: a CSV file (relative to the scenario) "
+                     "with a header naming the columns tau (or t_s), alpha_deg, pstar (or Ba_T, "
+                     "Ba_mT), the first row at time 0; interpolated by a cubic spline, held "
+                     "after the last row.", analyses=("dynamics",)),
     }),
     "branches": Key("choices", "Branches to keep and plot (default: all found).",
                     choices=BRANCH_LABELS, analyses=("branches",)),
@@ -230,7 +264,7 @@ def describe_keys(spec: dict | None = None, prefix: str = "") -> list[tuple[str,
             "choices": "list of: " + ", ".join(map(str, key.choices)),
             "range": ("number | {max}" if key.window else
                       "number | list | {from, to, num}"),
-            "program": "list of {tau, alpha_deg, pstar | P}",
+            "program": "list of {tau | t_s, alpha_deg, pstar | P | Ba_T | Ba_mT}",
         }.get(key.kind, key.kind)
         if key.kind == "int" and key.choices:
             allowed = " | ".join(map(str, key.choices))

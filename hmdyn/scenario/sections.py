@@ -5,7 +5,9 @@ The key tree comes out of :func:`hmdyn.scenario.loads` with every default of the
 (:data:`hmdyn.scenario.SCHEMA`) applied, so no field here has a default of its own: the
 schema states each default once. A section an analysis does not use is None. Units are
 converted here, at the boundary: the file speaks P* and degrees, the code inside may read
-P and radians as well (``sc.field.program[0].P``, ``.alpha``).
+P and radians as well (``sc.field.program[0].P``, ``.alpha``). SI values (``t_s``, ``Ba_T``,
+``Ba_mT``, ``frequency_hz``, ``start_s``) are converted with the scenario's ``beam.physical``
+(:class:`hmdyn.model.scaling.Physical`): inside, every time is tau and every strength P*.
 """
 
 from __future__ import annotations
@@ -14,9 +16,10 @@ import math
 from dataclasses import dataclass
 
 from ..model.physics import Beam, P_to_pstar, pstar_to_P
+from ..model.scaling import Physical
 
-__all__ = ["Breakpoint", "Field", "Initial", "Damping", "Model", "Numerics", "Gif", "Output",
-           "Limits", "Family", "Verify", "CriticalPoints", "build"]
+__all__ = ["Breakpoint", "Oscillation", "Field", "Initial", "Damping", "Model", "Numerics", "Gif",
+           "Output", "Limits", "Family", "Verify", "CriticalPoints", "build", "tau_of", "pstar_of"]
 
 
 @dataclass(frozen=True)
@@ -36,15 +39,38 @@ class Breakpoint:
 
 
 @dataclass(frozen=True)
+class Oscillation:
+    """``field.oscillation`` in the program's units: amplitudes ``alpha_deg`` (deg) and
+    ``pstar``, ``frequency`` (cycles per unit tau), ``phase_deg``, ``start`` (tau) and
+    ``ramp_periods``; SI keys converted (``si``: the keys the file gave in SI)."""
+
+    alpha_deg: float
+    pstar: float
+    frequency: float
+    phase_deg: float
+    start: float
+    ramp_periods: float
+    si: tuple[str, ...] = ()
+
+    @property
+    def period(self) -> float:
+        """One period of the drive, tau."""
+        return 1.0 / self.frequency
+
+
+@dataclass(frozen=True)
 class Field:
     """``field``: the angles (``alpha_deg``, a tuple, empty when not given), the program
     (dynamics; empty otherwise) and ``window``, the key that gives the P* window of a static
     analysis: ``"pstar"``, ``"P"`` or None (then beam.physical.Ba, or none; the window itself,
-    in P*, is :meth:`hmdyn.scenario.Scenario.pstar_window`)."""
+    in P*, is :meth:`hmdyn.scenario.Scenario.pstar_window`); a dynamic run's ``oscillation``
+    and ``table`` (the CSV file's path as given), None when not given."""
 
     alpha_deg: tuple[float, ...]
     program: tuple[Breakpoint, ...]
     window: str | None
+    oscillation: Oscillation | None = None
+    table: str | None = None
 
     @property
     def alpha(self) -> tuple[float, ...]:
@@ -166,20 +192,51 @@ def _section(cls, d: dict | None, **nested):
     return cls(**{k: nested[k] if k in nested else d.get(k) for k in names})
 
 
-def _breakpoint(bp: dict, S: float) -> Breakpoint:
-    if "pstar" in bp:
-        return Breakpoint(bp["tau"], bp["alpha_deg"], bp["pstar"], float(pstar_to_P(bp["pstar"],
-                                                                                     S)))
-    return Breakpoint(bp["tau"], bp["alpha_deg"], float(P_to_pstar(bp["P"], S)), bp["P"])
+def tau_of(t_s: float, phys: Physical) -> float:
+    """Seconds -> tau: ``tau = t / T0``, ``T0 = sqrt(rho A L^4 / (E I))`` (Eq. 15)."""
+    return t_s / phys.time_scale
 
 
-def build(data: dict, beam: Beam) -> dict:
-    """The typed sections of the validated key tree ``data`` of a scenario on ``beam``, by
-    attribute name of :class:`hmdyn.scenario.Scenario`."""
+def pstar_of(key: str, value: float, phys: Physical | None) -> float:
+    """P* of a field strength given as ``pstar``, ``Ba_T`` or ``Ba_mT`` (``|B0r||Ba|/(G mu0)``,
+    Sec. 3); a strength in mT is divided by 1000 exactly as a tesla value is written."""
+    if key == "pstar":
+        return value
+    return phys.pstar(value if key == "Ba_T" else value / 1000.0)
+
+
+def _breakpoint(bp: dict, S: float, phys: Physical | None) -> Breakpoint:
+    tau = bp["tau"] if "tau" in bp else tau_of(bp["t_s"], phys)
+    if "P" in bp:
+        return Breakpoint(tau, bp["alpha_deg"], float(P_to_pstar(bp["P"], S)), bp["P"])
+    key = next(k for k in ("pstar", "Ba_T", "Ba_mT") if k in bp)
+    pstar = float(pstar_of(key, bp[key], phys))
+    return Breakpoint(tau, bp["alpha_deg"], pstar, float(pstar_to_P(pstar, S)))
+
+
+def _oscillation(o: dict | None, phys: Physical | None) -> Oscillation | None:
+    if not o:
+        return None
+    si = tuple(k for k in ("Ba_T", "Ba_mT", "frequency_hz", "start_s") if o.get(k) is not None)
+    key = next((k for k in ("Ba_T", "Ba_mT") if o.get(k) is not None), "pstar")
+    f = o["frequency"] if o.get("frequency") is not None else o["frequency_hz"] * (
+        phys.time_scale)  # cycles per second times seconds per unit tau
+    start = o["start"] if o.get("start") is not None else (
+        tau_of(o["start_s"], phys) if o.get("start_s") is not None else 0.0)
+    return Oscillation(alpha_deg=float(o.get("alpha_deg") or 0.0),
+                       pstar=float(pstar_of(key, o.get(key) or 0.0, phys)), frequency=float(f),
+                       phase_deg=float(o["phase_deg"]), start=float(start),
+                       ramp_periods=float(o["ramp_periods"]), si=si)
+
+
+def build(data: dict, beam: Beam, phys: Physical | None = None) -> dict:
+    """The typed sections of the validated key tree ``data`` of a scenario on ``beam`` (SI keys
+    converted with ``phys``), by attribute name of :class:`hmdyn.scenario.Scenario`."""
     f = data.get("field") or {}
-    program = tuple(_breakpoint(bp, beam.S) for bp in f.get("program") or ())
+    program = tuple(_breakpoint(bp, beam.S, phys) for bp in f.get("program") or ())
     window = next((k for k in ("pstar", "P") if f.get(k)), None)
-    field = Field(alpha_deg=_values(f.get("alpha_deg")) or (), program=program, window=window)
+    field = Field(alpha_deg=_values(f.get("alpha_deg")) or (), program=program, window=window,
+                  oscillation=_oscillation(f.get("oscillation"), phys), table=f.get("table"))
     ini = data.get("initial")
     initial = None
     if ini is not None:
