@@ -183,3 +183,42 @@ def simulate(beam: FDBeam, program, theta0, every, rtol=1e-8, atol=1e-10, atol_o
 def richardson(coarse, fine):
     """Fourth-order combination of second-order values on grids ``n`` and ``2n``."""
     return (4.0 * np.asarray(fine) - np.asarray(coarse)) / 3.0
+
+
+def linear_operators(beam: FDBeam, theta, P, alpha):
+    """The beam linearised about the equilibrium ``theta`` of Eq. 18b at ``(P, alpha)``:
+    ``M x'' + C x' + H x = g delta_alpha``, from Eq. 16b written here.
+
+    ``H`` is the second variation of U* (the statics' stiffness, minus the Jacobian of Eq.
+    18b), ``M`` the mass operator at theta (the velocity-squared terms of Eq. 16b are of second
+    order and drop out), ``C = c - eta d^2/dzeta^2`` the damping, and ``g = P cos(alpha -
+    theta) + P^2/S cos(2 alpha - 2 theta)`` the magnetic couple's derivative in alpha (the
+    couple depends on alpha - theta only, so ``g`` is also H's potential term). Returns
+    ``(M, C, H, g)``, (n, n) and (n,).
+    """
+    D2, K, n, S = beam.d2(), beam.nested(), beam.n, beam.S
+    c, s = np.cos(theta), np.sin(theta)
+    M = np.eye(n) / S - c[:, None] * K * c[None, :] - s[:, None] * K * s[None, :]
+    C = beam.c * np.eye(n) - beam.eta * D2
+    d = alpha - theta
+    g = P * np.cos(d) + P * P / S * np.cos(2.0 * d)
+    H = -D2 + np.diag(g)
+    return M, C, H, g
+
+
+def tip_transfer(beam: FDBeam, theta, P, alpha, omega):
+    """``theta_L`` per unit ``alpha`` of a steady drive ``delta_alpha = Im(e^{i omega tau})``:
+    the complex ``X_L`` of ``(H - omega^2 M + i omega C) X = g`` (:func:`linear_operators`);
+    the tip's amplitude is ``|X_L|`` times the drive's, its phase against the drive
+    ``arg X_L``."""
+    M, C, H, g = linear_operators(beam, theta, P, alpha)
+    X = np.linalg.solve(H - omega * omega * M + 1j * omega * C, g.astype(complex))
+    return X[-1]
+
+
+def natural_frequencies(beam: FDBeam, theta, P, alpha):
+    """Undamped natural frequencies at an equilibrium: ``sqrt`` of the eigenvalues of
+    ``M^{-1} H`` (:func:`linear_operators`), ascending."""
+    M, _, H, _ = linear_operators(beam, theta, P, alpha)
+    lam = np.sort(np.linalg.eigvals(np.linalg.solve(M, H)).real)
+    return np.sqrt(lam)

@@ -313,6 +313,14 @@ class FieldProgram:
             return base + self.oscillation.pstar * self.oscillation.wave(tau)
         return base
 
+    def base(self, tau) -> tuple:
+        """``(alpha_deg, pstar)`` of the breakpoints alone at tau: the mean field an
+        oscillation swings about (the table's field for a table)."""
+        if self.table is not None:
+            return self.alpha_deg(tau), self.pstar(tau)
+        return (np.interp(tau, self._table[0], self._table[1]),
+                np.interp(tau, self._table[0], self._table[2]))
+
     def drive_phase_deg(self, tau):
         """The oscillation's phase ``psi`` at tau, degrees in [0, 360); nan before its start
         and without an oscillation."""

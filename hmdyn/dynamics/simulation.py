@@ -19,7 +19,7 @@ from ..model.cheb import BeamGrid
 from ..model.physics import pstar_to_P
 from .events import accuracy_parts, locate_snaps, settle_time, snap_windows
 
-__all__ = ["Simulation", "identify_events", "dense_windows", "estimate", "space_error",
+__all__ = ["Simulation", "identify_events", "end_state", "dense_windows", "estimate", "space_error",
            "branch_before", "DENSE_PER_PERIOD"]
 
 
@@ -161,6 +161,25 @@ def branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
     return best
 
 
+def end_state(model, prog, res):
+    """``(theta, alpha_deg, pstar, averaged)``: the state the run's end is judged by and its
+    field. Under an oscillation, theta averaged over the last whole drive period (64 samples
+    of the solver's interpolant) at the field of the breakpoints there, the mean field: a beam
+    that keeps oscillating is judged by the equilibrium it oscillates about, not by where the
+    last output catches it (``averaged`` True); else the final state at the final field."""
+    from .integrate import sample
+
+    osc = prog.oscillation
+    t1 = float(res.tau[-1])
+    t0 = t1 - (osc.period if osc is not None else 0.0)
+    if osc is None or t0 < max(osc.start + osc.rise, float(res.tau[0])):
+        return res.theta[-1], float(res.alpha_deg[-1]), float(res.pstar[-1]), False
+    t = t0 + (t1 - t0) * np.arange(64) / 64
+    th = sample(model, prog, res, t)["theta"].mean(axis=0)
+    a, p = prog.base(0.5 * (t0 + t1))
+    return th, float(a), float(p), True
+
+
 def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | None = None):
     """Find the events of the run ``sim.result`` against the static branches of ``beam``: the
     static equilibrium it settles on, each snap between branches (``known``: the branch the run
@@ -169,14 +188,14 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
     start = known
     pts = prog.track_points or ()  # none for a drive table (its cubic is no breakpoint path)
     # the settled state: the discrete equilibrium at the final field nearest the final state
-    aF, pF = float(res.alpha_deg[-1]), float(res.pstar[-1])
+    thF, aF, pF, mean = end_state(model, prog, res)
     grid = BeamGrid(N)
     sysF = statics.Collocation(beam, grid, alpha=np.radians(aF), param="P")
     try:
-        uF = statics.newton(sysF, res.theta[-1][1:-1], pstar_to_P(pF, beam.S))
+        uF = statics.newton(sysF, thF[1:-1], pstar_to_P(pF, beam.S))
         labF, dF = statics.closest_branch(beam, aF, pF, grid.full(uF))
         sim.final_static = {"branch": labF, "theta": grid.full(uF),
-                            "error": float(np.max(np.abs(res.theta[-1] - grid.full(uF)))),
+                            "error": float(np.max(np.abs(thF - grid.full(uF)))),
                             "theta_L": float(grid.E[-1] @ uF), "match": dF}
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
@@ -184,8 +203,11 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
         k0, kp, k1 = ev["k"]
         lab_from, d_from = branch_before(beam, res, k0, known)
         ke = min(k1 + 1, len(res.tau) - 1)
-        lab_to, d_to = statics.closest_branch(beam, float(res.alpha_deg[ke]),
-                                              float(res.pstar[ke]), res.theta[ke])
+        if mean and k1 == len(res.tau) - 1:  # driven motion to the end: where it oscillates
+            lab_to, d_to = statics.closest_branch(beam, aF, pF, thF)
+        else:
+            lab_to, d_to = statics.closest_branch(beam, float(res.alpha_deg[ke]),
+                                                  float(res.pstar[ke]), res.theta[ke])
         if d_from > 0.05:  # the run started away from every equilibrium: no branch was left
             lab_from = "none"
         if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap

@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 from ..model.physics import DEFAULT_DAMPING, deg_text  # noqa: E402
 from ..registry import REGISTRY  # noqa: E402
 from .io import atomic_path, read_tree  # noqa: E402
+from .units import in_units, label, scales  # noqa: E402
 
 __all__ = ["save", "png_path", "plot_branches", "plot_shapes", "plot_family", "plot_locus",
            "plot_branch_tip_path", "plot_tip_path", "plot_verify", "draw_dynamic"]
@@ -337,13 +338,15 @@ def _plot_tip_against(tree, key, xlabel):
 
 def plot_tip_history(tree):
     """theta_L against tau, with the static branches followed along the program."""
-    return _plot_tip_against(tree, "tau", r"$\tau$")
+    return _plot_tip_against(tree, "tau", label(tree, "tau"))
 
 
 def _swept(tree):
     a, p = np.asarray(tree["field"]["alpha_deg"]), np.asarray(tree["field"]["pstar"])
-    return ("alpha_deg", r"$\alpha$ (deg)") if np.ptp(a) >= np.ptp(p) * 1e3 else (
-        "pstar", r"$P^*$")
+    # the angle is swept unless P* swings more; compared in P*, whatever unit the axis shows
+    pstar_swing = np.ptp(p) / (scales(tree)["pstar"][0] if "@units" in tree else 1.0)
+    return ("alpha_deg", r"$\alpha$ (deg)") if np.ptp(a) >= pstar_swing * 1e3 else (
+        "pstar", label(tree, "pstar"))
 
 
 def plot_tip_vs_field(tree):
@@ -358,8 +361,8 @@ def plot_field(tree):
     ax.set_ylabel(r"$\alpha$ (deg)", color="C0")
     ax2 = ax.twinx()
     ax2.plot(t, tree["field"]["pstar"], "C3-")
-    ax2.set_ylabel(r"$P^*$", color="C3")
-    ax.set_xlabel(r"$\tau$")
+    ax2.set_ylabel(label(tree, "pstar"), color="C3")
+    ax.set_xlabel(label(tree, "tau"))
     ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
@@ -375,7 +378,7 @@ def plot_energy(tree):
     ax2.semilogy(t, np.maximum(T, 1e-16), "C3-", lw=0.8, label="kinetic (right)")
     ax2.set_ylabel("kinetic", color="C3")
     _snap_marks(ax, tree, lambda i: tree["events"]["snap"]["tau"][i])
-    ax.set_xlabel(r"$\tau$")
+    ax.set_xlabel(label(tree, "tau"))
     ax.legend(fontsize=7, loc="upper left")
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -389,8 +392,8 @@ def plot_dynamic_tip_path(tree):
     ax.plot(tree["tip"]["dx"][-1], tree["tip"]["dy"][-1], "rs", label="end")
     ax.plot([0], [0], "ks")
     ax.set_aspect("equal")
-    ax.set_xlabel(r"$\delta x$")
-    ax.set_ylabel(r"$\delta y$")
+    ax.set_xlabel(label(tree, "dx"))
+    ax.set_ylabel(label(tree, "dy"))
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -400,7 +403,7 @@ def plot_dynamic_tip_path(tree):
 def draw_dynamic(h5_path, outdir, name, which=None, *, dpi=150) -> list[Path]:
     """Draw the figures ``which`` of a dynamic result file into ``outdir/<name>_<plot>.png``
     (through each snap from its dense window samples, :func:`history`)."""
-    tree = history(read_tree(h5_path))
+    tree = in_units(history(read_tree(h5_path)))  # SI axes for a physical scene
     makers = {"tip": plot_tip_history, "branches": plot_tip_vs_field, "field": plot_field,
               "energy": plot_energy, "tip_path": plot_dynamic_tip_path}
     out = []
@@ -568,5 +571,13 @@ def _sweep_heat(fig, ax, x, s, v, value, second):
 
 
 def draw_sweep(h5_path, out_png, *, dpi=150) -> Path:
-    """Draw the map of a sweep table file to ``out_png``."""
-    return save(plot_sweep(read_tree(h5_path)), out_png, dpi=dpi)
+    """Draw the map of a sweep table file to ``out_png`` (a threshold sweep's own figure,
+    :mod:`hmdyn.results.threshold_plot`)."""
+    import json
+
+    tree = read_tree(h5_path)
+    if json.loads(tree["sweep"]["@attrs"]["map"]).get("kind") == "threshold":
+        from .threshold_plot import plot_threshold
+
+        return save(plot_threshold(tree), out_png, dpi=dpi)
+    return save(plot_sweep(tree), out_png, dpi=dpi)

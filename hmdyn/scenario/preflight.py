@@ -185,10 +185,10 @@ def _check_limits(sc: Scenario, est: Estimate):
 
 
 #: the fewest solver steps one period of an oscillation costs: CVODE on a sine drive around B2
-#: at 120 deg (N = 16) took 56-74 steps per period at rtol 1e-6, 100-190 at 4.7e-8, and 20-26
-#: at 1e-3 (benchmarks/bench_drive.py); the floor stays below all of them, so the pre-flight
-#: refuses only runs that cannot fit the step budget
-DRIVE_STEPS_MIN = 10
+#: at 120 deg (N = 16) took 10-13 steps a period at rtol 1e-3, 56-74 at 1e-6 and 99-186 at
+#: 4.7e-8 (benchmarks/bench_drive.py); the floor stays below all of them, so the pre-flight
+#: refuses only runs that cannot fit the step budget at any tolerance
+DRIVE_STEPS_MIN = 5
 #: the most an output interval may span of a drive period: coarser histories alias the drive
 OUTPUTS_PER_PERIOD = 8
 

@@ -74,11 +74,12 @@ class SweepOutput:
     timing: dict = field(default_factory=dict)
 
 
-def _table_tree(sw: Sweep, rows: list[dict], extra: dict, static: dict) -> dict:
+def _table_tree(sw: Sweep, rows: list[dict], extra: dict, static: dict,
+                known: dict | None = None) -> dict:
     from ..results import io
 
     rows = sorted(rows, key=lambda r: r["index"])
-    by_index = {c.index: c for c in sw.cells}
+    by_index = known or {c.index: c for c in sw.cells}  # with a threshold's refinements
     cells: dict = {"params": {}}
     for k in sw.keys:
         vals = [dict(by_index[r["index"]].overrides)[k] for r in rows]
@@ -114,13 +115,13 @@ def _table_tree(sw: Sweep, rows: list[dict], extra: dict, static: dict) -> dict:
     return tree
 
 
-def _write_csv(path: Path, sw: Sweep, rows: list[dict]):
+def _write_csv(path: Path, sw: Sweep, rows: list[dict], known: dict | None = None):
     import csv
 
     from ..results import io
 
     rows = sorted(rows, key=lambda r: r["index"])
-    by_index = {c.index: c for c in sw.cells}
+    by_index = known or {c.index: c for c in sw.cells}
     with io.atomic_path(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow([*sw.keys, *COLUMNS])
@@ -132,8 +133,10 @@ def _write_csv(path: Path, sw: Sweep, rows: list[dict]):
                           for c in COLUMNS)])
 
 
-def _existing(h5: Path, sw: Sweep) -> list[dict]:
-    """Finished rows of an earlier run of this sweep in ``h5`` (matched by cell hash)."""
+def _existing(h5: Path, sw: Sweep, pool: dict | None = None) -> list[dict]:
+    """Finished rows of an earlier run of this sweep in ``h5`` (matched by cell hash); with
+    ``pool`` (a threshold sweep), the rows of cells not in the grid go there by hash, for the
+    bisection's replay (:meth:`hmdyn.sweep.threshold.Lines.resume`)."""
     from ..results import io
 
     if not h5.exists():
@@ -149,7 +152,7 @@ def _existing(h5: Path, sw: Sweep) -> list[dict]:
     hashes = [str(h) for h in np.atleast_1d(cells.get("hash", []))]
     mine = {c.hash: c for c in sw.cells}
     foreign = [h for h in hashes if h not in mine]
-    if foreign:
+    if foreign and pool is None:
         raise ScenarioError(f"{h5}: holds a different sweep ({len(foreign)} of its "
                             f"{len(hashes)} cells are not cells of {sw.source}); choose another "
                             "-o or name, or remove the file")
@@ -162,6 +165,9 @@ def _existing(h5: Path, sw: Sweep) -> list[dict]:
                 continue
             v = np.atleast_1d(cells[c])[j]
             row[c] = (str(v) if c in _TEXT else int(v) if c in _INT else float(v))
+        if h not in mine:  # a refinement of a threshold sweep: placed by the replay
+            pool[h] = row
+            continue
         row["index"] = mine[h].index  # the cell's place in this sweep's order
         rows.append(row)
     return rows
@@ -242,15 +248,17 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
         pass
     h5 = outdir / f"{sw.name}.h5"
     csv = outdir / f"{sw.name}.csv"
-    rows = _existing(h5, sw)
-    if retry_failed:
-        rows = [r for r in rows if r["status"] == "done"]
-    have = {r["hash"] for r in rows}
-    cells = [c for c in sw.cells if c.hash not in have]
-    if sw.save_cells:
-        cdir = str(outdir / f"{sw.name}.cells")
-        cells = [dataclasses.replace(c, save_dir=cdir) for c in cells]
-    say(f"{len(sw.cells)} cells: {len(rows)} already in {h5}, {len(cells)} to run")
+    rows, cells, lines = _plan(sw, h5, retry_failed)
+    cdir = str(outdir / f"{sw.name}.cells") if sw.save_cells else None
+
+    def saved(cs):
+        return [dataclasses.replace(c, save_dir=cdir) for c in cs] if cdir else list(cs)
+
+    cells = saved(cells)
+    follow = None if lines is None else (lambda row: saved(lines.follow(row)))
+    known = None if lines is None else lines.cells
+    say(f"{len(sw.cells)} cells" + (" and a threshold's bisection" if lines else "")
+        + f": {len(rows)} already in {h5}, {len(cells)} to run")
     t0 = time.perf_counter()
     extra: dict = {}
     static: dict = {}
@@ -260,19 +268,24 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
         now = time.perf_counter()
         if force or now - last_write[0] >= WRITE_EVERY:
             outdir.mkdir(parents=True, exist_ok=True)
-            _write_csv(csv, sw, rows)
-            io.write_tree(h5, _table_tree(sw, rows, extra, static))
+            _write_csv(csv, sw, rows, known)
+            if lines is not None:
+                static["threshold"] = lines.table()
+            io.write_tree(h5, _table_tree(sw, rows, extra, static, known))
             last_write[0] = time.perf_counter()
 
     if cells:
-        _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar)
+        n_run = _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar, follow)
+    else:
+        n_run = 0
     wall = time.perf_counter() - t0
-    if sw.map.get("overlay") == "fold_locus":
-        say("the static first-fold locus (statics) for the map")
-        static["fold_locus"] = _fold_locus(sw, rows)
+    _overlays(sw, rows, static, say)
     flush(force=True)
+    summary = _summary(sw, rows, n_run, wall, extra)
+    if lines is not None:
+        summary[1:1] = lines.summary()
     out = SweepOutput(h5=h5, csv=csv, rows=sorted(rows, key=lambda r: r["index"]),
-                      summary=_summary(sw, rows, len(cells), wall, extra),
+                      summary=summary,
                       timing={"startup": extra.get("startup_time", 0.0),
                               "cells": extra.get("cells_time", 0.0), "total": wall})
     from ..results import plots
@@ -281,7 +294,43 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
     return out
 
 
-def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
+def _overlays(sw: Sweep, rows, static: dict, say) -> None:
+    """What ``sweep.map.overlay`` draws under the cells, from the statics and the model."""
+    if sw.map.get("overlay") == "fold_locus":
+        say("the static first-fold locus (statics) for the map")
+        static["fold_locus"] = _fold_locus(sw, rows)
+    if sw.map.get("overlay") == "snap_threshold":
+        from .threshold import overlay
+
+        say("the quasi-static limit and the linear resonance (statics, model) for the map")
+        static["snap_threshold"] = overlay(sw)
+
+
+def _plan(sw: Sweep, h5: Path, retry_failed: bool):
+    """``(rows kept from an earlier run, cells to run now, the threshold's Lines or None)``."""
+    pool = {} if sw.threshold is not None else None
+    rows = _existing(h5, sw, pool)
+    if retry_failed:
+        rows = [r for r in rows if r["status"] == "done"]
+        pool = None if pool is None else {h: r for h, r in pool.items() if r["status"] == "done"}
+    have = {r["hash"] for r in rows}
+    cells = [c for c in sw.cells if c.hash not in have]
+    if sw.threshold is None:
+        return rows, cells, None
+    from .threshold import Lines
+
+    lines = Lines(sw)
+    found, todo = lines.resume(rows, pool)
+    if pool:  # rows the bisection never reaches: not this sweep's
+        raise ScenarioError(f"{h5}: holds a different sweep ({len(pool)} of its cells are not "
+                            f"cells of {sw.source}); choose another -o or name, or remove the "
+                            "file")
+    return rows + found, cells + todo, lines
+
+
+def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar, follow=None):
+    """Run ``cells`` on Dask, each finished row appended to ``rows``; ``follow(row)`` (a
+    threshold's bisection) gives the cells to run after a row; the number of cells run."""
     from distributed import as_completed
 
     from ..results.io import ResultFileError
@@ -308,7 +357,8 @@ def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
         futures = [client.submit(run_cell, c, key=f"hmdyn-cell-{c.hash}", pure=False)
                    for c in cells]
         by_key = {f.key: c for f, c in zip(futures, cells, strict=True)}
-        for fut in as_completed(futures):
+        done = as_completed(futures)
+        for fut in done:
             cell = by_key[fut.key]
             if fut.status == "finished":
                 row = fut.result()
@@ -320,6 +370,13 @@ def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
                 row["wall_time"] = np.nan
             rows.append(row)
             done_here += 1
+            for c in follow(row) if follow is not None else ():  # a bisection's next cell
+                f = client.submit(run_cell, c, key=f"hmdyn-cell-{c.hash}", pure=False)
+                by_key[f.key] = c
+                futures.append(f)
+                done.add(f)
+                if pbar is not None:
+                    pbar.total += 1
             if pbar is not None:
                 pbar.update(1)
                 nf = sum(r["status"] == "failed" for r in rows)
@@ -342,6 +399,7 @@ def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
         client.close()
         if cluster is not None:
             cluster.close()
+    return done_here
 
 
 def _summary(sw: Sweep, rows, n_run: int, wall: float, extra: dict) -> list[str]:

@@ -27,6 +27,10 @@ COLUMNS = {
     "snap_alpha_deg": "field angle at the first snap, deg (NaN: no snap)",
     "snap_pstar": "P* at the first snap",
     "snap_tau": "tau of the first snap",
+    "snap_t_s": "time of the first snap, s (a physical beam with rho; else NaN)",
+    "snap_Ba_T": "|Ba| at the first snap, T (a physical beam; else NaN)",
+    "snap_drive_phase_deg": "the oscillation's phase at the first snap's onset, deg (NaN: no "
+                            "oscillation)",
     "snap_alpha_err_deg": "uncertainty of the snap angle: its change when the cell is rerun at "
                           "rtol / 10, deg (NaN: no estimate)",
     "fold_alpha_deg": "field angle of the static fold of the branch left, along the program",
@@ -89,7 +93,13 @@ def _record(sim, sc) -> dict:
         s = sim.snaps[0]
         row.update({"snap_alpha_deg": s["alpha_deg"], "snap_pstar": s["pstar"],
                     "snap_tau": s["tau"], "branch_from": s["branch_from"],
-                    "branch_to": s["branch_to"]})
+                    "branch_to": s["branch_to"],
+                    "snap_drive_phase_deg": s.get("drive_phase_deg", np.nan)})
+        phys = sc.physical
+        if phys is not None:  # the SI companions, as the result file has them
+            row["snap_Ba_T"] = float(phys.Ba_of_pstar(s["pstar"]))
+            if phys.rho is not None:
+                row["snap_t_s"] = s["tau"] * phys.time_scale
         tr = sim.tracks.get(s["branch_from"])
         if tr is not None and tr.fold is not None:
             f = tr.fold

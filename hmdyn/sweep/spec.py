@@ -21,10 +21,11 @@ from ..scenario.keypath import fail, short
 from ..scenario.preflight import preflight
 from .cell import _TEXT, COLUMNS, Cell
 
-__all__ = ["Sweep", "load_sweep", "loads_sweep", "is_sweep", "MAX_CELLS"]
+__all__ = ["Sweep", "Threshold", "load_sweep", "loads_sweep", "is_sweep", "cell_of",
+           "parse_threshold", "MAX_CELLS"]
 
 _TOP = ("schema", "analysis", "name", "description", "base", "sweep")
-_SWEEP_KEYS = ("grid", "zip", "save_cells", "figures", "map")
+_SWEEP_KEYS = ("grid", "zip", "threshold", "save_cells", "figures", "map")
 _MAP_KEYS = ("x", "lines", "y", "value", "kind", "overlay", "legend")
 #: the longest a sweep may be; far above what a cluster runs in a day, it catches a typo in num
 MAX_CELLS = 100_000
@@ -46,6 +47,9 @@ class Sweep:
     map: dict = field(default_factory=dict)
     beam_S: float = 0.0
     extensible: bool = True
+    #: ``sweep.threshold`` (hmdyn.sweep.threshold.Threshold): its key is the last axis, its
+    #: coarse values the cells above; the bisection adds cells as the sweep runs
+    threshold: object = None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -127,6 +131,9 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
         fail(source, "sweep", f"{short(spec)} must be a mapping with grid and/or zip")
     _known(source, "sweep.", spec, _SWEEP_KEYS)
     axes = _axes(spec, source)
+    th = parse_threshold(source, spec.get("threshold"), [k for ax in axes for k, _ in ax])
+    if th is not None:  # the coarse scan is the last (fastest) axis of the product
+        axes.append([(th.key, list(th.values))])
     keys = [k for ax in axes for k, _ in ax]
     save_cells = spec.get("save_cells", False)
     figures = spec.get("figures", False)
@@ -138,12 +145,67 @@ def loads_sweep(text: str, source: str = "<string>", name: str | None = None) ->
              "from each cell's result file)")
     numeric = [k for ax in axes for k, vals in ax
                if all(isinstance(v, int | float) and not isinstance(v, bool) for v in vals)]
-    mp = _map_spec(source, spec.get("map"), keys, numeric)
+    mp = _map_spec(source, spec.get("map"), keys, numeric, th)
     cells = _cells(axes, base_raw, base_dir, source, nm, figures)
     return Sweep(name=nm, text=text, source=source, base_text=base_text, keys=tuple(keys),
                  axes=tuple(tuple(k for k, _ in ax) for ax in axes), cells=tuple(cells),
                  save_cells=save_cells, figures=figures, map=mp, beam_S=base_sc.beam.S,
-                 extensible=base_sc.beam.extensible)
+                 extensible=base_sc.beam.extensible, threshold=th)
+
+
+_THRESHOLD_KEYS = ("key", "values", "tol")
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """``sweep.threshold``: the key bisected, its coarse values (ascending), the bracket's
+    largest width at the end."""
+
+    key: str
+    values: tuple
+    tol: float
+
+    @property
+    def max_steps(self) -> int:
+        """The most bisection steps a line takes (from the widest coarse gap to ``tol``)."""
+        gap = max(np.diff(self.values)) if len(self.values) > 1 else self.tol
+        return max(int(math.ceil(math.log2(max(gap / self.tol, 1.0)))) + 1, 1)
+
+
+def parse_threshold(source: str, spec, swept) -> Threshold | None:
+    """``sweep.threshold`` checked: a mapping with ``key`` (not swept otherwise), ``values``
+    (at least two numbers) and ``tol`` > 0 (well below the coarse spacing)."""
+    if spec is None:
+        return None
+    where = "sweep.threshold"
+    if not isinstance(spec, dict):
+        fail(source, where, f"{short(spec)} must be a mapping {{key, values, tol}}")
+    for k in spec:
+        if k not in _THRESHOLD_KEYS:
+            fail(source, f"{where}.{k}", f"unknown key (allowed: {', '.join(_THRESHOLD_KEYS)})")
+    for k in _THRESHOLD_KEYS:
+        if k not in spec:
+            fail(source, where, f"missing key {k}")
+    key = spec["key"]
+    if not isinstance(key, str) or key in swept:
+        fail(source, f"{where}.key", f"{short(key)} must be a key path not swept by grid or "
+             "zip")
+    vals = _values(source, f"{where}.values", spec["values"])
+    if len(vals) < 2 or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                                and math.isfinite(v) for v in vals):
+        fail(source, f"{where}.values", f"{short(spec['values'])}: give at least two numbers")
+    vals = sorted(float(v) for v in vals)
+    if len(set(vals)) < len(vals):
+        fail(source, f"{where}.values", "a value is repeated")
+    tol = spec["tol"]
+    if not (isinstance(tol, int | float) and not isinstance(tol, bool) and math.isfinite(tol)
+            and tol > 0):
+        fail(source, f"{where}.tol", f"{short(tol)} is not allowed (allowed: a number > 0)")
+    th = Threshold(key=key, values=tuple(vals), tol=float(tol))
+    if th.max_steps > 40:
+        fail(source, f"{where}.tol", f"{tol:g} would take {th.max_steps} bisection steps a line "
+             "(allowed: at most 40; raise tol)")
+    return th
 
 
 def _known(source: str, prefix: str, mapping: dict, allowed: tuple):
@@ -230,24 +292,40 @@ def _cells(axes, base_raw: dict, base_dir: Path, source: str, nm: str, figures: 
         over = []
         for ax, j in zip(axes, combo, strict=True):
             over.extend((k, vals[j]) for k, vals in ax)
-        craw = copy.deepcopy(base_raw)
-        craw.pop("name", None)
-        desc = ", ".join(f"{k} = {short(v)}" for k, v in over)
-        csrc = f"{source}: cell {index} ({desc})"
-        for k, v in over:
-            keypath.assign(craw, segs[k], v, k, csrc)
-        ctext = yaml.safe_dump(craw, sort_keys=False)
-        cname = f"{nm}-{index:0{len(str(n_cells - 1))}d}"
-        # every cell valid, and within the limits, before anything runs: the checks hmdyn check
-        # and hmdyn run make of a file
-        sc = dataclasses.replace(loads(ctext, source=csrc, name=cname), base_dir=str(base_dir))
-        preflight(sc)
-        digest = hashlib.sha256(_canonical(craw).encode()).hexdigest()[:16]
-        cells.append(Cell(index=index, overrides=tuple(over), text=ctext, source=csrc,
-                          name=cname, base_dir=str(base_dir), hash=digest, figures=figures))
+        cells.append(make_cell(index, over, base_raw, base_dir, source, nm, figures, segs,
+                               len(str(n_cells - 1))))
     if len({c.hash for c in cells}) < len(cells):
         fail(source, "sweep", "two cells have the same scenario (a value is repeated)")
     return cells
+
+
+def make_cell(index: int, over, base_raw: dict, base_dir: Path, source: str, nm: str,
+              figures: bool, segs: dict, width: int) -> Cell:
+    """The cell of the base with the overrides ``over`` (``[(key path, value), ...]``, parsed
+    into ``segs``), validated and pre-flighted like a file, and its hash."""
+    craw = copy.deepcopy(base_raw)
+    craw.pop("name", None)
+    desc = ", ".join(f"{k} = {short(v)}" for k, v in over)
+    csrc = f"{source}: cell {index} ({desc})"
+    for k, v in over:
+        keypath.assign(craw, segs[k], v, k, csrc)
+    ctext = yaml.safe_dump(craw, sort_keys=False)
+    cname = f"{nm}-{index:0{width}d}"
+    # every cell valid, and within the limits, before anything runs: the checks hmdyn check
+    # and hmdyn run make of a file
+    sc = dataclasses.replace(loads(ctext, source=csrc, name=cname), base_dir=str(base_dir))
+    preflight(sc)
+    digest = hashlib.sha256(_canonical(craw).encode()).hexdigest()[:16]
+    return Cell(index=index, overrides=tuple(over), text=ctext, source=csrc, name=cname,
+                base_dir=str(base_dir), hash=digest, figures=figures)
+
+
+def cell_of(sw: Sweep, index: int, over) -> Cell:
+    """A cell of sweep ``sw`` made after its own (a threshold's bisection), like those."""
+    base_raw = parse_yaml(sw.base_text, sw.source)
+    segs = {k: keypath.parse(SCHEMA, sw.source, f"sweep: {k}", k) for k, _ in over}
+    return make_cell(index, list(over), base_raw, Path(sw.cells[0].base_dir), sw.source,
+                     sw.name, sw.figures, segs, len(str(len(sw.cells) - 1)))
 
 
 def _product(sizes):
@@ -263,14 +341,15 @@ def _product(sizes):
             idx[a] = 0
 
 
-def _map_spec(source, mp, keys, numeric) -> dict:
+def _map_spec(source, mp, keys, numeric, threshold=None) -> dict:
     """sweep.map: which output to draw over which swept keys (defaults from the keys)."""
     mp = {} if mp is None else mp
     if not isinstance(mp, dict):
         fail(source, "sweep.map", f"{short(mp)} must be a mapping ({', '.join(_MAP_KEYS)})")
     _known(source, "sweep.map.", mp, _MAP_KEYS)
     out = {"x": mp.get("x", (numeric or keys)[0]), "value": mp.get("value", "snap_alpha_deg"),
-           "kind": mp.get("kind", "lines"), "overlay": mp.get("overlay", "none")}
+           "kind": mp.get("kind", "threshold" if threshold is not None else "lines"),
+           "overlay": mp.get("overlay", "none")}
     second = mp.get("lines", mp.get("y"))
     if "lines" in mp and "y" in mp:
         fail(source, "sweep.map", "give lines (one curve per value) or y (a heat map), not both")
@@ -302,12 +381,19 @@ def _map_spec(source, mp, keys, numeric) -> dict:
         fail(source, "sweep.map.legend", f"{short(legend)} is not a format with {{key}} and "
              f"{{value}} ({exc})")
     out["legend"] = legend
-    if out["kind"] not in ("lines", "heat"):
-        fail(source, "sweep.map.kind", f"{short(out['kind'])} is not allowed (allowed: lines, "
-             "heat)")
-    if out["overlay"] not in ("none", "fold_locus"):
+    kinds = ("lines", "heat") + (("threshold",) if threshold is not None else ())
+    if out["kind"] not in kinds:
+        fail(source, "sweep.map.kind", f"{short(out['kind'])} is not allowed (allowed: "
+             f"{', '.join(kinds)}" + ("; threshold needs sweep.threshold)"
+                                       if out["kind"] == "threshold" else ")"))
+    overlays = ("none", "fold_locus") + (("snap_threshold",) if threshold is not None else ())
+    if out["overlay"] not in overlays:
         fail(source, "sweep.map.overlay", f"{short(out['overlay'])} is not allowed (allowed: "
-             "none, fold_locus)")
+             f"{', '.join(overlays)}" + ("; snap_threshold needs sweep.threshold)"
+                                          if out["overlay"] == "snap_threshold" else ")"))
+    if out["kind"] == "threshold" and out["x"] == threshold.key:
+        fail(source, "sweep.map.x", f"{threshold.key} is the threshold's key; give one of the "
+             "grid's keys")
     return out
 
 
