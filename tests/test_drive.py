@@ -66,7 +66,7 @@ def test_an_oscillation_adds_its_sine_and_restarts_only_where_the_slope_jumps():
     assert np.isnan(ph[0]) and ph[1] == pytest.approx(30.0)
     assert ph[2] == pytest.approx((360 * 0.4 * 1.0 + 30.0) % 360.0)
     assert pickle.loads(pickle.dumps(prog)) == prog
-    assert FieldProgram(base).drive_phase_deg(1.0) != FieldProgram(base).drive_phase_deg(1.0)
+    assert np.isnan(FieldProgram(base).drive_phase_deg(1.0))  # no oscillation, no phase
 
 
 def test_a_drive_table_is_scipy_s_not_a_knot_cubic_and_needs_no_restart():

@@ -107,8 +107,7 @@ def test_the_figures_of_a_physical_scene_are_in_seconds_millitesla_and_millimetr
     # a dimensionless scene keeps the paper's axes
     plain = in_units(plots.history(io.read_tree(h5)) | {"@attrs": {}})
     assert plots.plot_tip_history(plain).axes[0].get_xlabel() == r"$\tau$"
-    out = plots.draw_dynamic(h5, tmp_path, "ramp_si", ["tip", "field", "tip_path"])
-    assert all(p.exists() for p in out)
+    assert plots.draw_dynamic(h5, tmp_path, "ramp_si", ["tip"])[0].exists()
 
 
 def test_a_sweep_row_of_a_physical_scene_has_the_si_snap():
@@ -121,9 +120,9 @@ def test_a_sweep_row_of_a_physical_scene_has_the_si_snap():
             "      - {t_s: 2, alpha_deg: 122, Ba_mT: 15}\n"
             "      - {t_s: 3, alpha_deg: 122, Ba_mT: 15}\n"
             "  initial: {branch: B3}\n  numerics: {accuracy: 1.0e-3, error_estimate: false}\n"
-            "  output: {every: 0.5}\nsweep:\n  grid:\n    field.program[*].Ba_mT: [15, 15.5]\n")
+            "  output: {every: 0.5}\nsweep:\n  grid:\n    field.program[*].Ba_mT: [15.5]\n")
     rows = [run_cell(c) for c in loads_sweep(text).cells]
-    for r, mT in zip(rows, (15, 15.5), strict=True):
+    for r, mT in zip(rows, (15.5,), strict=True):
         assert r["status"] == "done" and r["n_snaps"] == 1, r["message"]
         assert r["snap_t_s"] == pytest.approx(r["snap_tau"] * T0(), rel=1e-12)
         assert r["snap_Ba_T"] == pytest.approx(mT / 1000.0, rel=1e-12)

@@ -412,7 +412,7 @@ class TablePiece:
     """A tabulated drive as the integrators evaluate it: the spline's cubic on the interval
     holding t (remembered, since the solver moves forward), held beyond the ends."""
 
-    __slots__ = ("x", "c", "i", "scale", "held")
+    __slots__ = ("x", "c", "i", "held")
 
     def __init__(self, table: DriveTable, S: float):
         sp = table.spline

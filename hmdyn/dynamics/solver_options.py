@@ -73,7 +73,9 @@ class SolverOptions:
         :func:`radius_cap`: there accuracy, not stability, limits the step. With a schedule
         each program piece also starts, and each schedule ends, with a lead-in at BDF 4
         under its cap (:data:`LEAD_ORDER`) through the ringing a jump in the field's rate or
-        the snap leaves, until the cap binds; then the base order takes over.
+        the snap leaves, until the cap binds; then the base order takes over. A driven
+        program (an oscillation, a drive table) runs without the schedule: a drive keeps the
+        beam moving, and its ring-down would never end.
     rest : bool
         End the integration of a hold (constant field) once the beam rests on a linearly
         stable equilibrium to within a hundredth of the tolerance, the rest of the hold being

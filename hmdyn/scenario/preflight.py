@@ -142,7 +142,8 @@ def _dynamic(sc: Scenario) -> Estimate:
     state = n_out * (N + 1) * 8.0
     memory = (BASE + DYNAMIC_COPIES * state + DYNAMIC_SERIES * n_out * 8.0
               + TABLE_ROW * rows)
-    output = 2 * state + 16 * n_out * 8.0  # theta, theta_tau; the per-time series
+    # theta, theta_tau; the per-time series; a drive table's samples (/field/table)
+    output = 2 * state + 16 * n_out * 8.0 + 3 * 8.0 * rows
     key = "numerics.N" if N + 1 > n_out else "output.every"
     what = f"{n_out:.6g} output times of {N + 1} nodes"
     gif = sc.output.gif
