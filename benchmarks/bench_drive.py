@@ -107,7 +107,8 @@ def main():
             if ea <= eb:
                 break
         print(f"  f / f1 = {ratio:.1f}: breakpoints {nb} steps ({eb:.1e}); analytic at rtol "
-              f"{rtol:g}: {na} steps ({ea:.1e}), ratio {na / nb:.3f}", flush=True)
+              f"{rtol:g}: {na} steps ({ea:.1e}{'' if ea <= eb else ', not matched'}), ratio "
+              f"{na / nb:.3f}", flush=True)
     print("\nsteps a period of the analytic drive (40 periods):")
     for ratio in (0.5, 1.0, 2.0):
         f = ratio * W1 / (2 * np.pi)

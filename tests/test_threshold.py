@@ -178,3 +178,26 @@ def test_the_threshold_tends_to_the_fold_and_dips_below_the_resonance():
     assert not snaps(0.005, d - 0.1) and snaps(0.005, d + 0.1)
     assert snaps(0.41, 0.85 * d)
     assert not snaps(0.005, 0.85 * d) and not snaps(0.56, 0.85 * d)
+
+
+@pytest.mark.slow
+def test_a_threshold_sweep_runs_on_dask_draws_its_map_and_resumes_without_running(tmp_path):
+    """A small threshold sweep through the driver (one local worker): the bisection's cells
+    follow their lines' verdicts, the table holds /static/threshold and the map is drawn; run
+    again, nothing runs and the table's brackets are the same."""
+    from hmdyn.results import io
+    from hmdyn.sweep import run_sweep
+
+    text = _text("    key: field.oscillation.alpha_deg\n    values: [2, 7]\n    tol: 1.0\n",
+                 "  map: {x: field.oscillation.frequency}\n")
+    text = text.replace("[0.1, 0.2, 0.3]", "[0.05, 0.1]").replace("[200, 100, 70]", "[200, 100]")
+    sw = loads_sweep(text, source=str(tmp_path / "t.yaml"))
+    out = run_sweep(sw, tmp_path / "out", workers=1, bar=False)
+    t = io.read_tree(out.h5)["static"]["threshold"]
+    assert [str(s) for s in t["status"]] == ["bracketed", "bracketed"]
+    assert np.all(t["hi"] - t["lo"] <= 1.0) and np.all(t["cells"] == 2 + 3)
+    assert out.figures[0].exists() and len(out.rows) == 10
+    again = run_sweep(sw, tmp_path / "out", workers=1, bar=False)
+    t2 = io.read_tree(again.h5)["static"]["threshold"]
+    assert np.array_equal(t2["lo"], t["lo"]) and np.array_equal(t2["hi"], t["hi"])
+    assert len(again.rows) == 10 and "0 run now" in again.summary[0]
