@@ -269,6 +269,22 @@ def b2_120():
     return P, a, out
 
 
+def test_the_first_natural_frequency_of_b2_is_the_linearised_beam_s(b2_120):
+    """omega1 of B2 at 120 deg, P* = 0.004 by hmdyn's model (N = 16) against the finite-
+    difference linearisation (Richardson n = 128/256): measured 3.5e-9 relative, held to 1e-7
+    (Richardson's residual is about 1e-8 there)."""
+    from hmdyn import statics
+    from hmdyn.model.beam_model import BeamModel
+    from hmdyn.model.physics import Beam
+
+    P, a, fd = b2_120
+    w1 = richardson(*(natural_frequencies(b, th, P, a)[0] for b, th in fd.values()))
+    beam = Beam(S)
+    th = statics.equilibrium(beam, 120.0, 0.004, "B2", N=16)
+    w = BeamModel.create(S, 16).frequencies(th[1:-1], beam.P(0.004), a)[0]
+    assert w == pytest.approx(w1, rel=1e-7)
+
+
 @pytest.mark.parametrize("ratio", [0.5, 1.0, 2.0])
 def test_small_amplitude_steady_response_is_the_linearised_beam_s(b2_120, ratio):
     """A 0.05-deg oscillation of alpha around B2 at 120 deg, P* = 0.004, below, at and above the
