@@ -94,7 +94,7 @@ def initial_state(sc: Scenario, N: int, program=None):
         except ValueError as exc:
             raise ScenarioError(f"{sc.source}: initial.branch: {exc}") from None
         return th, np.zeros(N + 1), (f"static {ini.branch} at alpha = {deg_text(a)} deg, "
-                                     f"P* = {p:g}")
+                                     f"P* = {p:g}{_in_mT(sc, p)}")
     if ini.imperfection is not None:
         amp = float(ini.imperfection)
         # first clamped-free mode shape of the rotation: theta(0) = 0, theta'(1) = 0
@@ -278,8 +278,9 @@ def _snap_lines(sim: Simulation, sc: Scenario) -> list[str]:
 
 def _response_line(sim: Simulation, sc: Scenario) -> str:
     """The steady response to an oscillation (:mod:`hmdyn.dynamics.response`)."""
-    rs, o = sim.response, sc.field.oscillation
-    hz = o.frequency / sc.physical.time_scale if "frequency_hz" in o.si else None
+    rs = sim.response
+    T0 = sc.physical.time_scale if sc.physical is not None else None
+    hz = rs["frequency"] / T0 if T0 else None
     head = (f"  periodic response of theta_L at f = {rs['frequency']:.6g} per tau"
             + (f" ({hz:.6g} Hz)" if hz is not None else ""))
     if rs["fit_periods"] == 0:

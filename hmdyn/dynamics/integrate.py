@@ -317,11 +317,11 @@ def integrate(
     -----
     The run is split at the program's breakpoints, where d alpha/d tau or d P*/d tau jump, and
     each piece gets a fresh solver (a BDF history across a slope jump costs error-test
-    failures, and scikit-sundae keeps event bookkeeping between ``solve`` calls); a drive
-    is evaluated at any time by the piece (:meth:`FieldProgram.piece`), never restarted. Each piece is
-    one ``solve([t0, t1])`` call, so the internal steps run in SUNDIALS' C loop and come back
-    one by one; that gives the exact step count (scikit-sundae reports none) and costs no
-    Python per step. With ``options.relax > 1`` that loop also carries the root function of
+    failures, and scikit-sundae keeps event bookkeeping between ``solve`` calls); a drive is
+    evaluated at any time by the piece (:meth:`FieldProgram.piece`), never restarted. Each
+    piece is one ``solve([t0, t1])`` call: the internal steps run in SUNDIALS' C loop and come
+    back one by one (the exact step count, which scikit-sundae does not report; no Python per
+    step). With ``options.relax > 1`` that loop also carries the root function of
     the ring-down schedule, and the transient after its root is taken in single steps
     (:attr:`SolverOptions.relax`). A hold ends where the beam is at rest on a stable
     equilibrium (:attr:`SolverOptions.rest`). Outputs come from the step-local Hermite
