@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 from ..errors import ScenarioError
 from ..errors import closest as _closest
+from .schema import STRENGTH_KEYS, TIME_KEYS
 
 __all__ = ["parse", "assign", "short", "fail"]
 
@@ -32,7 +33,7 @@ class _Leaf:
 
 _BREAKPOINT_KEY = _Leaf()
 #: the keys of one entry of each kind of list, and what the entries are called
-_ENTRIES = {"program": (("tau", "alpha_deg", "pstar", "P"), "breakpoint"),
+_ENTRIES = {"program": ((*TIME_KEYS, "alpha_deg", *STRENGTH_KEYS), "breakpoint"),
             "segments": (("to", "magnitude", "angle_deg"), "segment")}
 
 
