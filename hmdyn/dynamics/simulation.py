@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import statics
-from ..model.cheb import BeamGrid
+from ..model.cheb import grid_for
 from ..model.physics import pstar_to_P
 from .events import accuracy_parts, locate_snaps, settle_time, snap_windows
 
-__all__ = ["Simulation", "identify_events", "dense_windows", "estimate", "space_error",
+__all__ = ["Simulation", "identify_events", "end_state", "dense_windows", "estimate", "space_error",
            "branch_before", "DENSE_PER_PERIOD"]
 
 
@@ -39,13 +39,15 @@ class Simulation:
     estimates: dict = field(default_factory=dict)  # the parts of the estimate (see _estimate)
     accuracy: float | None = None  # numerics.accuracy, when the scenario gave one
     windows: list[dict] = field(default_factory=list)  # dense samples through each snap
+    response: dict | None = None  # the steady response to an oscillation (dynamics.response)
+    program: object = None  # the field program integrated (hmdyn.dynamics.field.FieldProgram)
 
 
 def space_error(theta, grid) -> float:
     """Spatial truncation estimate (rad): the largest of the last three Chebyshev coefficients
     of theta, over all rows (times) given."""
-    c = np.abs(np.atleast_2d(np.asarray(theta)) @ grid.Vinv.T)
-    return float(np.max(c[:, -3:]))
+    c = np.abs(grid.coefficients(np.atleast_2d(np.asarray(theta))))
+    return float(np.max(c[..., -3:]))  # (of every segment of a programmed magnetization)
 
 
 #: dense output through a snap: at least this many samples per period of the first mode of
@@ -66,7 +68,7 @@ def dense_windows(model, prog, res, snaps, final=None) -> list[dict]:
     th = final["theta"] if final is not None else res.theta[0]
     P, a = res.pstar[-1] * res.S / 3.0, np.radians(res.alpha_deg[-1])
     try:
-        w = model.frequencies(th[1:-1], P, a)
+        w = model.frequencies(model.grid.interior(th), P, a)
         w1 = float(np.min(w[np.isfinite(w) & (w > 0)]))
     except Exception:  # noqa: BLE001 - no oscillatory mode (overdamped flow): steps only
         w1 = float("nan")
@@ -159,22 +161,41 @@ def branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
     return best
 
 
+def end_state(model, prog, res):
+    """``(theta, alpha_deg, pstar, averaged)``: the state the run's end is judged by and its
+    field. Under an oscillation, theta averaged over the last whole drive period (64 samples
+    of the solver's interpolant) at the field of the breakpoints there, the mean field: a beam
+    that keeps oscillating is judged by the equilibrium it oscillates about, not by where the
+    last output catches it (``averaged`` True); else the final state at the final field."""
+    from .integrate import sample
+
+    osc = prog.oscillation
+    t1 = float(res.tau[-1])
+    t0 = t1 - (osc.period if osc is not None else 0.0)
+    if osc is None or t0 < max(osc.start + osc.rise, float(res.tau[0])):
+        return res.theta[-1], float(res.alpha_deg[-1]), float(res.pstar[-1]), False
+    t = t0 + (t1 - t0) * np.arange(64) / 64
+    th = sample(model, prog, res, t)["theta"].mean(axis=0)
+    a, p = prog.base(0.5 * (t0 + t1))
+    return th, float(a), float(p), True
+
+
 def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | None = None):
     """Find the events of the run ``sim.result`` against the static branches of ``beam``: the
     static equilibrium it settles on, each snap between branches (``known``: the branch the run
     starts on, when it starts on one), the branches followed along the program, settling."""
     res = sim.result
     start = known
-    pts = prog.points
+    pts = prog.track_points or ()  # none for a drive table (its cubic is no breakpoint path)
     # the settled state: the discrete equilibrium at the final field nearest the final state
-    aF, pF = float(res.alpha_deg[-1]), float(res.pstar[-1])
-    grid = BeamGrid(N)
+    thF, aF, pF, mean = end_state(model, prog, res)
+    grid = grid_for(beam, N)
     sysF = statics.Collocation(beam, grid, alpha=np.radians(aF), param="P")
     try:
-        uF = statics.newton(sysF, res.theta[-1][1:-1], pstar_to_P(pF, beam.S))
+        uF = statics.newton(sysF, grid.interior(thF), pstar_to_P(pF, beam.S))
         labF, dF = statics.closest_branch(beam, aF, pF, grid.full(uF))
         sim.final_static = {"branch": labF, "theta": grid.full(uF),
-                            "error": float(np.max(np.abs(res.theta[-1] - grid.full(uF)))),
+                            "error": float(np.max(np.abs(thF - grid.full(uF)))),
                             "theta_L": float(grid.E[-1] @ uF), "match": dF}
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
@@ -182,8 +203,11 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
         k0, kp, k1 = ev["k"]
         lab_from, d_from = branch_before(beam, res, k0, known)
         ke = min(k1 + 1, len(res.tau) - 1)
-        lab_to, d_to = statics.closest_branch(beam, float(res.alpha_deg[ke]),
-                                              float(res.pstar[ke]), res.theta[ke])
+        if mean and k1 == len(res.tau) - 1:  # driven motion to the end: where it oscillates
+            lab_to, d_to = statics.closest_branch(beam, aF, pF, thF)
+        else:
+            lab_to, d_to = statics.closest_branch(beam, float(res.alpha_deg[ke]),
+                                                  float(res.pstar[ke]), res.theta[ke])
         if d_from > 0.05:  # the run started away from every equilibrium: no branch was left
             lab_from = "none"
         if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap
@@ -194,7 +218,8 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
             continue
         sim.snaps.append({"tau": ev["tau"], "alpha_deg": ev["alpha_deg"], "pstar": ev["pstar"],
                           "tau_peak": ev["tau_peak"], "branch_from": lab_from,
-                          "branch_to": lab_to, "match_from": d_from, "match_to": d_to})
+                          "branch_to": lab_to, "match_from": d_from, "match_to": d_to,
+                          "drive_phase_deg": float(prog.drive_phase_deg(ev["tau"]))})
         known = lab_to
     # static branches followed along the program: the one left and the one settled on
     if start and len(pts) > 1:

@@ -8,10 +8,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .. import registry
+from ..model.labels import LABELS_TEXT, PAPER_LABELS
 from ..model.physics import DEFAULT_C_VISC, DEFAULT_DAMPING, DEFAULT_ETA
 
-__all__ = ["SCHEMA", "Key", "REQUIRED", "describe_keys", "ANALYSES", "BRANCH_LABELS", "PLOTS",
-           "SCHEMA_VERSION", "key", "DEFAULT_DAMPING"]
+__all__ = ["SCHEMA", "Key", "TIME_KEYS", "STRENGTH_KEYS", "SI_KEYS", "REQUIRED", "describe_keys",
+           "ANALYSES", "BRANCH_LABELS", "PLOTS", "SEGMENT_KEYS", "MAX_SEGMENTS", "SCHEMA_VERSION",
+           "key", "DEFAULT_DAMPING"]
 
 
 SCHEMA_VERSION = 1
@@ -21,7 +23,9 @@ SCHEMA_VERSION = 1
 ANALYSES = registry.names()
 
 
-BRANCH_LABELS = tuple(f"B{k}" for k in range(1, 10))
+#: the paper's labels (a programmed magnetization's are checked by hmdyn.model.labels.is_label)
+BRANCH_LABELS = PAPER_LABELS
+
 
 
 PLOTS = {a.name: a.plots for a in registry.REGISTRY.values()}
@@ -34,12 +38,19 @@ class _Required:
 
 REQUIRED = _Required()
 
+#: the keys of one segment of beam.magnetization, with their defaults (to is required)
+SEGMENT_KEYS = {"to": REQUIRED, "magnitude": 1.0, "angle_deg": 0.0}
+#: most segments a magnetization may have (each gets a Chebyshev grid of its own)
+MAX_SEGMENTS = 32
+
 
 @dataclass(frozen=True)
 class Key:
     """One scenario key: its kind, default, allowed values and meaning."""
 
-    kind: str  # number | int | bool | str | choice | choices | range | program | section | any
+    # number | int | bool | str | choice | choices | label | labels | range | program |
+    # segments | section | any
+    kind: str
     doc: str
     default: Any = None
     choices: tuple = ()
@@ -51,6 +62,13 @@ class Key:
     hi_inclusive: bool = True
     per_analysis: dict | None = None  # choices: the allowed values per analysis
     window: bool = False  # range: a P* window (a number or {max}), not a list of values
+
+
+#: the keys of a breakpoint of field.program: its time (one of), angle, and field strength (one
+#: of); the SI ones (t_s, Ba_T, Ba_mT) need beam.physical (hmdyn.scenario.load._check_units)
+TIME_KEYS = ("tau", "t_s")
+STRENGTH_KEYS = ("pstar", "P", "Ba_T", "Ba_mT")
+SI_KEYS = ("t_s", "Ba_T", "Ba_mT")
 
 
 def _sec(doc, children, analyses=ANALYSES):
@@ -77,6 +95,14 @@ SCHEMA: dict[str, Key] = {
         }),
         "extensible": Key("bool", "Keep the P^2/2S stretching term and eps (Eq. 18a).",
                           default=True),
+        "magnetization": Key("segments", "Programmed magnetization: segments from the clamp "
+                             "{to: zeta at its end, magnitude: m relative to |B0r| (default 1; "
+                             "may be 0 or negative), angle_deg: direction phi to the undeformed "
+                             "axis, counterclockwise (default 0), or [start, end] turning "
+                             "linearly}; ends increasing, the last at 1. Default: the uniform "
+                             "beam (m = 1, phi = 0). fold_locus, family and critical_points "
+                             "need the uniform beam.",
+                             default=None),
     }),
     "field": _sec("The applied field.", {
         "alpha_deg": Key("range", "Field angle, degrees: a number, a list, or "
@@ -90,12 +116,39 @@ SCHEMA: dict[str, Key] = {
                      analyses=("branches", "family", "verify"), window=True),
         "P": Key("range", "Instead of pstar: P = A L^2 |B0r||Ba| / (E I mu0) (Eq. 15), "
                  "P = S P*/3.", analyses=("branches", "family", "verify"), window=True),
-        "program": Key("program", "Field history: a list of breakpoints {tau, alpha_deg, "
-                       "pstar (or P)}, piecewise linear in between, constant after the last.",
-                       analyses=("dynamics",)),
+        "program": Key("program", "Field history: a list of breakpoints {tau (or t_s), "
+                       "alpha_deg, pstar (or P, Ba_T, Ba_mT)}, piecewise linear in between, "
+                       "constant after the last; t_s (s) and Ba_T / Ba_mT (tesla, millitesla) "
+                       "need beam.physical (t_s its rho).", analyses=("dynamics",)),
+        "oscillation": _sec("A drive added to field.program, evaluated at any time (no "
+                            "breakpoint per period): alpha_deg += A e sin(psi), P* += B e "
+                            "sin(psi), psi = 2 pi f (tau - start) + phase.", {
+            "alpha_deg": Key("number", "A: amplitude of the field angle, degrees.", lo=0.0,
+                             lo_inclusive=True),
+            "pstar": Key("number", "B: amplitude of P*.", lo=0.0, lo_inclusive=True),
+            "Ba_T": Key("number", "Instead of pstar: amplitude of |Ba|, T (beam.physical).",
+                        lo=0.0, lo_inclusive=True),
+            "Ba_mT": Key("number", "Instead of pstar: amplitude of |Ba|, mT (beam.physical).",
+                         lo=0.0, lo_inclusive=True),
+            "frequency": Key("number", "f: cycles per unit tau.", lo=0.0),
+            "frequency_hz": Key("number", "Instead of frequency: Hz (beam.physical with rho).",
+                                lo=0.0),
+            "phase_deg": Key("number", "The drive's phase at start, degrees.", default=0.0),
+            "start": Key("number", "tau where the drive begins (e = 0 before).", lo=0.0,
+                         lo_inclusive=True),
+            "start_s": Key("number", "Instead of start: seconds (beam.physical with rho).",
+                           lo=0.0, lo_inclusive=True),
+            "ramp_periods": Key("number", "Envelope e rising smoothly, (1 - cos) / 2, over "
+                                "this many periods from start; 0: e jumps to 1 at start.",
+                                default=0.0, lo=0.0),
+        }, analyses=("dynamics",)),
+        "table": Key("str", "Instead of field.program: a CSV file (relative to the scenario) "
+                     "with a header naming the columns tau (or t_s), alpha_deg, pstar (or Ba_T, "
+                     "Ba_mT), the first row at time 0; interpolated by a cubic spline, held "
+                     "after the last row.", analyses=("dynamics",)),
     }),
-    "branches": Key("choices", "Branches to keep and plot (default: all found).",
-                    choices=BRANCH_LABELS, analyses=("branches",)),
+    "branches": Key("labels", "Branches to keep and plot (default: all found).",
+                    analyses=("branches",)),
     "family": _sec("One branch over several angles or slendernesses (Figs. 2, 4, 9, 10).", {
         "branch": Key("choice", "Which branch.", default="B3", choices=("B2", "B3")),
         "stop_fraction": Key("number", "End each curve where theta_L reaches this fraction of "
@@ -121,8 +174,7 @@ SCHEMA: dict[str, Key] = {
                      hi=50),
     }, analyses=("critical_points",)),
     "initial": _sec("Initial state of a dynamic run: exactly one of branch, imperfection, from.", {
-        "branch": Key("choice", "Start on this static branch at (alpha_deg, pstar).",
-                      choices=BRANCH_LABELS),
+        "branch": Key("label", "Start on this static branch at (alpha_deg, pstar)."),
         "alpha_deg": Key("number", "Field angle of the starting equilibrium (default: the "
                          "program's first)."),
         "pstar": Key("number", "P* of the starting equilibrium (default: the program's first).",
@@ -146,7 +198,8 @@ SCHEMA: dict[str, Key] = {
         }),
     }, analyses=("dynamics",)),
     "numerics": _sec("Discretisation and solver settings.", {
-        "N": Key("int", "Chebyshev degree (N + 1 nodes).", default=None, lo=4, hi=512),
+        "N": Key("int", "Chebyshev degree (N + 1 nodes; per segment of beam.magnetization).",
+                 default=None, lo=4, hi=512),
         "integrator": Key("choice", "SUNDIALS integrator.", default="cvode",
                           choices=("cvode", "ida"), analyses=("dynamics",)),
         "rtol": Key("number", "Relative tolerance (at least 1e-14, some 50 times float64's "
@@ -233,7 +286,10 @@ def describe_keys(spec: dict | None = None, prefix: str = "") -> list[tuple[str,
             "choices": "list of: " + ", ".join(map(str, key.choices)),
             "range": ("number | {max}" if key.window else
                       "number | list | {from, to, num}"),
-            "program": "list of {tau, alpha_deg, pstar | P}",
+            "program": "list of {tau | t_s, alpha_deg, pstar | P | Ba_T | Ba_mT}",
+            "segments": "list of {to, magnitude, angle_deg | [start, end]}",
+            "label": LABELS_TEXT,
+            "labels": "list of: " + LABELS_TEXT,
         }.get(key.kind, key.kind)
         if key.kind == "int" and key.choices:
             allowed = " | ".join(map(str, key.choices))

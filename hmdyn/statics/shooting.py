@@ -8,6 +8,10 @@ adaptive quadrature (scipy's QUADPACK) of a cubic Hermite interpolant of the RK4
 
 Everything is vectorised over ``s`` so that a whole fan of shots costs one integration; that is
 what makes :func:`all_equilibria` (every equilibrium at one field) cheap.
+
+A beam with a programmed magnetization is integrated segment by segment (the RK4 steps end on
+every joint, where theta'' jumps, so the method keeps its fourth order), with the profile's
+couple evaluated inside each segment.
 """
 
 from __future__ import annotations
@@ -62,30 +66,50 @@ class Shot:
         return self.dy[-1]
 
 
-def _rk4(x, P, alpha, beam, n, variational, store):
-    h = 1.0 / n
+def _pieces(beam: Beam, n: int):
+    """``[(zeta_0, zeta_1, segment, steps)]``: the whole beam in ``n`` steps for the paper's
+    beam (segment None), each segment of a programmed magnetization in its share of them."""
+    if beam.uniform:
+        return [(0.0, 1.0, None, n)]
+    e = beam.magnetization.edges
+    return [(a, b, k, max(1, int(np.ceil(n * (b - a))))) for k, (a, b) in
+            enumerate(zip(e[:-1], e[1:], strict=True))]
 
-    def f(x):
+
+def _rk4(x, P, alpha, beam, n, variational, store):
+    """RK4 of Eq. 20 (and its variational equation) from the clamp; ``(end, history, zeta)``."""
+
+    def f(x, mag):
         # Eq. 20b is theta'' = -torque; the Jacobi field obeys y'' = -torque_theta y.
         th, dth = x[0], x[1]
-        d = [dth, -torque(th, P, alpha, beam)]
+        d = [dth, -torque(th, P, alpha, beam, mag)]
         if variational:
-            d += [x[3], -torque_dtheta(th, P, alpha, beam) * x[2]]
+            d += [x[3], -torque_dtheta(th, P, alpha, beam, mag) * x[2]]
         return d
 
     hist = [x] if store else None
-    for _ in range(n):
-        k1 = f(x)
-        k2 = f([a + 0.5 * h * b for a, b in zip(x, k1, strict=True)])
-        k3 = f([a + 0.5 * h * b for a, b in zip(x, k2, strict=True)])
-        k4 = f([a + h * b for a, b in zip(x, k3, strict=True)])
-        x = [
-            xi + (h / 6.0) * (a + 2.0 * (b + c) + d)
-            for xi, a, b, c, d in zip(x, k1, k2, k3, k4, strict=True)
-        ]
-        if store:
-            hist.append(x)
-    return x, hist
+    zeta = [0.0]
+    for z0, z1, k, m in _pieces(beam, n):
+        h = (z1 - z0) / m
+
+        # the segment's own coefficients (a joint's one-sided limit)
+        coef = (lambda z: None) if k is None else beam.magnetization.segment_function(k)
+
+        for i in range(m):
+            z = z0 + i * h
+            mid = coef(z + 0.5 * h)
+            k1 = f(x, coef(z))
+            k2 = f([a + 0.5 * h * b for a, b in zip(x, k1, strict=True)], mid)
+            k3 = f([a + 0.5 * h * b for a, b in zip(x, k2, strict=True)], mid)
+            k4 = f([a + h * b for a, b in zip(x, k3, strict=True)], coef(z + h))
+            x = [
+                xi + (h / 6.0) * (a + 2.0 * (b + c) + d)
+                for xi, a, b, c, d in zip(x, k1, k2, k3, k4, strict=True)
+            ]
+            if store:
+                hist.append(x)
+                zeta.append(z1 if i == m - 1 else z0 + (i + 1) * h)
+    return x, hist, np.array(zeta)
 
 
 def shoot(s, P: float, alpha: float, beam: Beam, n_steps: int | None = None) -> Shot:
@@ -105,15 +129,17 @@ def shoot(s, P: float, alpha: float, beam: Beam, n_steps: int | None = None) -> 
     n = default_steps(P) if n_steps is None else int(n_steps)
     m = s.size
     x0 = [np.zeros(m), s.copy(), np.zeros(m), np.ones(m)]
-    _, hist = _rk4(x0, P, alpha, beam, n, True, True)
-    out = np.array(hist)  # (n + 1, 4, m)
-    return Shot(np.linspace(0.0, 1.0, n + 1), out[:, 0], out[:, 1], out[:, 2], out[:, 3])
+    _, hist, zeta = _rk4(x0, P, alpha, beam, n, True, True)
+    out = np.array(hist)  # (steps + 1, 4, m)
+    if beam.uniform:
+        zeta = np.linspace(0.0, 1.0, n + 1)
+    return Shot(zeta, out[:, 0], out[:, 1], out[:, 2], out[:, 3])
 
 
 def end_residual(s, P: float, alpha: float, beam: Beam, n_steps: int):
     """``theta'(1; s)`` only (no trajectory, no variational equation): the cheap scan."""
     s = np.atleast_1d(np.asarray(s, dtype=float))
-    x, _ = _rk4([np.zeros(s.size), s.copy()], P, alpha, beam, int(n_steps), False, False)
+    x, _, _ = _rk4([np.zeros(s.size), s.copy()], P, alpha, beam, int(n_steps), False, False)
     return x[1]
 
 
@@ -126,10 +152,13 @@ def solve(
     tol: float = 1e-12,
     maxiter: int = 30,
     n_steps: int | None = None,
+    bounds=None,
 ):
     """Newton-Raphson on ``theta'(1; s) = 0`` from the guess(es) ``s0``; returns ``theta'(0)``.
 
-    Vectorised: an array of guesses is iterated as one fan of shots.
+    Vectorised: an array of guesses is iterated as one fan of shots. ``bounds = (lo, hi)``
+    keeps each iterate inside its bracket (near a fold theta_L moves fast with s, and a free
+    Newton step from a coarse guess can land on the neighbouring root).
 
     Raises
     ------
@@ -141,11 +170,11 @@ def solve(
     r = np.full_like(s, np.inf)
     n = default_steps(P) if n_steps is None else int(n_steps)
     for _ in range(maxiter):
-        x, _ = _rk4([np.zeros(s.size), s.copy(), np.zeros(s.size), np.ones(s.size)], P, alpha,
-                    beam, n, True, False)
+        x, _, _ = _rk4([np.zeros(s.size), s.copy(), np.zeros(s.size), np.ones(s.size)], P,
+                       alpha, beam, n, True, False)
         r, dr = x[1], x[3]
         step = np.where(dr != 0.0, r / np.where(dr != 0.0, dr, 1.0), 0.0)
-        s = s - step
+        s = s - step if bounds is None else np.clip(s - step, *bounds)
         if np.all(np.abs(step) <= tol * np.maximum(1.0, np.abs(s))):
             return float(s[0]) if scalar else s
     raise RuntimeError(
@@ -158,17 +187,28 @@ def s_bound(P: float, beam: Beam) -> float:
     """Bound on ``|theta'(0)|`` from the first integral of Eq. 18b.
 
     ``theta'^2/2 + G(theta) = G(theta_L)``, ``G = P cos(a - theta) + P^2/(4S) cos(2a - 2theta)``,
-    so ``s^2 <= 2 (max G - min G) <= 4|P| + |P|^2 kappa``.
+    so ``s^2 <= 2 (max G - min G) <= 4|P| + |P|^2 kappa``. With a programmed magnetization
+    ``G`` depends on zeta too (``mc``, ``ms`` for cos, sin) and ``theta'^2/2 + G`` changes by
+    ``int dG/dzeta`` along the beam, at most the variation of ``G`` in zeta
+    (:meth:`hmdyn.model.magnetization.Magnetization.variation`): ``s^2 <= 2 (2 max|G| +
+    variation)``.
     """
+    if not beam.uniform:
+        m_max, c2_max, tv, tv2 = beam.magnetization.variation()
+        g_max = abs(P) * m_max + 0.25 * P * P * beam.kappa * c2_max
+        var = abs(P) * tv + 0.25 * P * P * beam.kappa * tv2
+        return float(np.sqrt(2.0 * (2.0 * g_max + var))) * (1.0 + 1e-9)
     return float(np.sqrt(4.0 * abs(P) + P * P * beam.kappa)) * (1.0 + 1e-9)
 
 
-def scan(P: float, alpha: float, beam: Beam, *, n_scan: int = 1201, n_steps: int = 200):
+def scan(P: float, alpha: float, beam: Beam, *, n_scan: int = 1201, n_steps: int = 200,
+         brackets: bool = False):
     """Guesses of every root ``s`` of ``theta'(1; s)`` on ``|s| <= s_bound``, unpolished.
 
     A fan of ``n_scan`` coarse RK4 shots (no trajectory stored) brackets the sign changes and a
     secant step inside each bracket gives the guess. Roots closer together than the scan
-    spacing (a fold within about 1e-6 of P) can be missed.
+    spacing (a fold within about 1e-6 of P) can be missed. ``brackets``: also return the
+    brackets ``(lo, hi)``, widened by half the spacing (the coarse residual's error).
     """
     sb = s_bound(P, beam)
     n_scan = max(int(n_scan), int(40 * sb) + 1)
@@ -179,8 +219,41 @@ def scan(P: float, alpha: float, beam: Beam, *, n_scan: int = 1201, n_steps: int
     idx = np.nonzero((r[:-1] == 0.0) | (np.sign(r[:-1]) * np.sign(r[1:]) < 0))[0]
     denom = r[idx + 1] - r[idx]
     safe = np.where(denom != 0.0, denom, 1.0)
-    return np.where(denom != 0.0, grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / safe,
-                    grid[idx])
+    guess = np.where(denom != 0.0, grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / safe,
+                     grid[idx])
+    if not brackets:
+        return guess
+    h = 0.5 * (grid[1] - grid[0])
+    return guess, grid[idx] - h, grid[idx + 1] + h
+
+
+def solve_bracketed(P: float, alpha: float, beam: Beam, guess, lo, hi, *, tol: float = 1e-12,
+                    maxiter: int = 30, n_steps: int | None = None) -> np.ndarray:
+    """Newton on ``theta'(1; s) = 0`` from each guess kept inside its bracket ``[lo, hi]`` of
+    :func:`scan`, then free for the guesses that did not converge so (a root the coarse scan
+    placed outside its bracket); NaN where neither converges. Vectorised over the guesses."""
+    s = np.array(np.atleast_1d(guess), dtype=float)
+    lo, hi = np.atleast_1d(lo), np.atleast_1d(hi)
+    n = default_steps(P) if n_steps is None else int(n_steps)
+    done = np.zeros(s.size, dtype=bool)
+    for bounded in (True, False):
+        todo = ~done
+        for _ in range(maxiter):
+            if not todo.any():
+                break
+            z = s[todo]
+            x, _, _ = _rk4([np.zeros(z.size), z.copy(), np.zeros(z.size), np.ones(z.size)],
+                           P, alpha, beam, n, True, False)
+            step = np.where(x[3] != 0.0, x[1] / np.where(x[3] != 0.0, x[3], 1.0), 0.0)
+            new = z - step
+            s[todo] = np.clip(new, lo[todo], hi[todo]) if bounded else new
+            conv = np.abs(step) <= tol * np.maximum(1.0, np.abs(new))
+            idx = np.nonzero(todo)[0]
+            done[idx[conv]] = True
+            todo[idx[conv]] = False
+        if bounded:
+            s[~done] = np.atleast_1d(guess)[~done]  # restart the free Newton from the guess
+    return np.where(done, s, np.nan)
 
 
 def all_equilibria(P: float, alpha: float, beam: Beam, *, n_steps: int | None = None):
@@ -188,10 +261,18 @@ def all_equilibria(P: float, alpha: float, beam: Beam, *, n_steps: int | None = 
 
     See :func:`scan` for how the roots are bracketed.
     """
-    guess = scan(P, alpha, beam)
+    guess, lo, hi = scan(P, alpha, beam, brackets=True)
     if guess.size == 0:
         return np.empty(0)
-    s = np.sort(solve(P, alpha, beam, guess, n_steps=n_steps))
+    if beam.uniform:
+        s = np.sort(solve(P, alpha, beam, guess, n_steps=n_steps))
+    else:  # a profile's folds can be sharp: each root polished inside its own bracket
+        s = solve_bracketed(P, alpha, beam, guess, lo, hi, n_steps=n_steps)
+        if np.isnan(s).any():
+            raise RuntimeError(f"shooting Newton did not converge at P={P:g}, "
+                               f"alpha={np.degrees(alpha):g} deg from {np.isnan(s).sum()} of "
+                               f"{s.size} guesses of the scan")
+        s = np.sort(s)
     keep = np.concatenate([[True], np.diff(s) > 1e-8 * max(1.0, s_bound(P, beam))])
     return s[keep]
 
@@ -223,7 +304,9 @@ def morse_index(s, P: float, alpha: float, beam: Beam, n_steps: int | None = Non
     """
     n = max(400, int(40 * np.sqrt(abs(P)))) if n_steps is None else int(n_steps)
     sh = shoot(s, P, alpha, beam, n)
-    q = -torque_dtheta(sh.theta, P, alpha, beam)  # H = -d2/dzeta2 + q (physics.md)
+    mag = None if beam.uniform else tuple(c[:, None] for c in
+                                          beam.magnetization.coefficients(sh.zeta))
+    q = -torque_dtheta(sh.theta, P, alpha, beam, mag)  # H = -d2/dzeta2 + q (physics.md)
     cross = np.signbit(sh.dy[1:]) != np.signbit(sh.dy[:-1])
     return -np.sum(np.where(cross, np.sign(q[1:] + q[:-1]), 0.0), axis=0).astype(int)
 
@@ -238,9 +321,9 @@ def tip_quad(s: float, P: float, alpha: float, beam: Beam, n_steps: int | None =
     th = _hermite(sh)
 
     def stretch(z):
-        return 1.0 + strain(th(z), P, alpha, beam)
+        return 1.0 + strain(th(z), P, alpha, beam, _mag_at(beam, z))
 
-    opts = dict(epsabs=1e-11, epsrel=1e-11, limit=2000)
+    opts = _quad_options(beam)
     dx = quad(lambda z: stretch(z) * np.cos(th(z)), 0.0, 1.0, **opts)[0]
     dy = quad(lambda z: stretch(z) * np.sin(th(z)), 0.0, 1.0, **opts)[0]
     return float(sh.theta[-1, 0]), dx, dy
@@ -251,10 +334,22 @@ def energy_quad(s: float, P: float, alpha: float, beam: Beam, n_steps: int | Non
     sh = shoot(s, P, alpha, beam, n_steps)
     th = _hermite(sh)
     dth = th.derivative()
+    return quad(lambda z: 0.5 * dth(z) ** 2 + energy_density(th(z), P, alpha, beam,
+                                                               _mag_at(beam, z)),
+                0.0, 1.0, **_quad_options(beam))[0]
+
+
+def _mag_at(beam: Beam, z):
+    """The profile's ``(mc, ms)`` at ``z`` (None for the paper's beam)."""
+    return None if beam.uniform else beam.magnetization.coefficients(z)
+
+
+def _quad_options(beam: Beam) -> dict:
+    """QUADPACK settings; the joints of a profile are break points (the integrands jump)."""
     opts = dict(epsabs=1e-11, epsrel=1e-11, limit=2000)
-    return quad(
-        lambda z: 0.5 * dth(z) ** 2 + energy_density(th(z), P, alpha, beam), 0.0, 1.0, **opts
-    )[0]
+    if not beam.uniform:
+        opts["points"] = beam.breaks
+    return opts
 
 
 def fold(P0: float, s0: float, alpha: float, beam: Beam, *, tol: float = 1e-12, maxiter: int = 40):
