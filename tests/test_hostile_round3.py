@@ -622,3 +622,20 @@ def test_an_interrupt_while_drawing_the_map_says_the_table_is_written(tmp_path, 
     assert len(io.read_tree(out / "sw.h5")["cells"]["hash"]) == 2
     assert not (out / "sw_map.png").exists()
     assert sweep.SweepInterrupted  # the kind the command line reports as kept work
+
+
+def test_a_zip_group_is_one_value_per_position(tmp_path, capsys):
+    """In a zip group the keys move together, so one key may repeat a value where another
+    tells the positions apart (the shipped snap_threshold sweeps output.every 1, 1, 1 beside
+    three frequencies); a whole position repeated is one cell twice and refused."""
+    from hmdyn.sweep import load_sweep
+
+    ok = _sweep_file(tmp_path, grid="    model.damping.viscous: [0.3]\n",
+                     extra="  zip:\n    output.every: [0.5, 0.5]\n"
+                           "    field.program[1].tau: [4, 5]\n")
+    assert len(load_sweep(ok).cells) == 2
+    bad = _sweep_file(tmp_path, grid="    model.damping.viscous: [0.3]\n",
+                      extra="  zip:\n    output.every: [0.5, 0.5]\n"
+                            "    field.program[1].tau: [4, 4.0]\n", name="bad")
+    line = _refused(capsys, "check", bad)
+    assert "bad.yaml: sweep.zip: values 1 and 2" in line and "give each value once" in line

@@ -343,7 +343,6 @@ def integrate(
     fail.max_order = opts.max_order or auto_max_order(model, y, P0, a0, lam0)
     watch = _Watch(t_out, opts.max_num_steps, progress, program, opts.max_total_steps)
     Y, YP, stats = _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail)
-    _check_finite(Y, YP, t_out, fail)
     stats["wall_time"] = time.perf_counter() - tic
     if progress is not None:  # the final time is never "passed" by the solver
         progress(tau_end, float(program.alpha_deg(tau_end)), float(program.pstar(tau_end)))
@@ -478,6 +477,7 @@ def _run_pieces(model, program, opts, y, t_out, piece_ends, lam0, watch, fail):
                  relax=float(relax), relaxed_tau=float(relaxed),
                  rest_tau=float(at_rest),
                  steps=StepHistory(tuple(history), n_theta, is_ida))
+    _check_finite(Y, YP if is_ida else None, t_out, fail)
     return Y, YP if is_ida else None, stats
 
 

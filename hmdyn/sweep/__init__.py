@@ -294,19 +294,23 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
         summary = _summary(sw, rows, n_run, wall, extra)
         if lines is not None:
             summary[1:1] = lines.summary()
-        out = SweepOutput(h5=h5, csv=csv, rows=sorted(rows, key=lambda r: r["index"]),
-                          summary=summary,
-                          timing={"startup": extra.get("startup_time", 0.0),
-                                  "cells": extra.get("cells_time", 0.0), "total": wall})
-        from ..results import plots
-
-        out.figures = [plots.draw_sweep(h5, outdir / f"{sw.name}_map.png")]
+        return _drawn(sw, SweepOutput(
+            h5=h5, csv=csv, rows=sorted(rows, key=lambda r: r["index"]), summary=summary,
+            timing={"startup": extra.get("startup_time", 0.0),
+                    "cells": extra.get("cells_time", 0.0), "total": wall}), outdir)
     except KeyboardInterrupt as exc:  # the table is written: say so, not "unchanged"
         signum = getattr(exc, "signum", signal.SIGINT)
         raise SweepInterrupted(
             f"interrupted by {signal.Signals(signum).name} while drawing the map: the table "
             f"{h5} holds {len(rows)} of {len(sw.cells)} cells, the map was not written; run "
             "the same command again to draw it", signum) from None
+
+
+def _drawn(sw: Sweep, out: SweepOutput, outdir: Path) -> SweepOutput:
+    """``out`` with the sweep's map drawn from its table."""
+    from ..results import plots
+
+    out.figures = [plots.draw_sweep(out.h5, outdir / f"{sw.name}_map.png")]
     return out
 
 

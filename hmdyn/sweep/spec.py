@@ -70,6 +70,8 @@ def _same(v):
     one), anything else by its normalised form."""
     if isinstance(v, int | float) and not isinstance(v, bool):
         return ("number", float(v) + 0.0)  # + 0.0: -0.0 -> 0.0
+    if isinstance(v, tuple):  # the values of a zip group at one position
+        return tuple(_same(x) for x in v)
     return ("other", json.dumps(v, sort_keys=True, default=str))
 
 
@@ -290,11 +292,13 @@ def _axes(spec: dict, source: str) -> list[list[tuple[str, list]]]:
         where = f"sweep.zip[{g}]" if len(zips) > 1 else "sweep.zip"
         if not isinstance(group, dict) or not group:
             fail(source, where, f"{short(group)} must be a mapping KEY.PATH: VALUES")
-        ax = [(key, _values(source, f"{where}.{key}", vals)) for key, vals in group.items()]
+        # a key of a zip group may repeat a value: its positions are told apart by the others
+        ax = [(key, _listed(source, f"{where}.{key}", vals)) for key, vals in group.items()]
         lens = {len(v) for _, v in ax}
         if len(lens) > 1:
             fail(source, where, "the lists of a zip group must have equal lengths (got "
                  + ", ".join(f"{k}: {len(v)}" for k, v in ax) + ")")
+        _distinct(source, where, list(zip(*(v for _, v in ax), strict=True)))
         axes.append(ax)
     if not axes:
         fail(source, "sweep", "give grid and/or zip (the keys to vary)")
