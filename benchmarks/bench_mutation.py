@@ -320,7 +320,7 @@ def _mutated(r: dict) -> str:
     return plus[0] if plus else ""
 
 
-def report(mods: dict, per_module: int, seed: int, named=None) -> str:
+def report(mods: dict, per_module: int, seed: int, named=None, notes=()) -> str:
     """The Markdown report of every module's sample."""
     lines = ["# Mutation testing (issue 21)", "",
              "`python benchmarks/bench_mutation.py` (cosmic-ray "
@@ -352,6 +352,8 @@ def report(mods: dict, per_module: int, seed: int, named=None) -> str:
     lines += [f"| all | | {tot['run']} | {tot['first']} | {tot['later']} | "
               f"{tot['equivalent']} | {tot['survived']} | {100 * killed / ks:.1f} % |"
               if ks else "", ""]
+    if notes:
+        lines += ["## State of this report", ""] + [f"- {n}" for n in notes] + [""]
     if named:
         lines += ["## The seven survivors of issue 21", "",
                   "Each written out in `NAMED`, applied alone, against the default-suite tests "
@@ -398,7 +400,8 @@ def main(argv=None) -> int:
     named = old.get("named")
     if args.report:
         (OUT / "mutation.md").write_text(report(mods, old.get("per_module", args.per_module),
-                                                old.get("seed", args.seed), named))
+                                                old.get("seed", args.seed), named,
+                                                old.get("notes", ())))
         return 0
     if args.named:
         named = run_named()
