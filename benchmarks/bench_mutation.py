@@ -407,7 +407,8 @@ def main(argv=None) -> int:
         named = run_named()
         jpath.write_text(json.dumps({**old, "named": named}, indent=1))
         (OUT / "mutation.md").write_text(report(mods, old.get("per_module", args.per_module),
-                                                old.get("seed", args.seed), named))
+                                                old.get("seed", args.seed), named,
+                                                old.get("notes", ())))
         return 0 if all(n["caught"] for n in named) else 1
     wanted = [m for m in MODULES if not args.modules
               or Path(m).stem in args.modules.split(",")]
