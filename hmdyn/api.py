@@ -7,6 +7,10 @@
 >>> r.snaps[0]["alpha_deg"], r.solver["n_steps"]
 >>> r.tau, r.theta_L                                   # the arrays of the HDF5 layout
 >>> r.save("ramp.h5"); hmdyn.open("ramp.h5").theta_L   # the same arrays back
+>>> r.summary                                          # what the run said (kept in its file)
+>>> figs = r.plot("all")                               # {name: matplotlib Figure}
+>>> r.to_dataframe()                                   # the histories as a pandas DataFrame
+>>> hmdyn.open("out/snap_locus.h5").table              # a sweep's table, one row per cell
 
 A :class:`Result` holds the key tree of its HDF5 file (the layout in docs/output.md), reads nothing
 lazily and pickles, so sweeps can ship it between processes.
@@ -104,7 +108,10 @@ class Result:
     def __init__(self, tree: dict, path: Path | None = None, summary=None):
         self.tree = tree
         self.path = path
-        self.summary = list(summary or [])
+        if summary is None:  # the lines the run printed, kept in its file
+            stored = tree.get("@attrs", {}).get("summary", "")
+            summary = stored.split("\n") if isinstance(stored, str) and stored else []
+        self.summary = list(summary)
         # a name means its shallowest dataset (tip/theta_L, not static/B3/theta_L), where that
         # is unique
         names: dict[str, list[str]] = {}
@@ -165,6 +172,50 @@ class Result:
         n = min((len(v) for v in cols.values()), default=0)
         return [{k: (v[i].item() if isinstance(v[i], np.generic) else v[i])
                  for k, v in cols.items()} for i in range(n)]
+
+    # figures and tables --------------------------------------------------------------------
+    def plot(self, which=None) -> dict:
+        """The result's figures as ``{name: matplotlib.figure.Figure}``, drawn from the result
+        alone (its arrays and the scenario text it stores), as ``hmdyn plot`` draws them.
+
+        Parameters
+        ----------
+        which : str or list of str, optional
+            Names of figures its analysis offers (``hmdyn keys``: ``output.plots``; a sweep:
+            ``"map"``), ``"all"`` for every one; default: those the run drew.
+        """
+        from . import orchestrator
+
+        return orchestrator.figures(self.tree, which, self.path or "<result>")
+
+    @property
+    def table(self):
+        """A sweep's table as a :class:`pandas.DataFrame`: one row per finished cell, in the
+        sweep's order; one column per swept key path, then one per table column
+        (``hmdyn.sweep.COLUMNS``), equal to the table's CSV file."""
+        from .results.tables import sweep_table
+
+        if self.analysis != "sweep":  # (not AttributeError: __getattr__ would hide this)
+            raise ValueError(f"{self!r} is not a sweep; .table is a sweep's table "
+                             "(.to_dataframe() gives a dynamic run's histories)")
+        return sweep_table(self.tree)
+
+    def to_dataframe(self, dense: bool = False):
+        """A dynamic run's time histories as a :class:`pandas.DataFrame`: one row per output
+        time, a column per 1-D history of ``/time``, ``/field``, ``/tip``, ``/energy``.
+
+        Parameters
+        ----------
+        dense : bool
+            Merge the dense samples of each snap's window (``/windows/wNN``) into the rows,
+            in tau: the snap resolved whatever ``output.every`` was.
+        """
+        from .results.tables import histories
+
+        if self.analysis != "dynamics":
+            raise ValueError(f"{self!r}: to_dataframe() is for dynamic results (analysis "
+                             "dynamics); a sweep's table is .table")
+        return histories(self.tree, dense=dense)
 
     def save(self, path: str | Path) -> Path:
         """Write the result to ``path`` (atomically), in the layout ``hmdyn run`` writes."""

@@ -8,25 +8,15 @@ commits its files as one set, hmdyn.results.outputs; every other file is written
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import signal
 import sys
 from pathlib import Path
 
-from .cliargs import (  # the flags' types: each checked like the scenario key it stands for
-    _add_beam_args,
-    _count,
-    _key,
-    _number,
-    _Parser,
-    _positive,
-    _suffix,
-)
-from .version import __version__
+from .cliargs import build_parser  # the commands and their flags, each checked like its key
 
-__all__ = ["main"]
+__all__ = ["main", "build_parser"]
 
 
 class UserError(Exception):
@@ -38,24 +28,40 @@ def _say(msg: str):
 
 
 def cmd_check(args) -> int:
+    """Every file checked; each mistake one line, exit code 2 when any file has one."""
+    from .errors import one_line
+    from .results.io import ResultFileError
+    from .scenario import ScenarioError
+
+    bad = 0
+    for arg in args.scenario:
+        try:
+            _check_one(arg)
+        except (ScenarioError, ResultFileError) as exc:
+            print(f"hmdyn: error: {one_line(str(exc))}", file=sys.stderr, flush=True)
+            bad += 1
+    if bad and len(args.scenario) > 1:
+        _say(f"{bad} of {len(args.scenario)} files have a mistake")
+    return EXIT_USER if bad else 0
+
+
+def _check_one(arg: str):
     from .scenario import load
     from .scenario.preflight import preflight
     from .scenario.shipped import resolve
     from .sweep import is_sweep, load_sweep
 
-    for arg in args.scenario:
-        path, shipped = resolve(arg)
-        if shipped:
-            _say(f"{arg}: no such file here; checking the shipped scenario {path.name}")
-        if is_sweep(path):
-            sw = load_sweep(path)
-            print(f"{path}: ok (sweep of {len(sw.cells)} cells, name {sw.name})")
-            continue
-        sc = load(path)
-        est = preflight(sc)  # the same checks hmdyn run makes before it starts
-        print(f"{path}: ok ({sc.analysis}, name {sc.name}; about {est.memory / 2**20:.3g} MiB "
-              f"of memory, {est.output / 2**20:.3g} MiB of output)")
-    return 0
+    path, shipped = resolve(arg)
+    if shipped:
+        _say(f"{arg}: no such file here; checking the shipped scenario {path.name}")
+    if is_sweep(path):
+        sw = load_sweep(path)
+        print(f"{path}: ok (sweep of {len(sw.cells)} cells, name {sw.name})", flush=True)
+        return
+    sc = load(path)
+    est = preflight(sc)  # the same checks hmdyn run makes before it starts
+    print(f"{path}: ok ({sc.analysis}, name {sc.name}; about {est.memory / 2**20:.3g} MiB "
+          f"of memory, {est.output / 2**20:.3g} MiB of output)", flush=True)
 
 
 def cmd_run(args) -> int:
@@ -71,9 +77,10 @@ def cmd_run(args) -> int:
     args.scenario = str(path)
     if is_sweep(path):
         return _run_sweep(args)
-    if args.workers is not None or args.scheduler is not None or args.retry_failed:
-        raise UserError(f"{args.scenario}: --workers, --scheduler and --retry-failed are for "
-                        "sweep files (analysis: sweep)")
+    if (args.workers is not None or args.scheduler is not None or args.retry_failed
+            or args.retry_missed):
+        raise UserError(f"{args.scenario}: --workers, --scheduler, --retry-failed and "
+                        "--retry-missed are for sweep files (analysis: sweep)")
     sc = load(args.scenario)
     outdir = Path(args.outdir)
     out = run(sc, outdir, progress=None if args.quiet else _say, figures=not args.no_plots)
@@ -94,7 +101,7 @@ def _run_sweep(args) -> int:
     sw = load_sweep(args.scenario)
     out = run_sweep(sw, Path(args.outdir), workers=args.workers, scheduler=args.scheduler,
                     say=None if args.quiet else _say, bar=not args.quiet,
-                    retry_failed=args.retry_failed)
+                    retry_failed=args.retry_failed, retry_missed=args.retry_missed)
     for line in out.summary:
         print(line)
     print(f"wrote {out.h5}")
@@ -296,8 +303,10 @@ def cmd_animate(args) -> int:
                         f"frames before compression (allowed: at most {MAX_FRAME_PIXELS / 1e6:g}"
                         f" Mpixel a frame and {limit:g} GiB): lower --size, --dpi or --frames")
     tick, close = _bar(args.frames, "frames", enabled=not args.quiet)
+    # next to its result file (as hmdyn run writes a dynamic run's GIF), not into the cwd
+    output = args.output or Path(args.result).with_suffix(".gif")
     try:
-        out = animate(args.result, args.output, frames=args.frames, fps=args.fps, size=size,
+        out = animate(args.result, output, frames=args.frames, fps=args.fps, size=size,
                       dpi=args.dpi, inset=not args.no_inset, warp=not args.no_warp,
                       progress=tick)
     except ValueError as exc:
@@ -314,8 +323,12 @@ def cmd_bench(args) -> int:
     from .analyses.workprecision import check_scene, study, write
     from .results.outputs import ResultSet
     from .scenario import load
+    from .scenario.shipped import resolve
 
-    sc = load(args.scenario)
+    path, shipped = resolve(args.scenario)  # a file, or a shipped scenario's name (as run)
+    if shipped:
+        _say(f"{args.scenario}: no such file here; studying the shipped scenario {path.name}")
+    sc = load(path)
     say = None if args.quiet else _say
     # the three files are one set, and -o is checked before the study (minutes), not after it
     members = [f"workprecision.{x}" for x in ("json", "csv", "png")]
@@ -331,15 +344,29 @@ def cmd_bench(args) -> int:
         written = rs.commit()
     for p in written:
         print(f"wrote {p}")
-    print(f"{'target':>8s}  {'use':28s} {'wall [s]':>8s} {'accuracy':>9s} {'max, run':>11s}")
-    for r in result["recommend"]["any"] + result["recommend"]["cvode"]:
-        if r["integrator"] is None:
-            print(f"{r['target']:8.0e}  nothing in the grid meets it")
-            continue
-        use = f"{r['integrator'].upper()}, N = {r['N']}, rtol = {r['rtol']:.2g}"
-        print(f"{r['target']:8.0e}  {use:28s} {r['wall_s']:8.3f} {r['accuracy']:9.1e} "
-              f"{r['err_max']:11.1e}")
+    for line in bench_table(result["recommend"]):
+        print(line)
     return 0
+
+
+def bench_table(recommend: dict) -> list[str]:
+    """The recommendation table of ``hmdyn bench``, once: per accuracy target, the fastest
+    setting of the grid and the fastest of each integrator (``numerics.accuracy`` presets)."""
+    picks = [k for k in ("any", "cvode", "ida") if k in recommend]
+    lines = [f"{'target':>8s}  {'pick':8s} {'use':28s} {'wall [s]':>8s} {'accuracy':>9s} "
+             f"{'max, run':>11s}"]
+    for i, first in enumerate(recommend[picks[0]]):
+        for j, k in enumerate(picks):
+            r = recommend[k][i]
+            head = f"{first['target']:8.0e}" if j == 0 else " " * 8
+            name = "fastest" if k == "any" else k
+            if r["integrator"] is None:
+                lines.append(f"{head}  {name:8s} nothing in the grid meets it")
+                continue
+            use = f"{r['integrator'].upper()}, N = {r['N']}, rtol = {r['rtol']:.2g}"
+            lines.append(f"{head}  {name:8s} {use:28s} {r['wall_s']:8.3f} "
+                         f"{r['accuracy']:9.1e} {r['err_max']:11.1e}")
+    return lines
 
 
 def _bar(total, unit, enabled=True):
@@ -354,6 +381,15 @@ def _bar(total, unit, enabled=True):
         bar.refresh()
 
     return tick, bar.close
+
+
+def cmd_plot(args) -> int:
+    from .orchestrator import redraw
+
+    which = [w for a in args.which for w in a.split(",") if w] if args.which else None
+    for p in redraw(args.result, args.outdir, which):
+        print(f"wrote {p}")
+    return 0
 
 
 def cmd_keys(args) -> int:
@@ -371,113 +407,10 @@ def cmd_keys(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="hmdyn", description="Statics and dynamics of "
-                 "hard-magnetic soft cantilevers.")
-    ap.add_argument("--version", action="version", version=f"hmdyn {__version__}")
-    sub = ap.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-
-    _add_file_commands(sub)
-    _add_static_commands(sub)
-    _add_tool_commands(sub)
-    return ap
-
-
-def _add_file_commands(sub):
-    """run, scenarios, init, check: the commands about scenario files."""
-    p = sub.add_parser("run", help="run a scenario file")
-    p.add_argument("scenario")
-    p.add_argument("-o", "--outdir", default="out", help="output folder (default: out)")
-    p.add_argument("--no-plots", action="store_true", help="write the HDF5 file only")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
-    p.add_argument("--workers", type=_count("--workers"), default=None,
-                   help="sweeps: worker processes of the local Dask cluster (default: one per "
-                        "core)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="sweeps: run on an existing Dask scheduler (tcp://host:8786)")
-    p.add_argument("--retry-failed", action="store_true",
-                   help="sweeps: run again the cells an earlier run recorded as failed")
-    p.set_defaults(func=cmd_run)
-
-    p = sub.add_parser("scenarios", help="list the scenarios shipped with hmdyn")
-    p.set_defaults(func=cmd_scenarios)
-
-    p = sub.add_parser("init", help="copy a shipped scenario out for editing (never overwrites)")
-    p.add_argument("name", help="a shipped scenario (hmdyn scenarios lists them)")
-    p.add_argument("dir", nargs="?", default=".", help="folder or FILE.yaml (default: .)")
-    p.set_defaults(func=cmd_init)
-
-    p = sub.add_parser("check", help="validate scenario files without running them")
-    p.add_argument("scenario", nargs="+")
-    p.set_defaults(func=cmd_check)
-
-
-def _add_static_commands(sub):
-    """branches, folds, verify: one static computation at one angle, from flags."""
-    from .scenario import key
-
-    count = key("critical_points.count")
-    p = sub.add_parser("branches", help="static branch diagram at one angle")
-    p.add_argument("--alpha", type=_number("--alpha"), required=True, help="field angle, deg")
-    p.add_argument("--pstar-max", type=_positive("--pstar-max"), default=0.02)
-    p.add_argument("-o", "--output", type=_suffix(".h5"),
-                   help="write the diagram to this HDF5 file")
-    p.add_argument("--plot", type=_suffix(".png"),
-                   help="draw theta_L against P* to this PNG")
-    _add_beam_args(p)
-    p.set_defaults(func=cmd_branches)
-
-    p = sub.add_parser("folds", help="the first critical points at one angle")
-    p.add_argument("--alpha", type=_number("--alpha"), required=True, help="field angle, deg")
-    p.add_argument("--count", type=_key("critical_points.count"), default=count.default,
-                   help=f"how many (default {count.default}, at most {count.hi:g})")
-    p.add_argument("--json", action="store_true", help="print JSON")
-    _add_beam_args(p)
-    p.set_defaults(func=cmd_folds)
-
-    p = sub.add_parser("verify", help="verify the stability of every equilibrium at one field "
-                       "by perturbing it")
-    p.add_argument("--alpha", type=_number("--alpha"), required=True, help="field angle, deg")
-    p.add_argument("--pstar", type=_number("--pstar"), required=True, help="field strength P*")
-    p.add_argument("--amplitude", type=_positive("--amplitude"), default=1e-4,
-                   help="perturbation size, rad (default 1e-4)")
-    p.add_argument("--json", action="store_true", help="print JSON")
-    _add_beam_args(p)
-    p.set_defaults(func=cmd_verify)
-
-
-def _add_tool_commands(sub):
-    """animate, bench, keys: pictures of a result, the work-precision study, the key table."""
-    p = sub.add_parser("animate", help="animated GIF of a dynamic result file")
-    p.add_argument("result", help="a result file of an 'analysis: dynamics' run")
-    p.add_argument("-o", "--output", type=_suffix(".gif"), default="beam.gif",
-                   help="GIF to write (default beam.gif)")
-    p.add_argument("--frames", type=_key("output.gif.frames"), default=150)
-    p.add_argument("--fps", type=_key("output.gif.fps"), default=20.0)
-    p.add_argument("--size", type=_positive("--size"), nargs=2, metavar=("W", "H"),
-                   help="figure size in inches (default 6 4.5)")
-    p.add_argument("--dpi", type=_key("output.gif.dpi"), default=80)
-    p.add_argument("--no-inset", action="store_true", help="no theta_L inset")
-    p.add_argument("--no-warp", action="store_true", help="uniform time (no slow-motion snap)")
-    p.add_argument("-q", "--quiet", action="store_true")
-    p.set_defaults(func=cmd_animate)
-
-    p = sub.add_parser("bench", help="work-precision study of a dynamic scenario: N, tolerances, "
-                       "integrators, model levels (writes workprecision.json/.csv/.png)")
-    p.add_argument("scenario", nargs="?", default="scenarios/ramp_alpha.yaml")
-    p.add_argument("-o", "--outdir", default="benchmarks/results",
-                   help="output folder (default: benchmarks/results)")
-    p.add_argument("--grid", choices=("full", "quick"), default="full",
-                   help="full: the committed study (minutes); quick: a smoke test")
-    p.add_argument("--every", type=_positive("--every"), default=0.1,
-                   help="output spacing in tau (default 0.1)")
-    p.add_argument("-q", "--quiet", action="store_true")
-    p.set_defaults(func=cmd_bench)
-
-    p = sub.add_parser("keys", help="list every scenario key with its default and meaning")
-    p.add_argument("--markdown", action="store_true")
-    p.set_defaults(func=cmd_keys)
-
+#: what each command does (its flags: hmdyn.cliargs.build_parser)
+COMMANDS = {"run": cmd_run, "scenarios": cmd_scenarios, "init": cmd_init, "check": cmd_check,
+            "branches": cmd_branches, "folds": cmd_folds, "verify": cmd_verify,
+            "plot": cmd_plot, "animate": cmd_animate, "bench": cmd_bench, "keys": cmd_keys}
 
 #: exit codes (docs/output.md lists them)
 EXIT_USER, EXIT_SOLVER, EXIT_WRITE = 2, 3, 4
@@ -519,7 +452,7 @@ def main(argv=None) -> int:
     try:
         # SIGINT and SIGTERM both unwind the stack (removing temporaries) and end in one line
         with interrupts_raised():
-            return int(args.func(args) or 0)
+            return int(COMMANDS[args.command](args) or 0)
     except (ScenarioError, UserError, ResultFileError, OutputFolderError) as exc:
         print(f"hmdyn: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_USER

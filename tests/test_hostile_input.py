@@ -15,7 +15,7 @@ import h5py
 import numpy as np
 import pytest
 
-from hmdyn import cli, scenario
+from hmdyn import cli, cliargs, scenario
 from hmdyn.scenario import SCHEMA, ScenarioError, loads
 
 DYN = ("analysis: dynamics\nbeam: {slenderness: 20.5}\n"
@@ -501,7 +501,7 @@ def test_command_line_flags_are_checked_like_scenario_keys(capsys, argv, match):
 def test_flags_allow_what_their_scenario_keys_allow():
     """--N, --frames, --dpi and --fps are checked by the schema entry they share a meaning
     with: the bounds are the schema's."""
-    conv = cli._key("numerics.N")
+    conv = cliargs._key("numerics.N")  # the flags' types live in hmdyn.cliargs
     k = SCHEMA["numerics"].children["N"]
     assert conv(str(k.lo)) == k.lo and conv(str(k.hi)) == k.hi
     for bad in (k.lo - 1, k.hi + 1):

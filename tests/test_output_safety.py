@@ -585,7 +585,7 @@ def test_an_interrupt_wrapped_by_compiled_code_is_still_an_interrupt(tmp_path, c
 
     if where == "figures":
         sc = _scenario(tmp_path, STATIC)
-        monkeypatch.setattr(branches, "draw", wrapped)
+        monkeypatch.setattr(branches, "figures", wrapped)
     else:  # a solver callback: turned into a SystemError inside the integration
         sc = _scenario(tmp_path)
         monkeypatch.setattr(integrate, "_solve_piece", wrapped)

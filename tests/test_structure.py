@@ -108,13 +108,13 @@ def test_no_import_cycle_in_hmdyn():
 
 
 def test_every_registered_analysis_supplies_the_interface():
-    """Each registry line names a module with validate, compute, check, draw and WALL_TIME,
+    """Each registry line names a module with validate, compute, check, figures and WALL_TIME,
     and the module's docstring documents its file layout (names an HDF5 path)."""
     from hmdyn.analyses import REGISTRY
 
     for name in REGISTRY:
         mod = importlib.import_module(f"hmdyn.analyses.{name}")
-        for attr in ("validate", "compute", "check", "draw"):
+        for attr in ("validate", "compute", "check", "figures"):
             assert callable(getattr(mod, attr, None)), (name, attr)
         assert isinstance(mod.WALL_TIME, str), name
         assert "``/" in (mod.__doc__ or ""), name

@@ -7,7 +7,8 @@ statics, the time integration, the results, the model and the shared leaves. Mus
 the sweeps, the orchestrator, the API or the command line, which call it. Besides one module
 per registered analysis, it holds what several share: :mod:`.dynamic_run` (the dynamic run of
 a scenario, used by ``dynamics``, ``verify`` and the sweeps' cells), :mod:`._static` (the static
-analyses' checks and attributes) and :mod:`.workprecision` (the study behind
+analyses' checks and attributes), :mod:`.drawing` (the files drawn from a result: the
+figures and the analysis's other files) and :mod:`.workprecision` (the study behind
 ``numerics.accuracy`` and ``hmdyn bench``, not an analysis of the registry).
 
 Every analysis module (``hmdyn.analyses.<name>``) supplies the same interface, which
@@ -27,8 +28,14 @@ Every analysis module (``hmdyn.analyses.<name>``) supplies the same interface, w
 ``check(sc, tree, say)``
     Refuses a computed tree that the scenario's settings do not resolve (one line), before
     anything is written.
-``draw(h5, outdir, name, which, sc, say) -> list[Path]``
-    The figures ``which`` (names from :attr:`Analysis.plots`) from the written file.
+``figures(tree, which, sc) -> dict[str, Figure]``
+    The figures ``which`` (names from :attr:`Analysis.plots`) of a result tree, drawn from the
+    tree and the scenario's figure settings only (``output.axis``, ``branches``), so that
+    ``hmdyn plot`` and :meth:`hmdyn.Result.plot` redraw them from a file and the scenario text
+    it stores. :func:`.drawing.draw` saves them as ``OUTDIR/<name>_<plot>.png``.
+``files(h5, outdir, name, sc, say) -> list[Path]`` (optional)
+    The files an analysis writes besides its figures, from the written file (the dynamic
+    run's GIF).
 ``WALL_TIME``
     The root attribute that receives the run's wall time (s).
 

@@ -26,7 +26,7 @@ from ..scenario.checks import branches as validate  # its keys' checks, run by t
 from ..scenario.scenario_type import Scenario
 from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, fmt_cp, guarded, root_attrs
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "diagrams"]
+__all__ = ["validate", "compute", "check", "figures", "WALL_TIME", "diagrams"]
 
 
 
@@ -94,20 +94,18 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
     check_resolution(sc, tree, diagrams, say)
 
 
-def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
-    """``outdir/<name>_<plot>.png``: theta_L, dx, dy, energy, min_eig against the load,
-    the shapes, the tip path."""
+def figures(tree: dict, which, sc: Scenario) -> dict:
+    """``{plot: Figure}``: theta_L, dx, dy, energy, min_eig against the load (``output.axis``),
+    the shapes, the tip path, of the branches the scenario keeps (``branches``)."""
     from ..results import plots
 
-    tree, labels = plots.read_tree(h5), sc.get("branches")
-    axis, dpi = sc.output.axis, sc.output.dpi
-    out = []
+    labels, axis = sc.get("branches"), sc.output.axis
+    out = {}
     for w in which:
         if w == "shapes":
-            fig = plots.plot_shapes(tree, axis, labels)
+            out[w] = plots.plot_shapes(tree, axis, labels)
         elif w == "tip_path":
-            fig = plots.plot_branch_tip_path(tree, labels)
+            out[w] = plots.plot_branch_tip_path(tree, labels)
         else:
-            fig = plots.plot_branches(tree, w, axis, labels)
-        out.append(plots.save(fig, plots.png_path(outdir, name, w), dpi))
+            out[w] = plots.plot_branches(tree, w, axis, labels)
     return out

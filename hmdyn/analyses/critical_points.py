@@ -39,7 +39,7 @@ from ..scenario.checks import critical_points as validate  # its keys' checks, r
 from ..scenario.scenario_type import Scenario
 from ._static import WALL_TIME, check_resolution, fmt_cp, guarded, root_attrs
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "points", "coincident",
+__all__ = ["validate", "compute", "check", "figures", "WALL_TIME", "points", "coincident",
            "unresolved_modes"]
 
 
@@ -170,46 +170,9 @@ def coincident(g: dict, name: str) -> str | None:
     return None
 
 
-def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
-    """``outdir/<name>_theta_L.png``: theta_L of each point against P* (or P, ``output.axis``);
-    ``outdir/<name>_shapes.png``: the critical shapes."""
+def figures(tree: dict, which, sc: Scenario) -> dict:
+    """``{plot: Figure}``: ``theta_L``, each point's theta_L against P* (or P,
+    ``output.axis``); ``shapes``, the critical shapes."""
     from ..results import plots
 
-    g = plots.read_tree(h5)["critical_points"]
-    axis, dpi = sc.output.axis, sc.output.dpi
-    return [plots.save(_figure(g, w, axis), plots.png_path(outdir, name, w), dpi)
-            for w in which]
-
-
-def _figure(g: dict, which: str, axis: str):
-    """One figure of the ``/critical_points`` group ``g``: ``"theta_L"`` or ``"shapes"``."""
-    from ..results.plots import YLABEL, _xlabel, plt
-
-    fig, ax = plt.subplots(figsize=(5.6, 4.2))
-    kinds = list(np.atleast_1d(g["kind"]))
-    cmap = plt.get_cmap("viridis")
-    for k, kind in enumerate(kinds):
-        color = cmap(k / max(1, len(kinds) - 1))
-        label = f"{k + 1}: {kind}, {'P*' if axis == 'pstar' else 'P'} = {g[axis][k]:.6g}"
-        if which == "shapes":
-            ax.plot(g["x"][k], g["y"][k], color=color, lw=1.4, label=label)
-        else:
-            ax.plot(g[axis][k], g["theta_L"][k], "s" if kind == "pitchfork" else "o",
-                    color=color, ms=7, label=label)
-    if which == "shapes":
-        ax.plot([0, 0], [-0.08, 0.08], color="k", lw=3)  # the clamp
-        ax.set_aspect("equal")
-        ax.set_xlabel("x / L")
-        ax.set_ylabel("y / L")
-    else:
-        ax.set_xlabel(_xlabel(axis))
-        ax.set_ylabel(YLABEL["theta_L"])
-    at = g["@attrs"]
-    what = "critical shapes" if which == "shapes" else "critical points"
-    ax.set_title(f"{what}, alpha = {deg_text(at['alpha_deg'])} deg, L/h = "
-                 f"{np.sqrt(at['S'] / 12):.4g}" + ("" if kinds else ": none"), fontsize=10)
-    if kinds:
-        ax.legend(fontsize=7, loc="best", framealpha=0.8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
+    return {w: plots.plot_critical_points(tree, w, sc.output.axis) for w in which}

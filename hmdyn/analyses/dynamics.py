@@ -34,7 +34,7 @@ from ..scenario.checks import dynamics as validate  # its keys' checks, run by t
 from ..scenario.scenario_type import Scenario
 from .dynamic_run import SETTLE_TOL, Simulation, _progress_bar, simulate, summary
 
-__all__ = ["validate", "compute", "check", "draw", "tree", "WALL_TIME"]
+__all__ = ["validate", "compute", "check", "figures", "files", "tree", "WALL_TIME"]
 
 #: the root attribute that receives the run's wall time (s)
 WALL_TIME = "wall_time_total"
@@ -52,21 +52,24 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
     """The run's accuracy is reported in its summary and /solver, not refused."""
 
 
-def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
-    """``outdir/<name>_<plot>.png`` through each snap from its dense window samples, and with
-    ``output.gif.enabled`` ``outdir/<name>.gif``."""
-    from ..results import plots
+def figures(tree: dict, which, sc: Scenario) -> dict:
+    """``{plot: Figure}``, through each snap from its dense window samples."""
+    from ..results import plots_dynamic
 
-    out = plots.draw_dynamic(h5, outdir, name, which, dpi=sc.output.dpi)
+    return plots_dynamic.figures(tree, which)
+
+
+def files(h5, outdir, name: str, sc: Scenario, say=None) -> list:
+    """The files besides the figures: with ``output.gif.enabled``, ``outdir/<name>.gif``."""
     gif = sc.output.gif
-    if gif.enabled:
-        from ..results.animate import animate
+    if not gif.enabled:
+        return []
+    from ..results.animate import animate
 
-        if say is not None:
-            say(f"rendering {gif.frames} GIF frames")
-        out.append(animate(h5, Path(outdir) / f"{name}.gif", frames=gif.frames, fps=gif.fps,
-                           dpi=gif.dpi, warp=gif.warp, inset=gif.inset))
-    return out
+    if say is not None:
+        say(f"rendering {gif.frames} GIF frames")
+    return [animate(h5, Path(outdir) / f"{name}.gif", frames=gif.frames, fps=gif.fps,
+                    dpi=gif.dpi, warp=gif.warp, inset=gif.inset)]
 
 
 def tree(sim: Simulation, sc: Scenario) -> dict:

@@ -18,7 +18,7 @@ from ..scenario.checks import family as validate  # its keys' checks, run by the
 from ..scenario.scenario_type import Scenario
 from ._static import WALL_TIME, N_of, check_resolution, guarded, root_attrs
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
+__all__ = ["validate", "compute", "check", "figures", "WALL_TIME"]
 
 
 
@@ -81,13 +81,9 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
     check_resolution(sc, tree, _compute, say)
 
 
-def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
-    """``outdir/<name>_<plot>.png``: theta_L, dy, dx of every curve against the load, the
-    tip paths."""
+def figures(tree: dict, which, sc: Scenario) -> dict:
+    """``{plot: Figure}``: theta_L, dy, dx of every curve against the load, the tip paths."""
     from ..results import plots
 
-    tree = plots.read_tree(h5)
-    axis, dpi = sc.output.axis, sc.output.dpi
-    return [plots.save(plots.plot_tip_path(tree) if w == "tip_path"
-                       else plots.plot_family(tree, w, axis), plots.png_path(outdir, name, w),
-                       dpi) for w in which]
+    return {w: plots.plot_tip_path(tree) if w == "tip_path"
+            else plots.plot_family(tree, w, sc.output.axis) for w in which}

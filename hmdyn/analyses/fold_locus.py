@@ -15,7 +15,7 @@ from ..scenario.checks import fold_locus as validate  # its keys' checks, run by
 from ..scenario.scenario_type import Scenario
 from ._static import WALL_TIME, check_resolution, fmt_cp, guarded, root_attrs
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME"]
+__all__ = ["validate", "compute", "check", "figures", "WALL_TIME"]
 
 
 
@@ -46,11 +46,8 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
     check_resolution(sc, tree, _compute, say)
 
 
-def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
-    """``outdir/<name>_<plot>.png``: theta_L, dy or P* of the fold against the angle."""
+def figures(tree: dict, which, sc: Scenario) -> dict:
+    """``{plot: Figure}``: theta_L, dy or P* of the fold against the angle."""
     from ..results import plots
 
-    tree = plots.read_tree(h5)
-    axis, dpi = sc.output.axis, sc.output.dpi
-    return [plots.save(plots.plot_locus(tree, w, axis), plots.png_path(outdir, name, w), dpi)
-            for w in which]
+    return {w: plots.plot_locus(tree, w, sc.output.axis) for w in which}

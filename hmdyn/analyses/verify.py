@@ -19,7 +19,7 @@ from ..scenario.scenario_type import Scenario
 from ._static import WALL_TIME, N_of, check_resolution, diagrams_tree, guarded, root_attrs
 from .dynamic_run import rehint, scenario_hint
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "at_field", "FIELD_N"]
+__all__ = ["validate", "compute", "check", "figures", "WALL_TIME", "at_field", "FIELD_N"]
 
 #: Chebyshev degree of :func:`at_field` when ``numerics.N`` is not given
 FIELD_N = 16
@@ -79,11 +79,8 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
     check_resolution(sc, tree, _compute, say)
 
 
-def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
-    """``outdir/<name>_verified.png``: the diagram with the verdicts marked."""
+def figures(tree: dict, which, sc: Scenario) -> dict:
+    """``{"verified": Figure}``: the diagram with the verdicts marked."""
     from ..results import plots
 
-    tree = plots.read_tree(h5)
-    axis, dpi = sc.output.axis, sc.output.dpi
-    return [plots.save(plots.plot_verify(tree, axis), plots.png_path(outdir, name, w), dpi)
-            for w in which]
+    return {w: plots.plot_verify(tree, sc.output.axis) for w in which}

@@ -5,19 +5,19 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")  # headless: the GIF is rendered off-screen, never shown
+# the frames are drawn on their own Agg canvas, off-screen: no pyplot, no global backend
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, FancyArrowPatch, Rectangle
+from PIL import Image
 
-import numpy as np  # noqa: E402
-from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.patches import Circle, FancyArrowPatch, Rectangle  # noqa: E402
-from PIL import Image  # noqa: E402
-
-from ..model.cheb import BeamGrid, interp  # noqa: E402
-from . import io  # noqa: E402
+from ..model.cheb import BeamGrid, interp
+from . import io
+from .plots_dynamic import history, runs_down, swept
+from .style import COLORS
 
 __all__ = ["animate", "frame_times"]
 
@@ -90,8 +90,6 @@ def _check_options(frames, fps, size, dpi):
 
 
 def _load(path: Path) -> dict:
-    from .plots import history
-
     tree = history(io.read_tree(path))  # the snap windows' dense samples on the time axis
     attrs = tree.get("@attrs", {})
     analysis = attrs.get("analysis")
@@ -154,6 +152,19 @@ def _shapes(d: dict, idx_lo, idx_hi, wt):
     y = (stretch * np.sin(theta)) @ J0.T
     z = np.linspace(0.0, 1.0, _N_DRAW)
     return interp(x, z), interp(y, z)
+
+
+#: height (pixels) of the GIF's text in a frame of the default size (480 x 360); smaller
+#: frames shrink it with the square root of their size, down to 60 % of it
+TEXT_PX = 11.0
+
+
+def font_points(w: float, h: float, dpi: float) -> float:
+    """The font size (points) of a frame of ``w`` x ``h`` inches at ``dpi``: :data:`TEXT_PX`
+    pixels at the default 480 x 360 (a GIF is seen at its pixel size, so its text is sized
+    in pixels, not in points)."""
+    scale = min(w * dpi / 480.0, h * dpi / 360.0)
+    return TEXT_PX * max(scale, 0.36) ** 0.5 * 72.0 / dpi
 
 
 def _limits(x, y):
@@ -243,7 +254,7 @@ class _Stage:
         self.d, self.f, self.inset, self.warp = d, f, inset, warp
         self.fig = Figure(figsize=(w, h), dpi=dpi)
         self.canvas = FigureCanvasAgg(self.fig)
-        self.fs = max(5.0, 7.0 * min(w / 6.0, h / 4.5) ** 0.5)  # text shrinks with small GIFs
+        self.fs = font_points(w, h, dpi)
         self.right = 0.62 if inset else 0.74
         self._beam_axes()
         self._field_axes()
@@ -260,7 +271,10 @@ class _Stage:
         fs, f = self.fs, self.f
         ax = self.fig.add_axes((0.02, 0.02, self.right - 0.04, 0.96))
         ax.set_aspect("equal", adjustable="box")
-        xlim, ylim = _limits(f["xs"], f["ys"])
+        # every frame's beam and every stored tip sample: the trail follows the samples
+        # between frames, and through a snap the tip swings past where any frame shows it
+        xlim, ylim = _limits(np.concatenate([f["xs"].ravel(), self.d["dx"]]),
+                             np.concatenate([f["ys"].ravel(), self.d["dy"]]))
         ax.set_xlim(*xlim)
         ax.set_ylim(*ylim)
         ax.set_xticks([])
@@ -276,7 +290,8 @@ class _Stage:
         (self.tipdot,) = ax.plot([], [], "o", color="tab:red", ms=4, zorder=6)
         self.info = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left",
                             fontsize=fs, family="monospace", zorder=7)
-        self.warp_txt = ax.text(0.02, 0.02, "", transform=ax.transAxes, va="bottom", ha="left",
+        # top right, clear of the tip trail (which sweeps the lower part through the snap)
+        self.warp_txt = ax.text(0.98, 0.98, "", transform=ax.transAxes, va="top", ha="right",
                                 fontsize=fs, color="tab:purple", zorder=7)
 
     def _field_axes(self):
@@ -298,19 +313,23 @@ class _Stage:
     def _inset_axes(self):
         d, fs, right = self.d, self.fs, self.right
         iax = self.fig.add_axes((right + 0.09, 0.12, 0.96 - right - 0.09, 0.40))
-        sweep_alpha = np.ptp(d["alpha"]) / 360.0 >= np.ptp(d["pstar"]) / self.pmax
-        key, label = ("alpha_deg", r"$\alpha$ (deg)") if sweep_alpha else ("pstar", "P*")
-        self.hist_x = d["alpha"] if sweep_alpha else d["pstar"]
+        # the swept quantity by the rule of the static figure (plots_dynamic.swept)
+        key = swept({"alpha_deg": d["alpha"], "pstar": d["pstar"]})
+        label = r"$\alpha$ (deg)" if key == "alpha_deg" else "P*"
+        self.hist_x = d["alpha"] if key == "alpha_deg" else d["pstar"]
         for name, br in d["static"].items():
             if name == "@attrs" or not isinstance(br, dict) or key not in br:
                 continue
-            (ln,) = iax.plot(br[key], br["theta_L"], "--", lw=0.8, label=name)
+            (ln,) = iax.plot(br[key], br["theta_L"], "--", lw=0.9, label=name,
+                             color=COLORS.get(name, None))
             fold = br.get("@attrs", {}).get(f"fold_{key}")
             if fold is not None and "fold_theta_L" in br.get("@attrs", {}):
                 iax.plot(fold, br["@attrs"]["fold_theta_L"], "x", color=ln.get_color(), ms=4)
         iax.plot(self.hist_x, d["theta_L"], color="0.75", lw=0.8)
         (self.done,) = iax.plot([], [], color="k", lw=1.0)
         (self.cur,) = iax.plot([], [], "o", color="tab:red", ms=4)
+        if runs_down(self.hist_x):  # as the static figure: the program read left to right
+            iax.invert_xaxis()
         iax.set_xlabel(label, fontsize=fs, labelpad=1)
         iax.set_ylabel(r"$\theta_L$", fontsize=fs, labelpad=1)
         iax.tick_params(labelsize=fs - 1, length=2, pad=1)
@@ -352,8 +371,8 @@ class _Stage:
                            f"deg\nP*    = {d['pstar_f'][i]:.4g}")
         if self.warp:
             sp = f["speed"][i]
-            self.warp_txt.set_text(f"time warped: x{sp:.2g} speed"
-                                   + ("  (slow motion)" if sp < 0.5 else ""))
+            self.warp_txt.set_text(f"time warped:\nx{sp:.2g} speed"
+                                   + ("\n(slow motion)" if sp < 0.5 else ""))
         if self.inset:
             k = np.searchsorted(d["tau"], tf[i], side="right")
             self.done.set_data(np.append(self.hist_x[:k], self.cur_x[i]),

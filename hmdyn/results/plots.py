@@ -1,36 +1,26 @@
-"""Figures drawn from result files only (never from the model), in the style of the paper's panels.
+"""Figures of the static analyses drawn from result trees only (never from the model), in the
+style of the paper's panels, and the work-precision figure of ``hmdyn bench``.
 
-Each ``plot_*`` takes the tree read by :func:`hmdyn.results.io.read_tree` and returns a matplotlib
-Figure; :func:`draw` picks the figures a scenario asks for and saves them atomically as PNG.
+Each ``plot_*`` takes the tree read by :func:`hmdyn.results.io.read_tree` and returns a
+:class:`matplotlib.figure.Figure` titled with its scene (:func:`hmdyn.results.style.titled`);
+:func:`hmdyn.results.style.save` writes one atomically. The dynamic figures are in
+:mod:`hmdyn.results.plots_dynamic`, the sweep map in :mod:`hmdyn.results.plots_sweep`.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import matplotlib.ticker  # noqa: E402
-import numpy as np  # noqa: E402
+from ..model.physics import DEFAULT_DAMPING, deg_text
+from .io import read_tree
+from .style import COLORS, YLABEL, cmap, figure, png_path, save, titled
+from .style import xlabel as _xlabel
 
-from ..model.physics import DEFAULT_DAMPING, deg_text  # noqa: E402
-from ..registry import REGISTRY  # noqa: E402
-from .io import atomic_path, read_tree  # noqa: E402
-
-__all__ = ["save", "png_path", "plot_branches", "plot_shapes", "plot_family", "plot_locus",
-           "plot_branch_tip_path", "plot_tip_path", "plot_verify", "draw_dynamic"]
-
-COLORS = {"B1": "#444444", "B2": "#1f77b4", "B3": "#d62728", "B4": "#2ca02c", "B5": "#9467bd",
-          "B6": "#8c564b", "B7": "#e377c2", "B8": "#bcbd22", "B9": "#17becf"}
-YLABEL = {"theta_L": r"free-end rotation $\theta_L$ (rad)", "dy": r"$\delta y$",
-          "dx": r"$\delta x$", "energy": r"$U^*$", "min_eig": r"smallest eigenvalue of $H$"}
-
-
-def _xlabel(axis):
-    return (r"$P^* = |B^r_0||B^a|/(G\mu_0)$" if axis == "pstar" else
-            r"$P = AL^2|B^r_0||B^a|/(EI\mu_0)$")
+__all__ = ["save", "png_path", "read_tree", "plot_branches", "plot_shapes", "plot_family",
+           "plot_locus", "plot_branch_tip_path", "plot_tip_path", "plot_verify",
+           "plot_critical_points", "plot_workprecision", "COLORS", "YLABEL"]
 
 
 def _segments(x, y, stable):
@@ -62,7 +52,7 @@ def _diagrams(tree):
 def plot_branches(tree, quantity="theta_L", axis="pstar", labels=None):
     """Quantity against P* (or P) for every branch; solid = stable, dashed = unstable."""
     diags = _diagrams(tree)
-    fig, axes = plt.subplots(1, len(diags), figsize=(5.6 * len(diags), 4.2), squeeze=False)
+    fig, axes = figure(1, len(diags), figsize=(5.6 * len(diags), 4.2), squeeze=False)
     for ax, (title, d) in zip(axes[0], diags, strict=True):
         for lab, b in _labelled(d["branches"]):
             if labels and lab not in labels:
@@ -93,22 +83,21 @@ def plot_branches(tree, quantity="theta_L", axis="pstar", labels=None):
     axes[0][0].plot([], [], "o", mfc="white", mec="k", label="fold")
     axes[0][0].plot([], [], "s", mfc="white", mec="k", label="pitchfork")
     axes[0][0].legend(fontsize=7, loc="lower left", framealpha=0.8)
-    fig.tight_layout()
-    return fig
+    return titled(fig, tree)
 
 
 def plot_shapes(tree, axis="pstar", labels=None, n_shapes=6):
     """Deformed configurations along each branch (the paper's Figs. 5c-d, 6c-e)."""
     title, d = _diagrams(tree)[0]
     labs = [lab for lab, _ in _labelled(d["branches"]) if not labels or lab in labels]
-    fig, axes = plt.subplots(1, len(labs), figsize=(3.0 * len(labs), 3.4), squeeze=False)
+    fig, axes = figure(1, len(labs), figsize=(3.0 * len(labs), 3.4), squeeze=False)
     for ax, lab in zip(axes[0], labs, strict=True):
         b = d["branches"][lab]
         ps = np.asarray(b[axis])
         picks = np.unique(np.linspace(0, len(ps) - 1, n_shapes).round().astype(int))
-        cmap = plt.get_cmap("viridis")
+        cm = cmap("viridis")
         for j, k in enumerate(picks):
-            ax.plot(b["x"][k], b["y"][k], color=cmap(j / max(1, len(picks) - 1)), lw=1.4,
+            ax.plot(b["x"][k], b["y"][k], color=cm(j / max(1, len(picks) - 1)), lw=1.4,
                     ls="-" if b["stable"][k] else "--",
                     label=f"{'P*' if axis == 'pstar' else 'P'}={ps[k]:.4g}")
         ax.plot([0, 0], [-0.08, 0.08], color="k", lw=3)  # the clamp
@@ -118,10 +107,8 @@ def plot_shapes(tree, axis="pstar", labels=None, n_shapes=6):
         ax.set_title(lab, color=COLORS.get(lab, "k"))
         ax.legend(fontsize=6, loc="lower left")
         ax.grid(alpha=0.3)
-    fig.suptitle(title or "deformed configurations, alpha = "
-                 f"{deg_text(d['@attrs']['alpha_deg'])} deg", fontsize=10)
-    fig.tight_layout()
-    return fig
+    return titled(fig, tree, "deformed configurations"
+                  + (f", {title}" if title else ""))
 
 
 def _curve_label(g, sweep):
@@ -134,21 +121,19 @@ def plot_family(tree, quantity="theta_L", axis="pstar"):
     """One branch over several angles (or slendernesses) against P* or P (Figs. 2, 4a-b, 9)."""
     fam = tree["family"]
     sweep = fam["@attrs"]["sweep"]
-    fig, ax = plt.subplots(figsize=(5.6, 4.2))
-    cmap = plt.get_cmap("plasma")
+    fig, ax = figure(figsize=(5.6, 4.2))
+    cm = cmap("plasma")
     keys = sorted(k for k in fam if k != "@attrs")
     for i, k in enumerate(keys):
         g = fam[k]
-        ax.plot(g[axis], g[quantity], color=cmap(i / max(1, len(keys))), lw=1.5,
+        ax.plot(g[axis], g[quantity], color=cm(i / max(1, len(keys))), lw=1.5,
                 label=_curve_label(g, sweep))
     lab = fam[keys[0]]["@attrs"]["label"] if keys else ""
-    ax.set_title(f"{lab} family", fontsize=10)
     ax.set_xlabel(_xlabel(axis))
     ax.set_ylabel(YLABEL.get(quantity, quantity))
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
+    return titled(fig, tree, f"{lab} family")
 
 
 def _resample(x, y, m=200):
@@ -163,7 +148,7 @@ def plot_tip_path(tree):
     """Tip trajectories (dx, dy) and, with ``/workspace``, the region they sweep (Figs. 4c, 10)."""
     fam = tree["family"]
     keys = sorted(k for k in fam if k != "@attrs")
-    fig, ax = plt.subplots(figsize=(5.2, 5.2))
+    fig, ax = figure(figsize=(5.2, 5.2))
     ws = tree.get("workspace")
     if ws is not None:
         xs = [_resample(np.asarray(fam[k]["dx"]), np.asarray(fam[k]["dy"])) for k in keys]
@@ -186,14 +171,13 @@ def plot_tip_path(tree):
     ax.grid(alpha=0.3)
     if len(keys) <= 12:
         ax.legend(fontsize=6, loc="best")
-    fig.tight_layout()
-    return fig
+    return titled(fig, tree, "tip paths" + (" and the workspace they sweep" if ws else ""))
 
 
 def plot_locus(tree, quantity="theta_L", axis="pstar"):
     """Locus of the first fold as alpha varies (Fig. 8a-b), each point labelled by its angle."""
     g = tree["fold_locus"]
-    fig, ax = plt.subplots(figsize=(5.6, 4.2))
+    fig, ax = figure(figsize=(5.6, 4.2))
     if quantity == "pstar":
         ax.plot(g["alpha_deg"], g[axis], "o-", ms=3)
         ax.set_xlabel(r"$\alpha$ (deg)")
@@ -206,10 +190,8 @@ def plot_locus(tree, quantity="theta_L", axis="pstar"):
                             fontsize=7)
         ax.set_xlabel(_xlabel(axis))
         ax.set_ylabel(YLABEL.get(quantity, quantity))
-    ax.set_title("first bifurcation (start of B3) as alpha varies", fontsize=10)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
+    return titled(fig, tree, "first bifurcation (start of B3) as alpha varies")
 
 
 def plot_verify(tree, axis="pstar"):
@@ -230,28 +212,13 @@ def plot_verify(tree, axis="pstar"):
             ax.plot(x[bad], y[bad], "o", mfc="none", mec="red", ms=12, mew=1.5, zorder=7,
                     label="disagrees")
         ax.legend(fontsize=7, loc="lower left", framealpha=0.8)
-        ax.set_title(ax.get_title() + ": verified by perturbation", fontsize=9)
-    return fig
-
-
-def save(fig, path: str | Path, dpi: int = 150) -> Path:
-    """Save a figure atomically and close it."""
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or "png")
-    plt.close(fig)
-    return path
-
-
-def png_path(outdir: str | Path, name: str, plot: str) -> Path:
-    """Where a run's figure ``plot`` goes: ``outdir/<name>_<plot>.png``."""
-    return Path(outdir) / f"{name}_{plot}.png"
+    return titled(fig, tree, "stability verified by perturbation")
 
 
 def plot_branch_tip_path(tree, labels=None):
     """The tip's path (dx, dy) along each branch of a diagram."""
     title, d = _diagrams(tree)[0]
-    fig, ax = plt.subplots(figsize=(5.2, 5.2))
+    fig, ax = figure(figsize=(5.2, 5.2))
     for lab, b in _labelled(d["branches"]):
         if labels and lab not in labels:
             continue
@@ -263,170 +230,58 @@ def plot_branch_tip_path(tree, labels=None):
     ax.set_xlabel(r"$\delta x$")
     ax.set_ylabel(r"$\delta y$")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
+    return titled(fig, tree, "tip path along each branch")
 
 
-# --- dynamic runs ------------------------------------------------------------------------------
-
-
-
-#: the histories that /windows/wNN/ repeats densely through each snap
-_WINDOW_KEYS = {"time": ("tau",), "field": ("alpha_deg", "pstar"),
-                "state": ("theta", "theta_tau"), "tip": ("theta_L", "dx", "dy"),
-                "energy": ("kinetic", "potential")}
-
-
-def history(tree: dict) -> dict:
-    """The dynamic result ``tree`` with its histories (time, field, state, tip, energy) merged
-    with the dense samples of its snap windows (``/windows/wNN``), sorted in tau: one
-    irregular time axis that draws the snap smoothly whatever ``output.every`` was. A tree
-    without windows is returned unchanged."""
-    wins = [w for k, w in sorted(tree.get("windows", {}).items()) if k != "@attrs"]
-    if not wins:
-        return tree
-    out = dict(tree)
-    tau = np.concatenate([np.asarray(tree["time"]["tau"])] + [np.asarray(w["tau"]) for w in wins])
-    order = np.argsort(tau, kind="stable")
-    keep = np.concatenate([[True], np.diff(tau[order]) > 0])  # an output repeated in a window
-    idx = order[keep]
-    for grp, keys in _WINDOW_KEYS.items():
-        g = dict(tree[grp])
-        for k in keys:
-            if k in g and all(k in w for w in wins):
-                g[k] = np.concatenate([np.asarray(g[k])] + [np.asarray(w[k]) for w in wins])[idx]
-        out[grp] = g
-    return out
-
-
-def _snap_marks(ax, tree, x_of):
-    s = tree["events"]["snap"]
-    for i in range(len(np.atleast_1d(s["tau"]))):
-        x = x_of(i)
-        ax.axvline(x, color="k", lw=0.8, ls=":")
-        ax.annotate(f"snap {s['branch_from'][i]}->{s['branch_to'][i]}", (x, 0.98),
-                    xycoords=("data", "axes fraction"), fontsize=7, ha="right", va="top",
-                    rotation=90)
-
-
-def _plot_tip_against(tree, key, xlabel):
-    """theta_L of the run and of the static branches followed along its program, against
-    ``key`` (``"tau"`` or a field quantity); the folds that end those branches are circled."""
-    fig, ax = plt.subplots(figsize=(7.0, 4.0) if key == "tau" else (6.0, 4.2))
-    x = tree["time"]["tau"] if key == "tau" else tree["field"][key]
-    ax.plot(x, tree["tip"]["theta_L"], "k-", lw=1.1, label="dynamics")
-    for lab, g in sorted(tree.get("static", {}).items()):
-        if lab == "@attrs":
-            continue
-        ax.plot(g[key], g["theta_L"], "--", color=COLORS.get(lab, "C0"), lw=1.8, alpha=0.85,
-                label=f"static {lab}")
-        if f"fold_{key}" in g["@attrs"]:
-            ax.plot(g["@attrs"][f"fold_{key}"], g["@attrs"]["fold_theta_L"], "o", mfc="white",
-                    mec=COLORS.get(lab, "C0"), ms=7, label=f"fold of {lab}")
-    if key == "tau":
-        _snap_marks(ax, tree, lambda i: tree["events"]["snap"]["tau"][i])
-    elif x[-1] < x[0]:
-        ax.invert_xaxis()  # the ramp runs toward smaller values: read it left to right
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(YLABEL["theta_L"])
-    ax.legend(fontsize=7)
+def plot_critical_points(tree, which="theta_L", axis="pstar"):
+    """The critical points of ``/critical_points``: ``"theta_L"``, each point's theta_L against
+    P* (or P); ``"shapes"``, the critical shapes."""
+    g = tree["critical_points"]
+    fig, ax = figure(figsize=(5.6, 4.6))
+    kinds = list(np.atleast_1d(g["kind"]))
+    cm = cmap("viridis")
+    for k, kind in enumerate(kinds):
+        color = cm(k / max(1, len(kinds) - 1))
+        label = f"{k + 1}: {kind}, {'P*' if axis == 'pstar' else 'P'} = {g[axis][k]:.6g}"
+        if which == "shapes":
+            ax.plot(g["x"][k], g["y"][k], color=color, lw=1.4, label=label)
+        else:
+            ax.plot(g[axis][k], g["theta_L"][k], "s" if kind == "pitchfork" else "o",
+                    color=color, ms=7, label=label)
+    if which == "shapes":
+        ax.plot([0, 0], [-0.08, 0.08], color="k", lw=3)  # the clamp
+        ax.set_aspect("equal")
+        ax.set_xlabel("x / L")
+        ax.set_ylabel("y / L")
+    else:
+        ax.set_xlabel(_xlabel(axis))
+        ax.set_ylabel(YLABEL["theta_L"])
+    if kinds:
+        ax.legend(fontsize=7, loc="best", framealpha=0.8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
-
-
-def plot_tip_history(tree):
-    """theta_L against tau, with the static branches followed along the program."""
-    return _plot_tip_against(tree, "tau", r"$\tau$")
-
-
-def _swept(tree):
-    a, p = np.asarray(tree["field"]["alpha_deg"]), np.asarray(tree["field"]["pstar"])
-    return ("alpha_deg", r"$\alpha$ (deg)") if np.ptp(a) >= np.ptp(p) * 1e3 else (
-        "pstar", r"$P^*$")
-
-
-def plot_tip_vs_field(tree):
-    """theta_L against the swept field parameter over the static branches (the snap is a jump)."""
-    return _plot_tip_against(tree, *_swept(tree))
-
-
-def plot_field(tree):
-    fig, ax = plt.subplots(figsize=(7.0, 3.2))
-    t = tree["time"]["tau"]
-    ax.plot(t, tree["field"]["alpha_deg"], "C0-")
-    ax.set_ylabel(r"$\alpha$ (deg)", color="C0")
-    ax2 = ax.twinx()
-    ax2.plot(t, tree["field"]["pstar"], "C3-")
-    ax2.set_ylabel(r"$P^*$", color="C3")
-    ax.set_xlabel(r"$\tau$")
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
-
-
-def plot_energy(tree):
-    fig, ax = plt.subplots(figsize=(7.0, 3.6))
-    t = tree["time"]["tau"]
-    T, U = np.asarray(tree["energy"]["kinetic"]), np.asarray(tree["energy"]["potential"])
-    ax.plot(t, U, label=r"potential $U^*$")
-    ax.plot(t, T + U, label="total")
-    ax2 = ax.twinx()
-    ax2.semilogy(t, np.maximum(T, 1e-16), "C3-", lw=0.8, label="kinetic (right)")
-    ax2.set_ylabel("kinetic", color="C3")
-    _snap_marks(ax, tree, lambda i: tree["events"]["snap"]["tau"][i])
-    ax.set_xlabel(r"$\tau$")
-    ax.legend(fontsize=7, loc="upper left")
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
-
-
-def plot_dynamic_tip_path(tree):
-    fig, ax = plt.subplots(figsize=(5.0, 5.0))
-    ax.plot(tree["tip"]["dx"], tree["tip"]["dy"], "k-", lw=0.8)
-    ax.plot(tree["tip"]["dx"][0], tree["tip"]["dy"][0], "go", label="start")
-    ax.plot(tree["tip"]["dx"][-1], tree["tip"]["dy"][-1], "rs", label="end")
-    ax.plot([0], [0], "ks")
-    ax.set_aspect("equal")
-    ax.set_xlabel(r"$\delta x$")
-    ax.set_ylabel(r"$\delta y$")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
-
-
-def draw_dynamic(h5_path, outdir, name, which=None, *, dpi=150) -> list[Path]:
-    """Draw the figures ``which`` of a dynamic result file into ``outdir/<name>_<plot>.png``
-    (through each snap from its dense window samples, :func:`history`)."""
-    tree = history(read_tree(h5_path))
-    makers = {"tip": plot_tip_history, "branches": plot_tip_vs_field, "field": plot_field,
-              "energy": plot_energy, "tip_path": plot_dynamic_tip_path}
-    out = []
-    for w in tuple(which) if which else REGISTRY["dynamics"].default_plots:
-        if w in makers:
-            out.append(save(makers[w](tree), png_path(outdir, name, w), dpi))
-    return out
+    what = "critical shapes" if which == "shapes" else "critical points"
+    return titled(fig, tree, what + ("" if kinds else ": none"))
 
 
 def plot_workprecision(result: dict, path: str | Path, dpi: int = 130) -> Path:
     """Work-precision figure of ``hmdyn bench``: accuracy and snap-window error against wall
     time (one curve per integrator, N and model level, points along rtol) and the static tip
     angle against N."""
+    from matplotlib.ticker import NullFormatter
+
     rows = [r for r in result["rows"] if r["status"] == "ok"]
     fams: dict[str, list[dict]] = {}
     for r in rows:
         fams.setdefault(r["family"], []).append(r)
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
-    cmap = plt.get_cmap("viridis")
+    fig, axes = figure(1, 3, figsize=(15, 4.8))
+    cm = cmap("viridis")
     Ns = sorted({r["N"] for r in rows if r["inertia"] == "full" and r["eta"] == 0.01})
     for fam, rs in fams.items():
         rs = sorted(rs, key=lambda r: -r["rtol"])
         r0 = rs[0]
         default_model = r0["inertia"] == "full" and (r0["c_visc"], r0["eta"]) == DEFAULT_DAMPING
         if default_model:
-            color = cmap(Ns.index(r0["N"]) / max(len(Ns) - 1, 1))
+            color = cm(Ns.index(r0["N"]) / max(len(Ns) - 1, 1))
             style = "-o" if r0["integrator"] == "cvode" else "--s"
             if r0.get("relax", 1.0) != 1.0:  # the ring-down tolerance schedule
                 style = ":d" if r0["integrator"] == "cvode" else ":x"
@@ -447,7 +302,7 @@ def plot_workprecision(result: dict, path: str | Path, dpi: int = 130) -> Path:
         ax.set_ylabel("error [rad]")
         ax.set_title(title, fontsize=9)
         ax.grid(True, which="major", alpha=0.3)
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
         if key in floor:
             ax.axhline(floor[key], color="0.5", lw=0.8, ls=":")
     axes[0].legend(fontsize=5.5, ncol=2, loc="lower left")
@@ -463,110 +318,3 @@ def plot_workprecision(result: dict, path: str | Path, dpi: int = 130) -> Path:
                  "dotted: resolution floor of the reference)", fontsize=10)
     fig.tight_layout()
     return save(fig, path, dpi=dpi)
-
-
-# --- sweeps --------------------------------------------------------------------------------
-_SWEEP_LABELS = {
-    "snap_alpha_deg": r"$\alpha$ at the snap (deg)", "snap_pstar": r"$P^*$ at the snap",
-    "snap_tau": r"$\tau$ at the snap", "lag_deg": r"lag behind the static fold (deg of $\alpha$)",
-    "lag_tau": r"lag behind the static fold ($\tau$)",
-    "fold_alpha_deg": r"static fold $\alpha$ (deg)",
-    "error_estimate": "error estimate (rad)", "n_steps": "solver steps",
-    "wall_time": "wall time per cell (s)", "solve_time": "solve time per cell (s)",
-    "settle_tau": r"settled at $\tau$", "n_snaps": "snaps",
-    "accuracy_estimate": "accuracy estimate (rad)",
-}
-
-
-def _param_label(key: str) -> str:
-    if key.endswith("pstar"):
-        return f"$P^*$ ({key})"
-    if key.endswith("alpha_deg"):
-        return rf"$\alpha$, deg ({key})"
-    return key
-
-
-def plot_sweep(tree):
-    """Outputs of a sweep table over one or two swept keys, one panel per output: curves (one
-    per value of the second key) or a heat map; the static fold locus under the snap angles
-    when the file holds it."""
-    import json
-
-    mp = json.loads(tree["sweep"]["@attrs"]["map"])
-    values = mp["value"] if isinstance(mp["value"], list) else [mp["value"]]
-    cells = tree["cells"]
-    done = np.array([str(s) == "done" for s in np.atleast_1d(cells["status"])], dtype=bool)
-    xraw = np.atleast_1d(cells["params"][mp["x"]])[done]
-    ticks = None
-    if xraw.dtype.kind in "fiub":
-        x = xraw.astype(float)
-    else:  # a swept text key (a branch, an integrator): one position per value
-        ticks = sorted({str(t) for t in xraw})
-        x = np.array([ticks.index(str(t)) for t in xraw], dtype=float)
-    second = mp.get("second")
-    s = np.atleast_1d(cells["params"][second])[done] if second is not None else None
-    fig, axes = plt.subplots(1, len(values), figsize=(6.0 * len(values), 4.6), squeeze=False)
-    for ax, value in zip(axes[0], values, strict=True):
-        v = np.asarray(np.atleast_1d(cells[value]), dtype=float)[done]
-        if mp["kind"] == "heat" and s is not None:
-            _sweep_heat(fig, ax, x, s, v, value, second)
-        else:
-            _sweep_lines(ax, x, s, v, value, second, mp.get("legend", "{key} = {value:g}"))
-        fl = tree.get("static", {}).get("fold_locus")
-        if (fl is not None and value == "snap_alpha_deg" and mp["x"].endswith("pstar")
-                and mp["kind"] != "heat"):
-            ax.plot(np.atleast_1d(fl["pstar"]), np.atleast_1d(fl["alpha_deg"]), "k--", lw=1.2,
-                    label="static first fold (statics)")
-        if value == "lag_deg":
-            ax.set_ylim(bottom=0.0)
-        ax.set_xlabel(_param_label(mp["x"]))
-        if ticks is not None:
-            ax.set_xticks(range(len(ticks)), ticks)
-        else:
-            ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(6))
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-    n_failed = int((~done).sum())
-    title = f"{tree['@attrs'].get('name', '')}: {int(done.sum())} cells"
-    fig.suptitle(title + (f" ({n_failed} failed, not drawn)" if n_failed else ""), fontsize=10)
-    fig.tight_layout()
-    return fig
-
-
-def _sweep_lines(ax, x, s, v, value, second, legend):
-    groups = [(None, np.ones(x.size, dtype=bool))] if s is None else [
-        (g, np.array([si == g for si in s])) for g in sorted(set(s.tolist()))]
-    cmap = plt.get_cmap("viridis")
-    for j, (g, sel) in enumerate(groups):
-        o = np.argsort(x[sel])
-        if g is None:
-            lab = None
-        elif isinstance(g, int | float):
-            lab = legend.format(key=second, value=g)
-        else:
-            lab = f"{second} = {g}"
-        ax.plot(x[sel][o], v[sel][o], "o-", ms=3.5, lw=1.4, label=lab,
-                color=cmap(0.15 + 0.7 * j / max(len(groups) - 1, 1)))
-    ax.set_ylabel(_SWEEP_LABELS.get(value, value))
-
-
-def _sweep_heat(fig, ax, x, s, v, value, second):
-    sl = [str(t) for t in s]
-    ylab = sorted(set(sl))
-    numeric_y = s.dtype.kind in "fiub"
-    sy = s.astype(float) if numeric_y else np.array([ylab.index(t) for t in sl], float)
-    xs, ys = np.unique(x), np.unique(sy)
-    Z = np.full((ys.size, xs.size), np.nan)
-    for xi, si, vi in zip(x, sy, v, strict=True):
-        Z[np.searchsorted(ys, si), np.searchsorted(xs, xi)] = vi
-    m = ax.pcolormesh(xs, ys, Z, shading="nearest", cmap="viridis")
-    fig.colorbar(m, ax=ax, label=_SWEEP_LABELS.get(value, value))
-    ax.set_ylabel(_param_label(second))
-    if not numeric_y:
-        ax.set_yticks(range(len(ylab)), ylab)
-
-
-def draw_sweep(h5_path, out_png, *, dpi=150) -> Path:
-    """Draw the map of a sweep table file to ``out_png``."""
-    return save(plot_sweep(read_tree(h5_path)), out_png, dpi=dpi)

@@ -41,7 +41,7 @@ from .cell import _INT, _TEXT, COLUMNS, Cell, _failed_row, run_cell, warm_up
 from .spec import Sweep, is_sweep, load_sweep, loads_sweep
 
 __all__ = ["Sweep", "Cell", "load_sweep", "loads_sweep", "is_sweep", "run_cell", "run_sweep",
-           "COLUMNS", "SweepInterrupted", "SweepOutput", "warm_up"]
+           "COLUMNS", "SweepInterrupted", "SweepOutput", "warm_up", "tightened"]
 
 #: how long (s) a sweep tries to reach an existing scheduler
 CONNECT_TIMEOUT = 10.0
@@ -86,6 +86,8 @@ def _table_tree(sw: Sweep, rows: list[dict], extra: dict, static: dict) -> dict:
             cells["params"][k] = list(vals)
         elif vals and all(isinstance(v, bool) for v in vals):
             cells["params"][k] = np.array(vals, dtype=bool)
+        elif vals and all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
+            cells["params"][k] = np.array(vals, dtype=np.int64)  # as the CSV writes them
         else:
             try:
                 cells["params"][k] = np.array(vals, dtype=float)
@@ -126,9 +128,11 @@ def _write_csv(path: Path, sw: Sweep, rows: list[dict]):
         w.writerow([*sw.keys, *COLUMNS])
         for r in rows:
             ov = dict(by_index[r["index"]].overrides)
+            # floats as repr: the shortest text that reads back to the same double, so the
+            # CSV holds exactly the table of the .h5 file (hmdyn.open(h5).table)
             w.writerow([*(ov[k] for k in sw.keys),
                         *(("" if isinstance(r[c], float) and math.isnan(r[c]) else
-                           (f"{r[c]:.12g}" if isinstance(r[c], float) else r[c]))
+                           (repr(float(r[c])) if isinstance(r[c], float) else r[c]))
                           for c in COLUMNS)])
 
 
@@ -188,6 +192,7 @@ def _client(workers: int | None, scheduler: str | None, say):
             raise ScenarioError(f"--scheduler {scheduler}: no worker joined within "
                                 f"{WORKER_WAIT:g} s; start workers with `dask worker "
                                 f"{scheduler}`") from None
+        say(connected(client, scheduler))
         return client, None
     n = workers or os.cpu_count() or 1
     # distributed logs its own shutdown races (a heartbeat to a scheduler that has just
@@ -199,6 +204,22 @@ def _client(workers: int | None, scheduler: str | None, say):
         cluster = _local_cluster(n)
     say(f"local Dask cluster: {n} worker process{'es' if n > 1 else ''}")
     return Client(cluster), cluster
+
+
+def connected(client, scheduler: str) -> str:
+    """What a sweep connected to: the scheduler's address, its workers and their threads (a
+    worker of more than one thread shares the interpreter lock between its cells)."""
+    info = client.scheduler_info()
+    ws = info.get("workers", {})
+    threads = sum(int(w.get("nthreads", 0)) for w in ws.values())
+    hosts = {str(w.get("host", "")) for w in ws.values()}
+    line = (f"scheduler {info.get('address', scheduler)}: {len(ws)} worker"
+            f"{'s' if len(ws) != 1 else ''}, {threads} thread{'s' if threads != 1 else ''}"
+            f" on {len(hosts)} host{'s' if len(hosts) != 1 else ''}")
+    if threads > len(ws):
+        line += (" (more threads than workers: cells in one worker share its interpreter "
+                 "lock; start workers with --nthreads 1)")
+    return line
 
 
 def _local_cluster(n: int):
@@ -213,7 +234,8 @@ def _local_cluster(n: int):
 
 def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, say: Callable[[str], None] | None = None,
-              bar: bool = True, retry_failed: bool = False) -> SweepOutput:
+              bar: bool = True, retry_failed: bool = False,
+              retry_missed: bool = False) -> SweepOutput:
     """Run every cell of ``sw`` not yet in ``outdir/<name>.h5``; write the table as cells finish.
 
     Parameters
@@ -231,6 +253,10 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
         A progress bar over cells, with the ETA.
     retry_failed : bool
         Run again the cells an earlier run recorded as failed.
+    retry_missed : bool
+        Run again, at a tighter ``numerics.accuracy`` (:func:`tightened`), the cells whose own
+        error estimate missed their target; their rows keep the target and record the setting
+        they ran at (``accuracy_setting``).
     """
     from ..results import io
     from ..results.outputs import ResultSet
@@ -242,15 +268,10 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
         pass
     h5 = outdir / f"{sw.name}.h5"
     csv = outdir / f"{sw.name}.csv"
-    rows = _existing(h5, sw)
-    if retry_failed:
-        rows = [r for r in rows if r["status"] == "done"]
-    have = {r["hash"] for r in rows}
-    cells = [c for c in sw.cells if c.hash not in have]
+    rows, cells = _plan(sw, h5, retry_failed, retry_missed, say)
     if sw.save_cells:
         cdir = str(outdir / f"{sw.name}.cells")
         cells = [dataclasses.replace(c, save_dir=cdir) for c in cells]
-    say(f"{len(sw.cells)} cells: {len(rows)} already in {h5}, {len(cells)} to run")
     t0 = time.perf_counter()
     extra: dict = {}
     static: dict = {}
@@ -270,15 +291,72 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
     if sw.map.get("overlay") == "fold_locus":
         say("the static first-fold locus (statics) for the map")
         static["fold_locus"] = _fold_locus(sw, rows)
+    summary = _summary(sw, rows, len(cells), wall, extra)
+    extra["summary"] = "\n".join(summary)  # what the run said, kept with its table
     flush(force=True)
     out = SweepOutput(h5=h5, csv=csv, rows=sorted(rows, key=lambda r: r["index"]),
-                      summary=_summary(sw, rows, len(cells), wall, extra),
+                      summary=summary,
                       timing={"startup": extra.get("startup_time", 0.0),
                               "cells": extra.get("cells_time", 0.0), "total": wall})
-    from ..results import plots
+    from ..results import plots_sweep
 
-    out.figures = [plots.draw_sweep(h5, outdir / f"{sw.name}_map.png")]
+    out.figures = [plots_sweep.draw_sweep(h5, outdir / f"{sw.name}_map.png")]
     return out
+
+
+def _plan(sw: Sweep, h5: Path, retry_failed: bool, retry_missed: bool, say):
+    """``(rows, cells)``: the rows of ``h5`` this run keeps, and the cells it runs (those not
+    in the table, the failed ones with ``retry_failed``, the missed ones, tightened, with
+    ``retry_missed``)."""
+    rows = _existing(h5, sw)
+    if retry_failed:
+        rows = [r for r in rows if r["status"] == "done"]
+    have = {r["hash"] for r in rows}
+    cells = [c for c in sw.cells if c.hash not in have]
+    again = []
+    if retry_missed:
+        by_hash = {c.hash: c for c in sw.cells}
+        keep = []
+        for r in rows:
+            tight = tightened(by_hash[r["hash"]], r) if _missed(r) else None
+            if isinstance(tight, str):
+                say(f"cell {r['index']}: {tight}")
+            if isinstance(tight, Cell):
+                again.append(tight)
+            else:
+                keep.append(r)
+        rows = keep
+        if again:
+            say(f"cells {', '.join(str(c.index) for c in again)} missed their accuracy "
+                "target: running them again at a tenth of the numerics.accuracy they ran at")
+    say(f"{len(sw.cells)} cells: {len(rows)} already in {h5}, {len(cells) + len(again)} to run")
+    return rows, sorted(cells + again, key=lambda c: c.index)
+
+
+def _missed(r: dict) -> bool:
+    """A finished cell whose own estimate missed its ``numerics.accuracy``."""
+    return (r["status"] == "done" and not math.isnan(r["accuracy_target"])
+            and r["accuracy_estimate"] > r["accuracy_target"])
+
+
+def tightened(cell: Cell, row: dict):
+    """The cell again at ``numerics.accuracy`` a tenth of what it last ran at (the next
+    tighter preset of the work-precision study, hmdyn.dynamics.accuracy.PRESETS), or why it
+    cannot be (a one-line text): the study validated nothing tighter."""
+    import yaml
+
+    from ..scenario import loads
+
+    last = row.get("accuracy_setting", math.nan)
+    last = row["accuracy_target"] if math.isnan(last) else last
+    raw = yaml.safe_load(cell.text)
+    raw.setdefault("numerics", {})["accuracy"] = last / 10.0
+    text = yaml.safe_dump(raw, sort_keys=False)
+    try:
+        loads(text, source=cell.source, name=cell.name)
+    except ScenarioError as exc:
+        return f"missed its target at numerics.accuracy {last:g}, cannot run tighter: {exc}"
+    return dataclasses.replace(cell, text=text, target=row["accuracy_target"])
 
 
 def _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar):
@@ -385,8 +463,8 @@ def _targets(done) -> list[str]:
                                                                    else "")
         line += (f"; NOT met by cells {some} (worst: cell {worst['index']}, "
                  f"{worst['accuracy_estimate']:.1e} rad for {worst['accuracy_target']:g}; "
-                 "/cells/accuracy_estimate): set numerics N, rtol and atol for them, or a "
-                 "tighter numerics.accuracy")
+                 "/cells/accuracy_estimate): `hmdyn run SWEEP.yaml --retry-missed` runs "
+                 "them again at a tenth of their numerics.accuracy")
     return [line]
 
 

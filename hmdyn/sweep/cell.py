@@ -40,6 +40,8 @@ COLUMNS = {
     "error_estimate": "a-posteriori error of theta_L, rad (/solver error_estimate)",
     "accuracy_estimate": "the accuracy measure of the estimate, rad",
     "accuracy_target": "the cell's numerics.accuracy, rad (NaN: none)",
+    "accuracy_setting": "the numerics.accuracy the cell ran at: its target, or a tighter one "
+                        "when --retry-missed ran it again (NaN: none)",
     "n_steps": "solver steps",
     "solve_time": "seconds in the integrator (first run)",
     "wall_time": "seconds of the whole cell on its worker",
@@ -62,6 +64,9 @@ class Cell:
     hash: str
     save_dir: str | None = None
     figures: bool = False
+    #: the sweep's accuracy target of a cell run again at a tighter setting (--retry-missed):
+    #: its row keeps this target and records the setting in accuracy_setting
+    target: float | None = None
 
     def describe(self) -> str:
         return ", ".join(f"{k} = {short(v)}" for k, v in self.overrides)
@@ -83,6 +88,7 @@ def _record(sim, sc) -> dict:
                 "error_estimate": float(sim.error_estimate),
                 "accuracy_estimate": float(sim.estimates.get("accuracy", np.nan)),
                 "accuracy_target": np.nan if sim.accuracy is None else float(sim.accuracy),
+                "accuracy_setting": np.nan if sim.accuracy is None else float(sim.accuracy),
                 "snap_alpha_err_deg": float(sim.estimates.get("onset_alpha_deg", np.nan)),
                 "settle_tau": float(sim.settle["tau"]) if sim.settle else np.nan})
     if sim.snaps:
@@ -127,6 +133,8 @@ def run_cell(cell: Cell) -> dict:
         else:
             sim = dynamics.simulate(sc)
         row.update(_record(sim, sc))
+        if cell.target is not None:  # run tighter than the sweep asked (--retry-missed)
+            row["accuracy_target"] = cell.target
     except _user_errors() as exc:
         row.update(_failed_row(str(exc)))
     except Exception as exc:  # noqa: BLE001 - recorded in the table, the sweep goes on
@@ -147,14 +155,15 @@ def _run_and_save(sc, cell: Cell):
     """Simulate and write the cell's own result file (and figures), as ``hmdyn run`` would."""
     from ..analyses import dynamic_run as dynamics
     from ..analyses import dynamics as analysis
+    from ..analyses.drawing import draw
     from ..registry import REGISTRY
     from ..results import io
 
     sim = dynamics.simulate(sc)
     h5 = io.write_tree(Path(cell.save_dir) / f"{sc.name}.h5", analysis.tree(sim, sc))
     if cell.figures:
-        analysis.draw(h5, cell.save_dir, sc.name,
-                      sc.output.plots or REGISTRY["dynamics"].default_plots, sc)
+        draw(analysis, h5, cell.save_dir, sc.name,
+             sc.output.plots or REGISTRY["dynamics"].default_plots, sc)
     return sim
 
 
