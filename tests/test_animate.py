@@ -163,3 +163,66 @@ def test_animate_cli_and_bad_option(tmp_path, h5):
     r = subprocess.run([sys.executable, "-m", "hmdyn", "animate", str(h5), "-o", str(gif),
                         "--frames", "1"], capture_output=True, text=True)
     assert r.returncode == 2 and "frames" in r.stderr and "Traceback" not in r.stderr
+
+
+def _stage(h5, frames=150, size=(6.0, 4.5), dpi=80):
+    d = anim._load(h5)
+    return d, anim._Stage(d, anim._frame_data(d, frames, True), *size, dpi, True, True)
+
+
+@pytest.mark.parametrize("frames", [12, 150])
+def test_the_tip_trail_stays_inside_the_frame_through_the_snap(h5, frames):
+    """Every stored tip sample (the trail draws the samples between frames, dense through the
+    snap, where the tip swings past what any frame shows) lies inside the beam's axes. With
+    12 frames the box of the frames' shapes alone (before the fix) left the swing out on both
+    sides in x: the samples reach -0.428 and 0.997, that box -0.415 and 0.867."""
+    d, st = _stage(h5, frames=frames)
+    ax = st.fig.axes[0]
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert x0 < d["dx"].min() and d["dx"].max() < x1
+    assert y0 < d["dy"].min() and d["dy"].max() < y1
+
+
+def test_the_inset_runs_the_way_the_static_figure_does(h5, tree):
+    """The inset's alpha axis runs as the `branches` figure's: this program turns alpha from
+    130 down to 120 deg, and both read it left to right (130 on the left)."""
+    from hmdyn.results import plots_dynamic
+
+    static_ax = plots_dynamic.plot_tip_vs_field(plots_dynamic.history(tree)).axes[0]
+    _, st = _stage(h5, frames=4)
+    inset = st.fig.axes[-1]
+    assert inset.get_xlabel() == static_ax.get_xlabel() == r"$\alpha$ (deg)"
+    assert inset.xaxis_inverted() and static_ax.xaxis_inverted()
+    lo, hi = inset.get_xlim()
+    assert lo > hi  # inverted: the larger angle (the start, 130 deg) on the left
+
+
+def test_the_gif_text_is_readable_at_the_default_size(h5):
+    """At the default 480 x 360 pixels the frame's text is 11 pixels high (it was 7.8: 7 pt at
+    80 dpi), and the tick labels of the inset at least 9."""
+    d, st = _stage(h5, frames=4)
+    st.draw(1)
+    renderer = st.canvas.get_renderer()
+    info_px = st.info.get_fontsize() * 80 / 72
+    assert info_px == pytest.approx(11.0)
+    lines = st.info.get_text().count("\n") + 1
+    assert st.info.get_window_extent(renderer).height / lines >= 11.0
+    ticks = st.fig.axes[-1].get_xticklabels()
+    assert min(t.get_fontsize() for t in ticks) * 80 / 72 >= 9.0
+
+
+def test_animate_writes_next_to_its_result_by_default(h5, tmp_path, monkeypatch):
+    """`hmdyn animate out/x.h5` writes out/x.gif (beside the file, as `hmdyn run` writes a
+    run's GIF), not beam.gif in the current folder."""
+    import shutil
+
+    from hmdyn.cli import main
+
+    res = tmp_path / "res"
+    res.mkdir()
+    shutil.copy(h5, res / "x.h5")
+    cwd = tmp_path / "elsewhere"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    assert main(["animate", str(res / "x.h5"), "--frames", "3", "--dpi", "20", "-q"]) == 0
+    assert (res / "x.gif").is_file() and list(cwd.iterdir()) == []

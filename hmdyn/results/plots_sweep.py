@@ -117,22 +117,34 @@ def closeness(x, s, v) -> float:
 
 
 def _magnify(ax, x, v):
-    """An inset over the middle of the x range, one grid step either side (for curves that lie
-    closer than :data:`CLOSE` of the panel): the same lines, at a scale that separates them."""
-    xs = np.unique(x)
+    """An inset around the middle grid value of x, a third of a grid step either side (for
+    curves that lie closer than :data:`CLOSE` of the panel): the same lines, the fold line
+    too, at a scale where their differences are a good part of the inset's height."""
+    xs = np.unique(x[np.isfinite(v)])
+    if xs.size < 2:
+        return None
     k = xs.size // 2
-    lo, hi = xs[max(k - 1, 0)], xs[min(k + 1, xs.size - 1)]
-    pad_x = 0.15 * (hi - lo)
-    sel = (x >= lo) & (x <= hi) & np.isfinite(v)
-    ylo, yhi = v[sel].min(), v[sel].max()
-    pad_y = 0.35 * max(yhi - ylo, 1e-12)
-    iax = ax.inset_axes((0.55, 0.55, 0.42, 0.40))
+    half = np.min(np.diff(xs)) / 3.0
+    lo, hi = xs[k] - half, xs[k] + half
+    ys = []
+    for line in ax.get_lines():
+        lx, ly = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+        o = np.argsort(lx)
+        lx, ly = lx[o], ly[o]
+        if lx.size and lx[0] <= hi and lx[-1] >= lo:
+            inside = ly[(lx >= lo) & (lx <= hi)]
+            ys.extend([*np.interp([lo, hi], lx, ly), *inside])
+    ys = np.asarray([y for y in ys if np.isfinite(y)])
+    if ys.size == 0:
+        return None
+    pad = 0.12 * max(np.ptp(ys), 1e-12)
+    iax = ax.inset_axes((0.56, 0.56, 0.41, 0.39))
     for line in ax.get_lines():
         iax.plot(line.get_xdata(), line.get_ydata(), color=line.get_color(),
                  ls=line.get_linestyle(), marker=line.get_marker(), ms=line.get_markersize(),
                  lw=line.get_linewidth())
-    iax.set_xlim(lo - pad_x, hi + pad_x)
-    iax.set_ylim(ylo - pad_y, yhi + pad_y)
+    iax.set_xlim(lo, hi)
+    iax.set_ylim(ys.min() - pad, ys.max() + pad)
     iax.tick_params(labelsize=6)
     iax.grid(alpha=0.3)
     iax.set_title("magnified", fontsize=7, pad=2)
