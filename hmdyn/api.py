@@ -1,5 +1,10 @@
 """The Python API: load a scenario, run it, open a result — for notebooks and scripts.
 
+A :class:`Result` holds the key tree of its HDF5 file (the layout in docs/output.md), reads nothing
+lazily and pickles, so sweeps can ship it between processes.
+
+Examples
+--------
 >>> import hmdyn
 >>> sc = hmdyn.load("ramp_alpha")                      # a file, or a shipped scenario's name
 >>> sc = sc.replace({"output.gif.enabled": False, "field.program[*].pstar": 0.005})
@@ -11,9 +16,6 @@
 >>> figs = r.plot("all")                               # {name: matplotlib Figure}
 >>> r.to_dataframe()                                   # the histories as a pandas DataFrame
 >>> hmdyn.open("out/snap_locus.h5").table              # a sweep's table, one row per cell
-
-A :class:`Result` holds the key tree of its HDF5 file (the layout in docs/output.md), reads nothing
-lazily and pickles, so sweeps can ship it between processes.
 """
 
 from __future__ import annotations

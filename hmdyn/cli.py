@@ -394,16 +394,23 @@ def cmd_plot(args) -> int:
 
 def cmd_keys(args) -> int:
     from .scenario import describe_keys
+    from .sweep.spec import describe_sweep_keys
 
-    rows = describe_keys()
-    if args.markdown:
-        print("| key | allowed | default | meaning |")
-        print("|---|---|---|---|")
-        for r in rows:
-            print("| `" + r[0] + "` | " + " | ".join(x.replace("|", "\\|") for x in r[1:]) + " |")
-    else:
-        for p, allowed, d, doc in rows:
-            print(f"{p:32s} {allowed:40s} {d:10s} {doc}")
+    tables = [(None, describe_keys()),
+              ("Keys of a sweep file (analysis: sweep), besides name and description:",
+               describe_sweep_keys())]
+    for head, rows in tables:
+        if head:
+            print(f"\n{head}\n")
+        if args.markdown:
+            print("| key | allowed | default | meaning |")
+            print("|---|---|---|---|")
+            for r in rows:
+                print("| `" + r[0] + "` | " + " | ".join(x.replace("|", "\\|") for x in r[1:])
+                      + " |")
+        else:
+            for p, allowed, d, doc in rows:
+                print(f"{p:32s} {allowed:40s} {d:10s} {doc}")
     return 0
 
 

@@ -44,7 +44,7 @@ from ..model.physics import deg_text
 from ..scenario.resolve import DEFAULTS, N_MAX, TAIL_FRACTION, field_program, numerics
 from ..scenario.scenario_type import Scenario
 
-__all__ = ["simulate", "build", "initial_state", "summary", "rehint", "scenario_hint",
+__all__ = ["simulate", "build", "initial_state", "off_start", "summary", "rehint", "scenario_hint",
            # re-exported from where they live (hmdyn.scenario.resolve, hmdyn.dynamics.simulation
            # and hmdyn.dynamics.events)
            "DEFAULTS", "N_MAX", "TAIL_FRACTION", "numerics", "field_program", "Simulation",
@@ -86,7 +86,7 @@ def initial_state(sc: Scenario, N: int):
         except ValueError as exc:
             raise ScenarioError(f"{sc.source}: initial.branch: {exc}") from None
         return th, np.zeros(N + 1), (f"static {ini.branch} at alpha = {deg_text(a)} deg, "
-                                     f"P* = {p:g}")
+                                     f"P* = {p:g}" + (off_start(sc) or ""))
     if ini.imperfection is not None:
         amp = float(ini.imperfection)
         # first clamped-free mode shape of the rotation: theta(0) = 0, theta'(1) = 0
@@ -98,6 +98,19 @@ def initial_state(sc: Scenario, N: int):
     if len(zeta) != N + 1:  # another resolution: interpolate the Chebyshev data
         th, om = interp(th, z), interp(om, z)
     return th, om, f"last state of {src.name} (tau = {tau:g} there)"
+
+
+def off_start(sc: Scenario) -> str | None:
+    """``"; NOT the program's start ..."`` when ``initial.alpha_deg``/``initial.pstar`` put the
+    starting equilibrium at another field than the program's first breakpoint (the field then
+    jumps at tau = 0 and the beam starts away from equilibrium), else None."""
+    ini, b0 = sc.initial, sc.field.program[0]
+    if ini.branch is None or (ini.alpha_deg == b0.alpha_deg and ini.pstar == b0.pstar):
+        return None
+    return (f"; NOT the program's start (alpha = {deg_text(b0.alpha_deg)} deg, P* = "
+            f"{b0.pstar:g}): the field jumps there at tau = 0 and the beam starts away from "
+            "equilibrium (remove initial.alpha_deg and initial.pstar to start on the branch at "
+            "the program's first field)")
 
 
 def rehint(exc, hint: str):
@@ -150,6 +163,8 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
 
     say = say or (lambda m: None)
     model, prog, opts, N = build(sc)
+    if off_start(sc):
+        say(f"start: static {sc.initial.branch}{off_start(sc)}")
     th0, om0, desc = initial_state(sc, N)
     target = sc.numerics.accuracy
     if target is not None:
@@ -162,6 +177,13 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     tau_end = float(prog.breakpoints[-1])
     if tau_end <= 0:
         raise ScenarioError(f"{sc.source}: field.program: the last breakpoint must be at tau > 0")
+    from ..model import kernels
+
+    # the integrator's own kernel is the long compile (the others follow in seconds)
+    need = ("rhs_inertial",) if opts.integrator == "cvode" else ("residual_inertial",)
+    if kernels.cached(need) is False:  # the first run after installation
+        say("compiling the numba kernels, once after installation (later runs load them from "
+            "numba's cache); the progress bar starts when they are ready")
     say(f"integrating {tau_end:g} tau with {opts.integrator.upper()}, N = {N}")
 
     def run(options, progress=None):
@@ -247,7 +269,7 @@ def summary(sim: Simulation, sc: Scenario) -> list[str]:
                      f"{s['tau'] - f['tau']:.2f} tau")
         lines.append(line)
     if not sim.snaps:
-        lines.append("  no snap (the kinetic energy never rose above its quasi-static level)")
+        lines.append("  " + no_snap(sim, sc))
     if sim.final_static is not None:
         fs = sim.final_static
         st = f"settled by tau = {sim.settle['tau']:.2f}" if sim.settle else "NOT settled"
@@ -263,15 +285,65 @@ def _progress_bar(sc: Scenario, enabled: bool):
     from tqdm import tqdm
 
     tau_end = sc.field.program[-1].tau
-    # leave=True: closing the bar ends its line, so the next message starts on a line of its
-    # own (a cleared bar left the cursor inside a line that a wrapped bar had overrun)
-    bar = tqdm(total=tau_end, unit="tau", delay=2.0, leave=True, dynamic_ncols=True,
-               bar_format="{l_bar}{bar}| tau {n:.1f}/{total:.0f} [{elapsed}<{remaining}] "
-                          "{postfix}")
+    bars = []
 
     def tick(tau, alpha_deg, pstar):
+        if not bars:  # made at the first step: its clock (and so its ETA) starts there, not
+            # during the initial equilibrium or a first run's compile of the kernels
+            # leave=True: closing the bar ends its line, so the next message starts on a line
+            # of its own (a cleared bar left the cursor inside a line a wrapped bar overran)
+            bars.append(tqdm(total=tau_end, unit="tau", delay=2.0, leave=True,
+                             dynamic_ncols=True,
+                             bar_format="{l_bar}{bar}| tau {n:.1f}/{total:.0f} "
+                                        "[{elapsed}<{remaining}] {postfix}"))
+        bar = bars[0]
         bar.n = min(float(tau), tau_end)
         bar.set_postfix_str(f"alpha={alpha_deg:.2f} deg P*={pstar:.5g}", refresh=False)
         bar.update(0)  # draws only once the delay has passed (close() draws the final state)
 
-    return tick, bar.close
+    def close():
+        if bars:
+            bars[0].close()
+
+    return tick, close
+
+
+def no_snap(sim: Simulation, sc: Scenario) -> str:
+    """Why a run did not snap, from the statics: where the static fold of the branch it started
+    on lies relative to the program (reached too late to leave it, or not at all)."""
+    lab = sc.initial.branch if sc.initial is not None else None
+    tr = sim.tracks.get(lab) if lab else None
+    end = sc.field.program[-1]
+    if tr is not None and tr.fold is not None:
+        f = tr.fold
+        return (f"no snap: the program reaches the static fold of {lab} at tau = {f['tau']:.2f} "
+                f"(alpha = {f['alpha_deg']:.3f} deg, P* = {f['pstar']:.6g}), only "
+                f"{end.tau - f['tau']:.3g} tau before it ends, and the beam had not left {lab} "
+                "by then (a snap lags its fold): hold the field longer after it")
+    if tr is None:
+        return "no snap (the kinetic energy never rose above its quasi-static level)"
+    where = (f"the static branch {lab}, followed along the program, has no fold in it: it "
+             f"exists at every field of the program, so a quasi-static beam stays on it")
+    if lab == "B3":  # B3 starts at the first fold (Fig. 8): say where that fold lies
+        where += _first_fold_note(sc, end)
+    return f"no snap: {where}"
+
+
+def _first_fold_note(sc: Scenario, end) -> str:
+    """Where the first fold (the end of B3, Fig. 8) lies at the program's last field: its P*
+    at the last angle and its angle at the last P*, from the fold locus."""
+    cps = statics.fold_locus(sc.beam, np.linspace(180.0, 2.0, 90))
+    if not cps:
+        return ""
+    a = np.array([c.alpha_deg for c in cps])
+    p = np.array([c.pstar for c in cps])
+    note = f"; at the program's last field (alpha = {deg_text(end.alpha_deg)} deg, P* = " \
+           f"{end.pstar:g})"
+    at = statics.fold_locus(sc.beam, [end.alpha_deg])
+    if at:
+        note += f" B3 ends at P* = {at[0].pstar:.6g} (its fold)"
+    if np.all(np.diff(p) > 0) and p[0] <= end.pstar <= p[-1]:
+        note += (f", and at P* = {end.pstar:g} it ends at alpha = about "
+                 f"{np.interp(end.pstar, p, a):.1f} deg")
+    return note
+

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["rhs_inertial", "residual_inertial", "kinetic_inertial"]
+__all__ = ["rhs_inertial", "residual_inertial", "kinetic_inertial", "cached"]
 
 
 @njit(cache=True)
@@ -139,3 +139,25 @@ def kinetic_inertial(y, ET, J0, w, rot):
             vt += J0[i, k] * c[k]
         T += w[i] * (rot * om[i] * om[i] + ut * ut + vt * vt)
     return 0.5 * T
+
+
+def cached(names=("rhs_inertial", "residual_inertial", "kinetic_inertial")) -> bool | None:
+    """Whether the kernels ``names`` are ready without compiling: compiled in this process
+    already, or in numba's cache (``__pycache__``, or ``NUMBA_CACHE_DIR``) for this source and
+    this CPU. False on the first run after installation (the compile takes tens of seconds, so
+    the run says so before it starts); None when numba's cache cannot be read (its internals
+    differ between versions: then nothing is said)."""
+    try:
+        for name in names:
+            f = globals()[name]
+            if f.signatures:  # compiled or loaded in this process
+                continue
+            # numba's own index: an entry per signature and target CPU, empty when the source
+            # changed since it was written
+            index = f._cache._cache_file._load_index()
+            magic = f.targetctx.codegen().magic_tuple()
+            if not any(k[1] == magic for k in index):
+                return False
+        return True
+    except Exception:  # noqa: BLE001 - a private API of numba; unknown means: say nothing
+        return None

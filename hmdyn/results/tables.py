@@ -11,6 +11,8 @@ __all__ = ["sweep_table", "histories"]
 
 #: the groups of a dynamic result whose 1-D datasets are histories over /time/tau
 HISTORY_GROUPS = ("time", "field", "tip", "energy")
+#: the columns in this order first (a file lists a group's datasets by name); others after
+FIRST = ("tau", "alpha_deg", "pstar", "theta_L", "dx", "dy", "kinetic", "potential")
 
 
 def sweep_table(tree: dict):
@@ -58,4 +60,5 @@ def histories(tree: dict, dense: bool = False):
             a = np.asarray(v) if k != "@attrs" else None
             if a is not None and a.ndim == 1 and a.size == n:
                 data[k if k not in data else f"{grp}/{k}"] = a
-    return pd.DataFrame(data)
+    order = sorted(data, key=lambda k: (FIRST.index(k) if k in FIRST else len(FIRST)))
+    return pd.DataFrame({k: data[k] for k in order})

@@ -157,22 +157,55 @@ def _check_program(ctx, path, v):
                 ctx.fail(p, f"missing key {k}")
             if not _is_number(bp[k]):
                 ctx.fail(f"{p}.{k}", f"{_fmt(bp[k])} is not a finite number")
-        if ("pstar" in bp) == ("P" in bp):
+        if "pstar" in bp and "P" in bp:
             ctx.fail(p, "give exactly one of pstar, P")
-        fk = "pstar" if "pstar" in bp else "P"
-        if not _is_number(bp[fk]) or bp[fk] < 0:
+        # none: the strength given once for the whole program (field.pstar; _fill_program)
+        fk = "pstar" if "pstar" in bp else "P" if "P" in bp else None
+        if fk is not None and (not _is_number(bp[fk]) or bp[fk] < 0):
             ctx.fail(f"{p}.{fk}", f"{_fmt(bp[fk])} must be a number >= 0")
         if i == 0 and bp["tau"] != 0:
             ctx.fail(f"{p}.tau", f"{_fmt(bp['tau'])}: the first breakpoint must be at tau = 0")
         if i > 0 and not bp["tau"] > out[-1]["tau"]:
             ctx.fail(f"{p}.tau", f"{_fmt(bp['tau'])} must be greater than the previous "
                      f"breakpoint's tau ({out[-1]['tau']:g})")
-        out.append({"tau": float(bp["tau"]), "alpha_deg": float(bp["alpha_deg"]),
-                    fk: float(bp[fk])})
+        out.append({"tau": float(bp["tau"]), "alpha_deg": float(bp["alpha_deg"])}
+                   | ({fk: float(bp[fk])} if fk else {}))
     if len(out) < 2:
         ctx.fail(path, "needs at least two breakpoints (the first at tau = 0, the last at the "
                  "end of the run); add one with the tau where the run ends")
     return tuple(out)
+
+
+def _fill_program(ctx, data: dict, raw: dict):
+    """``field.pstar`` (or ``field.P``) of a dynamic scenario: one strength for the whole
+    program, set in every breakpoint. Given there, no breakpoint may give its own (the two
+    would disagree unseen); not given there, every breakpoint must."""
+    f = data.get("field") or {}
+    prog = f.get("program")
+    if not prog:
+        return
+    given = [k for k in ("pstar", "P") if f.get(k) is not None]
+    if len(given) > 1:
+        ctx.fail("field", "give only one of pstar, P")
+    value = None
+    if given:
+        k = given[0]
+        vals = f[k].get("values", ())
+        if len(vals) != 1 or not vals[0] >= 0:
+            ctx.fail(f"field.{k}", f"{_fmt(raw['field'][k])} is not allowed (allowed: one "
+                     "number >= 0, the strength of the whole field.program)")
+        value = vals[0]
+    out = []
+    for i, bp in enumerate(prog):
+        own = [q for q in ("pstar", "P") if q in bp]
+        if own and given:
+            ctx.fail(f"field.program[{i}].{own[0]}", f"given, and field.{given[0]} too: give the "
+                     f"strength once as field.{given[0]}, or in every breakpoint, not both")
+        if not own and not given:
+            ctx.fail(f"field.program[{i}]", "missing key pstar (or P): give it in every "
+                     "breakpoint, or once for the whole program as field.pstar")
+        out.append(bp if own else {**bp, given[0]: value})
+    f["program"] = tuple(out)
 
 
 def _walk(ctx, spec: dict, data, path: str) -> dict:
@@ -306,6 +339,7 @@ def loads(text: str, source: str = "<string>", name: str | None = None) -> Scena
         ctx.fail("analysis", f"missing required key (allowed: {', '.join(ANALYSES)})")
     ctx.analysis = first["analysis"]
     data = _walk(ctx, SCHEMA, raw, "")
+    _fill_program(ctx, data, raw)
     beam, phys = _beam(ctx, data["beam"])
     nm = data.get("name") or name or Path(source).stem
     sc = Scenario(name=nm, analysis=ctx.analysis, beam=beam, physical=phys, data=data,

@@ -61,7 +61,8 @@ SCHEMA: dict[str, Key] = {
     "schema": Key("int", "Scenario format version.", default=SCHEMA_VERSION, choices=(1,)),
     "name": Key("str", "Run name: output is OUTDIR/<name>.h5 etc. Default: the file stem."),
     "description": Key("str", "Free text, stored with the results.", default=""),
-    "analysis": Key("choice", "What to compute.", default=REQUIRED, choices=ANALYSES),
+    "analysis": Key("choice", "What to compute (a sweep file says analysis: sweep; its keys "
+                    "follow this table).", default=REQUIRED, choices=ANALYSES),
     "beam": _sec("The beam. Give exactly one of slenderness, S, physical.", {
         "slenderness": Key("number", "Aspect ratio L/h; S = 12 (L/h)^2 (Eq. 15).", lo=0.0),
         "S": Key("number", "Slenderness ratio A L^2 / I directly.", lo=0.0),
@@ -86,12 +87,15 @@ SCHEMA: dict[str, Key] = {
                          analyses=("branches", "fold_locus", "family", "verify",
                                    "critical_points")),
         "pstar": Key("range", "Normalised flux density P* = |B0r||Ba|/(G mu0): a number "
-                     "(the upper end: the window starts at 0) or {max}.",
-                     analyses=("branches", "family", "verify"), window=True),
+                     "(the upper end: the window starts at 0) or {max}. dynamics: one number, "
+                     "the P* of the whole field.program (its breakpoints then give none).",
+                     analyses=("branches", "family", "verify", "dynamics"), window=True),
         "P": Key("range", "Instead of pstar: P = A L^2 |B0r||Ba| / (E I mu0) (Eq. 15), "
-                 "P = S P*/3.", analyses=("branches", "family", "verify"), window=True),
+                 "P = S P*/3.", analyses=("branches", "family", "verify", "dynamics"),
+                 window=True),
         "program": Key("program", "Field history: a list of breakpoints {tau, alpha_deg, "
-                       "pstar (or P)}, piecewise linear in between, constant after the last.",
+                       "pstar (or P)}, piecewise linear in between, constant after the last; "
+                       "pstar in none of them when field.pstar gives it once.",
                        analyses=("dynamics",)),
     }),
     "branches": Key("choices", "Branches to keep and plot (default: all found).",

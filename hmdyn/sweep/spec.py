@@ -21,7 +21,7 @@ from ..scenario.keypath import fail, short
 from ..scenario.preflight import preflight
 from .cell import _TEXT, COLUMNS, Cell
 
-__all__ = ["Sweep", "load_sweep", "loads_sweep", "is_sweep", "MAX_CELLS"]
+__all__ = ["Sweep", "load_sweep", "loads_sweep", "is_sweep", "MAX_CELLS", "describe_sweep_keys"]
 
 _TOP = ("schema", "analysis", "name", "description", "base", "sweep")
 _SWEEP_KEYS = ("grid", "zip", "save_cells", "figures", "map")
@@ -309,6 +309,41 @@ def _map_spec(source, mp, keys, numeric) -> dict:
         fail(source, "sweep.map.overlay", f"{short(out['overlay'])} is not allowed (allowed: "
              "none, fold_locus)")
     return out
+
+
+def describe_sweep_keys() -> list[tuple[str, str, str, str]]:
+    """Rows ``(key path, allowed, default, meaning)`` of a sweep file's own keys, for
+    ``hmdyn keys`` and docs/scenarios.md (the checks are :func:`loads_sweep`'s)."""
+    numeric = ", ".join(c for c in COLUMNS if c not in _TEXT + ("index",))
+    return [
+        ("analysis", "sweep", "required", "A sweep file: one dynamic scenario (base) run over "
+         "a grid of its keys, cell by cell on Dask (docs/sweeps.md)."),
+        ("name", "text", "", "Run name: OUTDIR/<name>.h5, .csv, _map.png. Default: the file "
+         "stem."),
+        ("base", "text | mapping", "required", "The dynamic scenario every cell starts "
+         "from: a scenario file (relative to this file) or an inline mapping."),
+        ("sweep", "mapping", "", "The keys to vary and how to draw the table."),
+        ("sweep.grid", "mapping of key path: values", "", "A Cartesian product, the last key "
+         "fastest; values a list or {from, to, num[, log]}; key paths as in the error "
+         "messages (field.program[2].tau, field.program[*].pstar: every breakpoint)."),
+        ("sweep.zip", "mapping | list of mappings", "", "Keys that move together: each "
+         "mapping one more axis of the product, its lists of one length."),
+        ("sweep.save_cells", "true | false", "false", "Also write each cell's own result "
+         "file to OUTDIR/<name>.cells/."),
+        ("sweep.figures", "true | false", "false", "With save_cells: each cell's figures "
+         "and GIF too."),
+        ("sweep.map", "mapping", "", "The figure OUTDIR/<name>_map.png (all optional)."),
+        ("sweep.map.x", "a swept key", "the first numeric one", "Horizontal axis."),
+        ("sweep.map.lines", "a swept key", "the next one", "One curve per value (or y)."),
+        ("sweep.map.y", "a swept key", "", "Instead of lines: a heat map over x and y."),
+        ("sweep.map.value", f"a column or a list of up to 4: {numeric}", "snap_alpha_deg",
+         "Table columns to draw, one panel each."),
+        ("sweep.map.kind", "lines | heat", "lines", "Curves or a heat map (y gives heat)."),
+        ("sweep.map.overlay", "none | fold_locus", "none", "fold_locus: the static "
+         "first-fold locus (Fig. 8) under the snap angles."),
+        ("sweep.map.legend", "text with {key}, {value}", "{key} = {value:g}", "How a curve "
+         "is named."),
+    ]
 
 
 def load_sweep(path: str | Path) -> Sweep:
