@@ -65,6 +65,16 @@ def test_the_example_page_prints_what_it_shows(page):
             assert got == expect
 
 
+def test_the_example_page_shows_the_shipped_quick_sweep():
+    """The sweep keys the page shows are those of the shipped file it runs."""
+    import yaml
+
+    shown = re.findall(r"```yaml\n(.*?)```", EXAMPLES.read_text(), flags=re.S)
+    (keys,) = [b for b in shown if b.startswith("base:")]
+    shipped = yaml.safe_load((ROOT / "scenarios" / "snap_locus_quick.yaml").read_text())
+    assert yaml.safe_load(keys) == {k: shipped[k] for k in ("base", "sweep")}
+
+
 def test_a_sweep_table_is_a_dataframe_equal_to_its_csv(page):
     """``hmdyn.open(h5).table`` is the CSV the sweep wrote, read by pandas itself: the same
     columns (the swept key paths, then the table's), the same rows, the same values to the
@@ -76,11 +86,11 @@ def test_a_sweep_table_is_a_dataframe_equal_to_its_csv(page):
     from hmdyn.sweep.cell import _TEXT
 
     d, _ = page
-    t = hmdyn.open(d / "out" / "quick_sweep.h5").table
+    t = hmdyn.open(d / "out" / "snap_locus_quick.h5").table
     keys = ["field.pstar", "field.program[1].tau", "field.program[2].tau"]
     assert list(t.columns) == keys + list(COLUMNS) and len(t) == 6
     numeric = [c for c in t.columns if c not in _TEXT]
-    csv = pd.read_csv(d / "out" / "quick_sweep.csv", keep_default_na=False,
+    csv = pd.read_csv(d / "out" / "snap_locus_quick.csv", keep_default_na=False,
                       na_values={c: [""] for c in numeric}, dtype={c: str for c in _TEXT})
     pd.testing.assert_frame_equal(t, csv, check_exact=True)
     assert t["status"].tolist() == ["done"] * 6 and np.isfinite(t["lag_deg"]).all()
@@ -95,11 +105,11 @@ def test_the_sweep_keeps_its_summary_and_hmdyn_plot_redraws_its_map(page, tmp_pa
     from hmdyn.cli import main
 
     d, _ = page
-    r = hmdyn.open(d / "out" / "quick_sweep.h5")
-    assert r.summary[0].startswith("quick_sweep: 6 cells over field.pstar")
-    assert main(["plot", str(d / "out" / "quick_sweep.h5"), "-o", str(tmp_path)]) == 0
-    with Image.open(tmp_path / "quick_sweep_map.png") as a, \
-            Image.open(d / "out" / "quick_sweep_map.png") as b:
+    r = hmdyn.open(d / "out" / "snap_locus_quick.h5")
+    assert r.summary[0].startswith("snap_locus_quick: 6 cells over field.pstar")
+    assert main(["plot", str(d / "out" / "snap_locus_quick.h5"), "-o", str(tmp_path)]) == 0
+    with Image.open(tmp_path / "snap_locus_quick_map.png") as a, \
+            Image.open(d / "out" / "snap_locus_quick_map.png") as b:
         assert np.array_equal(np.asarray(a), np.asarray(b))
 
 

@@ -113,9 +113,19 @@ def _dynamic_parts(tree: dict) -> list[str]:
 
 
 def _sweep_parts(tree: dict) -> list[str]:
-    at = tree.get("@attrs", {})
-    keys = list(np.atleast_1d(tree.get("sweep", {}).get("keys", [])))
-    return [f"{at.get('n_cells', '')} cells over {' x '.join(map(str, keys))}"]
+    """``"42 cells over field.program[*].pstar x (field.program[1].tau, ...)"``: the axes of
+    the product, the keys of a zip group together."""
+    import json
+
+    sw = tree.get("sweep", {})
+    try:
+        axes = json.loads(sw.get("@attrs", {}).get("axes", "null")) or []
+    except ValueError:
+        axes = []
+    if not axes:
+        axes = [[str(k)] for k in np.atleast_1d(sw.get("keys", []))]
+    text = " x ".join(a[0] if len(a) == 1 else f"({', '.join(a)})" for a in axes)
+    return [f"{tree.get('@attrs', {}).get('n_cells', '')} cells over {text}"]
 
 
 def scene(tree: dict) -> str:
