@@ -313,10 +313,10 @@ def test_snap_window_holds_dense_samples(tmp_path):
         assert np.max(np.abs(f["tip/theta_L"][k] - w["theta_L"][j])) < 1e-12
     # the figures and the GIF read one merged, strictly increasing history: every output and
     # every window sample, each once
-    from hmdyn.results import io, plots
+    from hmdyn.results import io, plots_dynamic
 
     tree = io.read_tree(out.h5)
-    h = plots.history(tree)
+    h = plots_dynamic.history(tree)
     t_all = h["time"]["tau"]
     assert t_all.size == tree["time"]["tau"].size + tau.size - common.size
     assert np.all(np.diff(t_all) > 0)

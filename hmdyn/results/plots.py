@@ -14,11 +14,10 @@ from pathlib import Path
 import numpy as np
 
 from ..model.physics import DEFAULT_DAMPING, deg_text
-from .io import read_tree
-from .style import COLORS, YLABEL, cmap, figure, png_path, save, titled
+from .style import COLORS, YLABEL, cmap, figure, save, titled
 from .style import xlabel as _xlabel
 
-__all__ = ["save", "png_path", "read_tree", "plot_branches", "plot_shapes", "plot_family",
+__all__ = ["save", "plot_branches", "plot_shapes", "plot_family",
            "plot_locus", "plot_branch_tip_path", "plot_tip_path", "plot_verify",
            "plot_critical_points", "plot_workprecision", "COLORS", "YLABEL"]
 

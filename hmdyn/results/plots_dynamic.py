@@ -8,14 +8,11 @@ snap is drawn smoothly whatever ``output.every`` was. Each figure is titled with
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from .io import read_tree
-from .style import COLORS, YLABEL, figure, png_path, save, titled
+from .style import COLORS, YLABEL, figure, titled
 
-__all__ = ["history", "figures", "draw_dynamic", "PLOTS"]
+__all__ = ["history", "figures", "PLOTS", "swept", "runs_down"]
 
 
 #: the histories that /windows/wNN/ repeats densely through each snap
@@ -167,9 +164,3 @@ def figures(tree: dict, which) -> dict:
     from its dense window samples, :func:`history`)."""
     tree = history(tree)
     return {w: PLOTS[w](tree) for w in which}
-
-
-def draw_dynamic(h5_path, outdir, name, which, *, dpi=150) -> list[Path]:
-    """Draw the figures ``which`` of a dynamic result file into ``outdir/<name>_<plot>.png``."""
-    return [save(fig, png_path(outdir, name, w), dpi)
-            for w, fig in figures(read_tree(h5_path), which).items()]
