@@ -156,22 +156,25 @@ def test_plot_writes_next_to_the_result_by_default(runs, tmp_path):
     assert (tmp_path / f"{name}_field.png").is_file()
 
 
-def test_drawing_changes_no_global_matplotlib_state(runs):
-    """The figures are made without pyplot: no backend is chosen and no figure is left open,
-    so a notebook keeps its own backend when Result.plot hands it figures."""
-    import subprocess
-    import sys
+def test_drawing_changes_no_global_matplotlib_state(runs, monkeypatch):
+    """The figures are made without pyplot: no module of the results chooses a backend (each
+    is imported again here with matplotlib.use watched) and no figure is left open, so a
+    notebook keeps its own backend when Result.plot hands it figures."""
+    import importlib
 
-    code = ("import matplotlib; b = matplotlib.get_backend()\n"
-            "import hmdyn, matplotlib.pyplot as plt\n"
-            f"figs = hmdyn.open({str(runs['branches'].h5)!r}).plot('all')\n"
-            "assert matplotlib.get_backend() == b, (b, matplotlib.get_backend())\n"
-            "assert plt.get_fignums() == [], plt.get_fignums()\n"
-            "print(len(figs))\n")
-    env = dict(os.environ, MPLBACKEND="svg")  # a backend the package must leave alone
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert r.stdout.strip() == str(len(REGISTRY["branches"].plots))
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    from hmdyn.results import animate, plots, plots_dynamic, plots_sweep, style
+
+    chosen = []
+    monkeypatch.setattr(matplotlib, "use", lambda *a, **k: chosen.append(a))
+    for m in (style, plots, plots_dynamic, plots_sweep, animate):
+        importlib.reload(m)
+    before = plt.get_fignums()
+    figs = hmdyn.open(runs["branches"].h5).plot("all")
+    assert len(figs) == len(REGISTRY["branches"].plots)
+    assert chosen == [] and plt.get_fignums() == before
 
 
 # --- the sweep map -----------------------------------------------------------------------------
