@@ -36,6 +36,8 @@ validation:
     anchors: warn
     absolute_links: warn
     unrecognized_links: warn
+hooks:
+  - mkdocs_hooks.py                # the docstrings' Sphinx roles (:class:`X`) shown as code
 markdown_extensions:
   - toc:
       permalink: true
