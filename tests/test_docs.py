@@ -144,6 +144,7 @@ def test_a_broken_anchor_fails_the_build(tmp_path):
     p = docs / "index.md"
     p.write_text(p.read_text() + "\nSee [nowhere](method.md#no-such-heading).\n")
     cfg = (ROOT / "mkdocs.yml").read_text().replace("docs_dir: docs", f"docs_dir: {docs}")
+    cfg = cfg.replace("  - mkdocs_hooks.py", f"  - {ROOT / 'mkdocs_hooks.py'}")
     cfg = re.sub(r"  - mkdocstrings:.*", "", cfg, flags=re.S)  # the pages only: quicker
     (tmp_path / "mkdocs.yml").write_text(cfg)
     env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
