@@ -177,7 +177,7 @@ def figures(tree: dict, which=None, where="<result>", sc: Scenario | None = None
     if kind == "sweep":
         from .results import plots_sweep
 
-        return {w: plots_sweep.plot_sweep(tree) for w in _which(tree, which, None)}
+        return {w: plots_sweep.plot_map(tree) for w in _which(tree, which, None)}
     sc = sc or stored_scenario(tree, where)
     return analysis(kind).figures(tree, _which(tree, which, sc), sc)
 

@@ -172,8 +172,11 @@ def test_a_fold_reached_too_late_is_said_too():
     class Track:
         fold = {"tau": 199.5, "alpha_deg": 125.183, "pstar": 0.004}
 
+    class Result:  # where the run ended
+        tau, alpha_deg, pstar = np.array([299.5]), np.array([120.0]), np.array([0.004])
+
     sc = make_scene(QUICK)
-    sim = Simulation(result=None, tracks={"B3": Track()})
+    sim = Simulation(result=Result(), tracks={"B3": Track()})
     text = dynamic_run.no_snap(sim, sc)
     assert text.startswith("no snap: the program reaches the static fold of B3 at tau = 199.50")
     assert "only 100 tau before it ends" in text and "hold the field longer" in text
@@ -191,7 +194,8 @@ def test_keys_list_every_key_a_sweep_file_takes():
             and not ln.startswith("Keys of")}
     accepted = ({k for k in spec._TOP if k not in ("schema", "description")}
                 | {f"sweep.{k}" for k in spec._SWEEP_KEYS}
-                | {f"sweep.map.{k}" for k in spec._MAP_KEYS})
+                | {f"sweep.map.{k}" for k in spec._MAP_KEYS}
+                | {f"sweep.threshold.{k}" for k in spec._THRESHOLD_KEYS})
     assert accepted <= keys, sorted(accepted - keys)
     assert "analysis: sweep" in r.stdout
 

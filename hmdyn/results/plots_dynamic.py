@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .style import COLORS, YLABEL, figure, titled
+from .units import in_units, label, scales
 
 __all__ = ["history", "figures", "PLOTS", "swept", "runs_down"]
 
@@ -87,20 +88,22 @@ def runs_down(x) -> bool:
 
 
 def plot_tip_history(tree):
-    """theta_L against tau, with the static branches followed along the program."""
-    return _plot_tip_against(tree, "tau", r"$\tau$")
+    """theta_L against tau (or t in s), with the static branches followed along the program."""
+    return _plot_tip_against(tree, "tau", label(tree, "tau"))
 
 
-def swept(field: dict) -> str:
-    """``"alpha_deg"`` or ``"pstar"``: the field quantity a program mainly varies."""
+def swept(field: dict, pstar_scale: float = 1.0) -> str:
+    """``"alpha_deg"`` or ``"pstar"``: the field quantity a program mainly varies (the angle
+    unless P* swings more; compared in P*, ``pstar_scale`` the factor of the unit shown)."""
     a, p = np.asarray(field["alpha_deg"]), np.asarray(field["pstar"])
-    return "alpha_deg" if np.ptp(a) >= np.ptp(p) * 1e3 else "pstar"
+    return "alpha_deg" if np.ptp(a) >= np.ptp(p) / pstar_scale * 1e3 else "pstar"
 
 
 def plot_tip_vs_field(tree):
     """theta_L against the swept field parameter over the static branches (the snap is a jump)."""
-    key = swept(tree["field"])
-    return _plot_tip_against(tree, key, r"$\alpha$ (deg)" if key == "alpha_deg" else r"$P^*$")
+    key = swept(tree["field"], scales(tree)["pstar"][0] if "@units" in tree else 1.0)
+    return _plot_tip_against(tree, key, r"$\alpha$ (deg)" if key == "alpha_deg"
+                             else label(tree, "pstar"))
 
 
 def plot_field(tree):
@@ -110,9 +113,10 @@ def plot_field(tree):
     la = ax.plot(t, tree["field"]["alpha_deg"], "C0-", label=r"angle $\alpha$ (left)")
     ax.set_ylabel(r"field angle $\alpha$ (deg)", color="C0")
     ax2 = ax.twinx()
-    lp = ax2.plot(t, tree["field"]["pstar"], "C3--", label=r"strength $P^*$ (right)")
-    ax2.set_ylabel(r"field strength $P^*$", color="C3")
-    ax.set_xlabel(r"$\tau$")
+    lp = ax2.plot(t, tree["field"]["pstar"], "C3--",
+                  label=f"strength {label(tree, 'pstar')} (right)")
+    ax2.set_ylabel(f"field strength {label(tree, 'pstar')}", color="C3")
+    ax.set_xlabel(label(tree, "tau"))
     ax.legend(handles=la + lp, fontsize=7, loc="best")
     ax.grid(alpha=0.3)
     return titled(fig, tree, "the field program")
@@ -130,7 +134,7 @@ def plot_energy(tree):
     ax.set_ylabel(r"energy $U^*$, $T + U^*$")
     ax2.semilogy(t, np.maximum(T, 1e-16), "C3-", lw=0.8, label=r"kinetic $T$")
     ax2.set_ylabel(r"kinetic energy $T$")
-    ax2.set_xlabel(r"$\tau$")
+    ax2.set_xlabel(label(tree, "tau"))
     for a in (ax, ax2):
         _snap_marks(a, tree, lambda i: tree["events"]["snap"]["tau"][i])
         a.grid(alpha=0.3)
@@ -147,8 +151,8 @@ def plot_dynamic_tip_path(tree):
     ax.plot(tree["tip"]["dx"][-1], tree["tip"]["dy"][-1], "rs", label="end")
     ax.plot([0], [0], "ks", label="clamp")
     ax.set_aspect("equal")
-    ax.set_xlabel(r"$\delta x$")
-    ax.set_ylabel(r"$\delta y$")
+    ax.set_xlabel(label(tree, "dx"))
+    ax.set_ylabel(label(tree, "dy"))
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     return titled(fig, tree, "the tip's path")
@@ -161,6 +165,7 @@ PLOTS = {"tip": plot_tip_history, "branches": plot_tip_vs_field, "field": plot_f
 
 def figures(tree: dict, which) -> dict:
     """``{name: Figure}`` of the figures ``which`` of a dynamic result tree (through each snap
-    from its dense window samples, :func:`history`)."""
-    tree = history(tree)
+    from its dense window samples, :func:`history`; SI axes for a physical scene,
+    :func:`hmdyn.results.units.in_units`)."""
+    tree = in_units(history(tree))
     return {w: PLOTS[w](tree) for w in which}

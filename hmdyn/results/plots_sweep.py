@@ -14,7 +14,7 @@ import numpy as np
 from .io import read_tree
 from .style import cmap, figure, save, titled
 
-__all__ = ["plot_sweep", "draw_sweep", "PLOTS"]
+__all__ = ["plot_sweep", "plot_map", "draw_sweep", "PLOTS", "closeness"]
 
 #: a sweep's figures by name: ``OUTDIR/<name>_map.png``
 PLOTS = ("map",)
@@ -185,6 +185,16 @@ def _sweep_heat(fig, ax, x, s, v, value, second):
         ax.set_yticks(range(len(ylab)), ylab)
 
 
+def plot_map(tree):
+    """A sweep's map: a threshold sweep's own figure (``map.kind: threshold``,
+    :mod:`hmdyn.results.threshold_plot`), else :func:`plot_sweep`."""
+    if json.loads(tree["sweep"]["@attrs"]["map"]).get("kind") == "threshold":
+        from .threshold_plot import plot_threshold
+
+        return plot_threshold(tree)
+    return plot_sweep(tree)
+
+
 def draw_sweep(h5_path, out_png, *, dpi=150) -> Path:
     """Draw the map of a sweep table file to ``out_png``."""
-    return save(plot_sweep(read_tree(h5_path)), out_png, dpi=dpi)
+    return save(plot_map(read_tree(h5_path)), out_png, dpi=dpi)
