@@ -58,7 +58,7 @@ def test_the_first_run_says_it_compiles_and_the_bar_starts_after(monkeypatch):
         if told:
             assert told[0] < next(i for i, m in enumerate(said) if m.startswith("integrating"))
     before = len(tqdm._instances)
-    tick, close = dynamic_run._progress_bar(sc, enabled=True)
+    tick, close = dynamic_run._progress_bar(sc.field.program[-1].tau, enabled=True)
     assert len(tqdm._instances) == before  # no bar, no clock, until the first step
     tick(1.0, 130.0, 0.004)
     assert len(tqdm._instances) == before + 1
