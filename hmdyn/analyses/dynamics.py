@@ -87,6 +87,7 @@ def tree(sim: Simulation, sc: Scenario) -> dict:
                                                else None),
                                 c_visc=r.c_visc, eta=r.eta, initial=sim.initial),
         "grid": {"zeta": r.zeta},
+        **io.magnetization_tree(sc.beam.magnetization),
         "time": {"tau": r.tau},
         "field": {"alpha_deg": r.alpha_deg, "pstar": r.pstar},
         "state": {"theta": r.theta, "theta_tau": r.theta_tau},

@@ -10,6 +10,8 @@
   result file's tree (never from the model);
 - :mod:`.tables`: a sweep's table and a dynamic run's histories as pandas DataFrames;
 - :mod:`.animate`: the animated GIF of a dynamic run, from its result file.
+- :mod:`.beamart`: what the figures and the GIF draw on a beam: the branches' colours and a
+  programmed magnetization's direction along the deformed beam.
 
 May import: :mod:`hmdyn.model` (the grid and the geometry to draw a beam), the shared leaves
 :mod:`hmdyn.errors`, :mod:`hmdyn.interrupts`, :mod:`hmdyn.registry` and :mod:`hmdyn.version`.

@@ -13,13 +13,15 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.labels import label_key
 from ..model.physics import DEFAULT_DAMPING, deg_text
-from .style import COLORS, YLABEL, cmap, figure, save, titled
+from .beamart import arrows_of, color
+from .style import YLABEL, cmap, figure, save, titled
 from .style import xlabel as _xlabel
 
 __all__ = ["save", "plot_branches", "plot_shapes", "plot_family",
            "plot_locus", "plot_branch_tip_path", "plot_tip_path", "plot_verify",
-           "plot_critical_points", "plot_workprecision", "COLORS", "YLABEL"]
+           "plot_critical_points", "plot_workprecision", "YLABEL"]
 
 
 def _segments(x, y, stable):
@@ -34,9 +36,10 @@ def _segments(x, y, stable):
 
 
 def _labelled(group):
-    """``(label, subgroup)`` pairs of a group of branches in B1, B2, ... order."""
+    """``(label, subgroup)`` pairs of a group of branches in B1, B2, ... (or R, F1a, ...)
+    order."""
     return sorted(((k, v) for k, v in group.items() if k != "@attrs"),
-                  key=lambda kv: int(kv[0][1:]))
+                  key=lambda kv: label_key(kv[0]))
 
 
 def _diagrams(tree):
@@ -58,10 +61,10 @@ def plot_branches(tree, quantity="theta_L", axis="pstar", labels=None):
                 continue
             x, y = np.asarray(b[axis]), np.asarray(b[quantity])
             for xs, ys, st in _segments(x, y, np.asarray(b["stable"]) > 0):
-                ax.plot(xs, ys, "-" if st else "--", color=COLORS.get(lab, "k"), lw=1.6)
+                ax.plot(xs, ys, "-" if st else "--", color=color(lab), lw=1.6)
             k = int(np.argmax(x))
             ax.annotate(lab, (x[k], y[k]), xytext=(4, 0), textcoords="offset points",
-                        color=COLORS.get(lab, "k"), fontsize=9, va="center")
+                        color=color(lab), fontsize=9, va="center")
         f = d.get("folds", {})
         if len(np.atleast_1d(f.get("pstar", []))):
             q = {"theta_L": f["theta_L"], "dy": f["dy"], "dx": f["dx"]}.get(quantity)
@@ -86,8 +89,10 @@ def plot_branches(tree, quantity="theta_L", axis="pstar", labels=None):
 
 
 def plot_shapes(tree, axis="pstar", labels=None, n_shapes=6):
-    """Deformed configurations along each branch (the paper's Figs. 5c-d, 6c-e)."""
+    """Deformed configurations along each branch (the paper's Figs. 5c-d, 6c-e); with a
+    programmed magnetization, arrows along each shape show its direction (theta + phi)."""
     title, d = _diagrams(tree)[0]
+    arrows = arrows_of(tree)
     labs = [lab for lab, _ in _labelled(d["branches"]) if not labels or lab in labels]
     fig, axes = figure(1, len(labs), figsize=(3.0 * len(labs), 3.4), squeeze=False)
     for ax, lab in zip(axes[0], labs, strict=True):
@@ -96,14 +101,18 @@ def plot_shapes(tree, axis="pstar", labels=None, n_shapes=6):
         picks = np.unique(np.linspace(0, len(ps) - 1, n_shapes).round().astype(int))
         cm = cmap("viridis")
         for j, k in enumerate(picks):
-            ax.plot(b["x"][k], b["y"][k], color=cm(j / max(1, len(picks) - 1)), lw=1.4,
+            c = cm(j / max(1, len(picks) - 1))
+            ax.plot(b["x"][k], b["y"][k], color=c, lw=1.4,
                     ls="-" if b["stable"][k] else "--",
                     label=f"{'P*' if axis == 'pstar' else 'P'}={ps[k]:.4g}")
+            if arrows is not None:
+                ax.quiver(*arrows.at(b["theta"][k], b["x"][k], b["y"][k]), color=c,
+                          angles="xy", scale_units="xy", scale=1.0, width=0.006, zorder=4)
         ax.plot([0, 0], [-0.08, 0.08], color="k", lw=3)  # the clamp
         ax.set_aspect("equal")
         ax.set_xlim(-1.05, 1.1)
         ax.set_ylim(-1.05, 1.05)
-        ax.set_title(lab, color=COLORS.get(lab, "k"))
+        ax.set_title(lab, color=color(lab))
         ax.legend(fontsize=6, loc="lower left")
         ax.grid(alpha=0.3)
     return titled(fig, tree, "deformed configurations"
@@ -223,8 +232,8 @@ def plot_branch_tip_path(tree, labels=None):
             continue
         for xs, ys, st in _segments(np.asarray(b["dx"]), np.asarray(b["dy"]),
                                     np.asarray(b["stable"]) > 0):
-            ax.plot(xs, ys, "-" if st else "--", color=COLORS.get(lab, "k"))
-        ax.annotate(lab, (b["dx"][-1], b["dy"][-1]), color=COLORS.get(lab, "k"), fontsize=9)
+            ax.plot(xs, ys, "-" if st else "--", color=color(lab))
+        ax.annotate(lab, (b["dx"][-1], b["dy"][-1]), color=color(lab), fontsize=9)
     ax.set_aspect("equal")
     ax.set_xlabel(r"$\delta x$")
     ax.set_ylabel(r"$\delta y$")

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .style import COLORS, YLABEL, figure, titled
+from .beamart import color
+from .style import YLABEL, figure, titled
 from .units import in_units, label, scales
 
 __all__ = ["history", "figures", "PLOTS", "swept", "runs_down"]
@@ -63,11 +64,11 @@ def _plot_tip_against(tree, key, xlabel):
     for lab, g in sorted(tree.get("static", {}).items()):
         if lab == "@attrs":
             continue
-        ax.plot(g[key], g["theta_L"], "--", color=COLORS.get(lab, "C0"), lw=1.8, alpha=0.85,
+        ax.plot(g[key], g["theta_L"], "--", color=color(lab, "C0"), lw=1.8, alpha=0.85,
                 label=f"static {lab}")
         if f"fold_{key}" in g["@attrs"]:
             ax.plot(g["@attrs"][f"fold_{key}"], g["@attrs"]["fold_theta_L"], "o", mfc="white",
-                    mec=COLORS.get(lab, "C0"), ms=7, label=f"fold of {lab}")
+                    mec=color(lab, "C0"), ms=7, label=f"fold of {lab}")
     if key == "tau":
         _snap_marks(ax, tree, lambda i: tree["events"]["snap"]["tau"][i])
     elif runs_down(x):

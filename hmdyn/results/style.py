@@ -1,5 +1,5 @@
-"""What every figure shares: the branch colours, the axis labels, the scene's title line, and
-saving a figure atomically.
+"""What every figure shares: the axis labels, the scene's title line, and saving a figure
+atomically (the branches' colours are :mod:`hmdyn.results.beamart`'s).
 
 Figures are :class:`matplotlib.figure.Figure` objects made without pyplot (:func:`figure`), so
 drawing one changes no global state: no backend is chosen, nothing is left open, and a notebook
@@ -16,11 +16,9 @@ import numpy as np
 from ..model.physics import deg_text
 from .io import atomic_path
 
-__all__ = ["COLORS", "YLABEL", "xlabel", "figure", "cmap", "scene", "titled", "save",
+__all__ = ["YLABEL", "xlabel", "figure", "cmap", "scene", "titled", "save",
            "png_path"]
 
-COLORS = {"B1": "#444444", "B2": "#1f77b4", "B3": "#d62728", "B4": "#2ca02c", "B5": "#9467bd",
-          "B6": "#8c564b", "B7": "#e377c2", "B8": "#bcbd22", "B9": "#17becf"}
 YLABEL = {"theta_L": r"free-end rotation $\theta_L$ (rad)", "dy": r"tip deflection $\delta y$",
           "dx": r"tip deflection $\delta x$", "energy": r"potential energy $U^*$",
           "min_eig": r"smallest eigenvalue of $H$"}

@@ -12,6 +12,8 @@ from pathlib import Path
 
 from ..errors import ScenarioError, one_line
 from ..errors import closest as _closest
+from ..model.labels import LABELS_TEXT, is_label
+from ..model.magnetization import Magnetization
 from ..model.physics import Beam, slenderness_to_S
 from ..model.scaling import Physical
 from .checks import VALIDATORS
@@ -20,10 +22,12 @@ from .schema import (  # noqa: F401 - the schema's names, re-exported
     ANALYSES,
     BRANCH_LABELS,
     DEFAULT_DAMPING,
+    MAX_SEGMENTS,
     PLOTS,
     REQUIRED,
     SCHEMA,
     SCHEMA_VERSION,
+    SEGMENT_KEYS,
     SI_KEYS,
     STRENGTH_KEYS,
     TIME_KEYS,
@@ -142,6 +146,20 @@ def _check_range(ctx, path, v, key: Key):
     ctx.fail(path, f"{_fmt(v)} is not allowed (allowed: {forms})")
 
 
+def _entries(ctx, path, v, allowed: tuple, form: str):
+    """``(i, path[i], entry)`` of a list of mappings (breakpoints, segments), each checked to be
+    a mapping of known keys (with a did-you-mean)."""
+    for i, entry in enumerate(v):
+        p = f"{path}[{i}]"
+        if not isinstance(entry, dict):
+            ctx.fail(p, f"{_fmt(entry)} must be a mapping {form}")
+        for k in entry:
+            if k not in allowed:
+                ctx.fail(f"{p}.{_kfmt(k)}", f"unknown key{_closest(k, allowed)} "
+                         f"(allowed: {', '.join(allowed)})")
+        yield i, p, entry
+
+
 def _one_of(ctx, p, bp, keys):
     given = [k for k in keys if k in bp]
     if len(given) != 1:
@@ -154,15 +172,8 @@ def _check_program(ctx, path, v):
     if not isinstance(v, list) or not v:
         ctx.fail(path, "must be a non-empty list of breakpoints {tau, alpha_deg, pstar}")
     out = []
-    allowed = (*TIME_KEYS, "alpha_deg", *STRENGTH_KEYS)
-    for i, bp in enumerate(v):
-        p = f"{path}[{i}]"
-        if not isinstance(bp, dict):
-            ctx.fail(p, f"{_fmt(bp)} must be a mapping {{tau, alpha_deg, pstar}}")
-        for k in bp:
-            if k not in allowed:
-                ctx.fail(f"{p}.{_kfmt(k)}", f"unknown key{_closest(k, allowed)} "
-                         f"(allowed: {', '.join(allowed)})")
+    for i, p, bp in _entries(ctx, path, v, (*TIME_KEYS, "alpha_deg", *STRENGTH_KEYS),
+                             "{tau, alpha_deg, pstar}"):
         tk = _one_of(ctx, p, bp, TIME_KEYS) if any(k in bp for k in TIME_KEYS) else "tau"
         for k in (tk, "alpha_deg"):
             if k not in bp:
@@ -177,9 +188,9 @@ def _check_program(ctx, path, v):
         if out:  # one time unit and one kind of strength (P* and P, or tesla) in a program
             tk0 = next(k for k in TIME_KEYS if k in out[0])
             si0 = any(k in out[0] for k in SI_KEYS[1:])
-            if tk != tk0 or (fk is not None and (fk in SI_KEYS) != si0):
-                mixed = f"{tk} after {tk0}" if tk != tk0 else f"{fk} after " + next(
-                    k for k in STRENGTH_KEYS if k in out[0])
+            fk0 = next((k for k in STRENGTH_KEYS if k in out[0]), None)  # None: field.pstar
+            if tk != tk0 or (fk is not None and fk0 is not None and (fk in SI_KEYS) != si0):
+                mixed = f"{tk} after {tk0}" if tk != tk0 else f"{fk} after {fk0}"
                 ctx.fail(f"{p}.{tk if tk != tk0 else fk}", f"mixes units in one program ("
                          f"{mixed}): give every breakpoint's time as {tk0} and its field "
                          f"as {'Ba_T or Ba_mT' if si0 else 'pstar or P'}")
@@ -226,6 +237,40 @@ def _fill_program(ctx, data: dict, raw: dict):
                      "breakpoint, or once for the whole program as field.pstar")
         out.append(bp if own else {**bp, given[0]: value})
     f["program"] = tuple(out)
+
+
+def _check_segments(ctx, path, v):
+    """beam.magnetization: a list of ``{to, magnitude, angle_deg}`` from the clamp to the tip
+    -> a tuple of ``{to, magnitude, angle_deg: (start, end)}``."""
+    form = "{to, magnitude, angle_deg}"
+    if not isinstance(v, list) or not v:
+        ctx.fail(path, f"{_fmt(v)} must be a non-empty list of segments {form} from the clamp "
+                 "(zeta = 0) to the tip (zeta = 1)")
+    if len(v) > MAX_SEGMENTS:
+        ctx.fail(path, f"a list of {len(v)} segments (allowed: at most {MAX_SEGMENTS})")
+    out, prev = [], 0.0
+    for _, p, seg in _entries(ctx, path, v, tuple(SEGMENT_KEYS), form):
+        if "to" not in seg:
+            ctx.fail(p, "missing key to (the zeta where the segment ends)")
+        to, m = seg["to"], seg.get("magnitude", SEGMENT_KEYS["magnitude"])
+        for k, x in (("to", to), ("magnitude", m)):
+            if not _is_number(x):
+                ctx.fail(f"{p}.{k}", f"{_fmt(x)} is not a finite number")
+        if not prev < to <= 1.0:
+            ctx.fail(f"{p}.to", f"{_fmt(to)} is out of range (allowed: {prev:g} < to <= 1; "
+                     "the ends increase from the clamp to the tip)")
+        ang = seg.get("angle_deg", SEGMENT_KEYS["angle_deg"])
+        pair = ang if isinstance(ang, list) else [ang]
+        if not 1 <= len(pair) <= 2 or not all(_is_number(x) for x in pair):
+            ctx.fail(f"{p}.angle_deg", f"{_fmt(ang)} is not allowed (allowed: a finite number "
+                     "or [start, end], degrees)")
+        out.append({"to": float(to), "magnitude": float(m),
+                    "angle_deg": (float(pair[0]), float(pair[-1]))})
+        prev = float(to)
+    if prev != 1.0:
+        ctx.fail(f"{path}[{len(v) - 1}].to", f"{_fmt(v[-1]['to'])}: the last segment must end "
+                 "at the tip (allowed: 1)")
+    return tuple(out)
 
 
 def _walk(ctx, spec: dict, data, path: str) -> dict:
@@ -299,6 +344,15 @@ def _value(ctx, p, v, key: Key):
         return _check_range(ctx, p, v, key)
     if kind == "program":
         return _check_program(ctx, p, v)
+    if kind == "segments":
+        return _check_segments(ctx, p, v)
+    if kind in ("label", "labels"):
+        vs = v if kind == "labels" and isinstance(v, list) else [v]
+        for i, x in enumerate(vs):
+            if not is_label(x):
+                ctx.fail(f"{p}[{i}]" if isinstance(v, list) else p,
+                         f"{_fmt(x)} is not a branch label (allowed: {LABELS_TEXT})")
+        return tuple(vs) if kind == "labels" else v
     return v  # pragma: no cover
 
 
@@ -341,7 +395,10 @@ def _beam(ctx: _Ctx, b: dict) -> tuple[Beam, Physical | None]:
         S = math.inf
     if not (math.isfinite(S) and 0 < S < S_MAX):
         ctx.fail(f"beam.{given[0]}", f"gives S = {S:g} (allowed: 0 < S < {S_MAX:g})")
-    return Beam(S=S, extensible=b["extensible"]), phys
+    mag = b.get("magnetization")
+    profile = (Magnetization.of([(g["to"], g["magnitude"], g["angle_deg"]) for g in mag])
+               if mag else Magnetization.of([(1.0, 1.0, (0.0, 0.0))]))
+    return Beam(S=S, extensible=b["extensible"], magnetization=profile), phys
 
 
 def _needs_physical(ctx, path: str, k: str, phys: Physical | None):

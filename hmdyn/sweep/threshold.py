@@ -168,7 +168,7 @@ def overlay(sw) -> dict:
         if tr.fold is not None:
             folds.append(tr.fold)
     d = [abs(f["alpha_deg"] - a0) if by_angle else abs(f["pstar"] - p0) for f in folds]
-    w1 = float(model.frequencies(th0[1:-1], sc.beam.P(p0), math.radians(a0))[0])
+    w1 = float(model.frequencies(model.grid.interior(th0), sc.beam.P(p0), math.radians(a0))[0])
     f1 = w1 / (2.0 * math.pi)
     if sw.map.get("x", "").endswith("frequency_hz"):
         f1 /= sc.physical.time_scale
