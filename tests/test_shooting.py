@@ -126,3 +126,63 @@ def test_s_bound_contains_every_root():
     assert len(eq) == 5 and np.all(np.abs(s_colloc) < shooting.s_bound(P, beam))
     s = shooting.all_equilibria(P, np.radians(120.0), beam)
     np.testing.assert_allclose(s, s_colloc, rtol=0, atol=1e-5)
+
+
+def _rk4_numpy(s, P, alpha, beam, n):
+    """Classical RK4 of Eq. 20 and its Jacobi field written out here in numpy over the fan
+    (the independent reference of the compiled kernel): theta'' = -torque,
+    y'' = -torque_theta y, from theta = 0, theta' = s, y = 0, y' = 1."""
+    from hmdyn.model.physics import torque_dtheta
+
+    def f(x):
+        return np.array([x[1], -torque(x[0], P, alpha, beam), x[3],
+                         -torque_dtheta(x[0], P, alpha, beam) * x[2]])
+
+    h = 1.0 / n
+    x = np.array([np.zeros_like(s), s, np.zeros_like(s), np.ones_like(s)])
+    for _ in range(n):
+        k1 = f(x)
+        k2 = f(x + 0.5 * h * k1)
+        k3 = f(x + 0.5 * h * k2)
+        k4 = f(x + h * k3)
+        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    return x
+
+
+@pytest.mark.parametrize("slenderness, extensible, pstar, alpha_deg", [
+    (20.5, True, 0.004, 170.0), (100.0, True, 0.1, 90.0), (20.5, False, 0.02, 123.4)])
+def test_compiled_shooting_is_the_rk4_of_eq20(slenderness, extensible, pstar, alpha_deg):
+    """The compiled fan of shots (hmdyn.statics.shooting_kernel) against RK4 written in numpy
+    here, at P = 6.7 .. 4000: the same method, so the same numbers. Measured: identical to the
+    last bit here (glibc sin/cos on both sides); 1e-12 relative leaves room for a numpy whose
+    sin/cos differ from libm's in the last bit (SIMD builds) over 1000 steps."""
+    from hmdyn.model.physics import slenderness_to_S
+
+    beam = Beam(slenderness_to_S(slenderness), extensible)
+    P, a = pstar_to_P(pstar, beam.S), np.radians(alpha_deg)
+    s = np.linspace(-1.0, 1.0, 9) * shooting.s_bound(P, beam)
+    sh = shooting.shoot(s, P, a, beam, 1000)
+    ref = _rk4_numpy(s, P, a, beam, 1000)
+    for got, want in zip((sh.theta[-1], sh.dtheta[-1], sh.y[-1], sh.dy[-1]), ref, strict=True):
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.max(np.abs(want)))
+    # the cheap scan's residual is the same integration without the Jacobi field
+    np.testing.assert_array_equal(shooting.end_residual(s, P, a, beam, 1000), sh.dtheta[-1])
+
+
+def test_compiled_shooting_continues_stretch_by_stretch(paper_beam):
+    """The kernel continues from the state it is given (a beam whose couple changes along it
+    is integrated stretch by stretch): two halves of 500 steps are the 1000-step shot exactly
+    (the same operations in the same order)."""
+    from hmdyn.statics.shooting_kernel import rk4_fan
+
+    P, a = pstar_to_P(0.006, paper_beam.S), np.radians(170.0)
+    kap = paper_beam.kappa
+    s = np.array([-3.0, 0.5, 2.0])
+    whole = shooting.shoot(s, P, a, paper_beam, 1000)
+    x = np.array([np.zeros(3), s, np.zeros(3), np.ones(3)])
+    hist = np.empty((1001, 4, 3))
+    hist[0] = x
+    for row0 in (0, 500):
+        rk4_fan(x, P, 0.5 * P * P * kap, P, P * P * kap, a, 1.0 / 1000, 500, True, hist, row0)
+    np.testing.assert_array_equal(hist[:, 0], whole.theta)
+    np.testing.assert_array_equal(hist[:, 3], whole.dy)

@@ -18,7 +18,7 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.interpolate import CubicHermiteSpline
 
-from ..model.physics import Beam, energy_density, strain, torque, torque_dtheta
+from ..model.physics import Beam, energy_density, strain, torque_dtheta
 
 __all__ = ["Shot", "default_steps", "shoot", "solve", "all_equilibria", "morse_index", "tip_quad",
            "energy_quad"]
@@ -63,29 +63,26 @@ class Shot:
 
 
 def _rk4(x, P, alpha, beam, n, variational, store):
+    """``n`` classical RK4 steps on [0, 1] of Eq. 20 (and with ``variational`` its Jacobi field
+    ``y'' = -torque_theta y``) from the states ``x`` (rows theta, theta'[, y, y'], one column per
+    shot): ``(x_end, history)``, the history ``(n + 1, rows, m)`` or None.
+
+    Compiled (:func:`hmdyn.statics.shooting_kernel.rk4_fan`), with the couple of Eq. 18b
+    (:func:`hmdyn.model.physics.torque`) given by its coefficients."""
+    from .shooting_kernel import rk4_fan
+
+    x = np.array(x, dtype=float)
     h = 1.0 / n
-
-    def f(x):
-        # Eq. 20b is theta'' = -torque; the Jacobi field obeys y'' = -torque_theta y.
-        th, dth = x[0], x[1]
-        d = [dth, -torque(th, P, alpha, beam)]
-        if variational:
-            d += [x[3], -torque_dtheta(th, P, alpha, beam) * x[2]]
-        return d
-
-    hist = [x] if store else None
-    for _ in range(n):
-        k1 = f(x)
-        k2 = f([a + 0.5 * h * b for a, b in zip(x, k1, strict=True)])
-        k3 = f([a + 0.5 * h * b for a, b in zip(x, k2, strict=True)])
-        k4 = f([a + h * b for a, b in zip(x, k3, strict=True)])
-        x = [
-            xi + (h / 6.0) * (a + 2.0 * (b + c) + d)
-            for xi, a, b, c, d in zip(x, k1, k2, k3, k4, strict=True)
-        ]
-        if store:
-            hist.append(x)
-    return x, hist
+    kappa = beam.kappa
+    # the coefficients as torque() and torque_dtheta() form them (same products, same order)
+    c2 = 0.5 * P * P * kappa
+    q2 = P * P * kappa
+    hist = np.empty((n + 1 if store else 0, x.shape[0], x.shape[1]))
+    if store:
+        hist[0] = x
+    rk4_fan(x, float(P), float(c2), float(P), float(q2), float(alpha), h, int(n),
+            bool(variational), hist, 0)
+    return x, (hist if store else None)
 
 
 def shoot(s, P: float, alpha: float, beam: Beam, n_steps: int | None = None) -> Shot:
@@ -105,8 +102,7 @@ def shoot(s, P: float, alpha: float, beam: Beam, n_steps: int | None = None) -> 
     n = default_steps(P) if n_steps is None else int(n_steps)
     m = s.size
     x0 = [np.zeros(m), s.copy(), np.zeros(m), np.ones(m)]
-    _, hist = _rk4(x0, P, alpha, beam, n, True, True)
-    out = np.array(hist)  # (n + 1, 4, m)
+    _, out = _rk4(x0, P, alpha, beam, n, True, True)  # (n + 1, 4, m)
     return Shot(np.linspace(0.0, 1.0, n + 1), out[:, 0], out[:, 1], out[:, 2], out[:, 3])
 
 
