@@ -80,6 +80,50 @@ def test_run_in_memory_equals_the_written_file_and_pickles(tmp_path):
         _ = mem.thetaL
 
 
+def _same_values(a, b, path=""):
+    """``a`` and ``b`` hold the same values of the same types, to the last bit."""
+    both_arrays = isinstance(a, np.ndarray) and isinstance(b, np.ndarray)
+    assert type(a) is type(b) or both_arrays, (path, type(a), type(b))
+    if isinstance(a, dict):
+        assert set(a) == set(b), (path, set(a) ^ set(b))
+        for k in a:
+            _same_values(a[k], b[k], f"{path}/{k}")
+    elif both_arrays:
+        assert (a.dtype, a.shape) == (b.dtype, b.shape), path
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), path
+    elif isinstance(a, float) and np.isnan(a):
+        assert np.isnan(b), path
+    else:
+        assert a == b, (path, a, b)
+
+
+def test_an_in_memory_result_holds_what_hdf5_gives_back():
+    """hmdyn.run without a folder builds the result tree in Python (hmdyn.results.io.roundtrip),
+    not through an HDF5 image: for every kind of value the layouts hold (attributes of each
+    scalar type and None, strings, lists of strings, empty string columns, arrays of bool,
+    int8, int64, float, bytes, 0-d values) it must give what h5py reads back from the file,
+    types included; a value of another kind (a tuple attribute) still goes through HDF5."""
+    import h5py
+
+    from hmdyn.results import io
+
+    tree = {"@attrs": {"s": "text", "b": True, "i": 3, "f": 0.5, "nan": np.nan, "none": None,
+                       "np_f": np.float64(2.5), "np_i": np.int64(7), "np_b": np.bool_(False)},
+            "g": {"@attrs": {"label": "B2"}, "x": np.linspace(0.0, 1.0, 5000),
+                  "stable": np.array([1, 0], np.int8), "n": np.array([3, 4]),
+                  "flag": np.array([True, False]), "b": np.array([b"ab", b"c"])},
+            "name": "ramp", "names": ["B3", "B2"], "none_yet": np.array([], dtype="S1"),
+            "kinds": np.array([], dtype=h5py.string_dtype()), "empty": [],
+            "scalar": 1.25, "count": np.int64(2), "yes": True}
+    with io._in_memory(tree) as f:
+        want = io._read(f)
+    _same_values(io.roundtrip(tree), want)
+    other = {"@attrs": {"pair": (1.0, 2.0)}, "x": np.zeros(2)}
+    got = io.roundtrip(other)
+    assert isinstance(got["@attrs"]["pair"], np.ndarray) and got["@attrs"]["pair"].tolist() == [
+        1.0, 2.0]
+
+
 def test_static_result_through_the_same_api():
     r = hmdyn.run(hmdyn.load("fig6_alpha170_branches").replace({"field.pstar": 0.01}))
     assert r.analysis == "branches" and r.snaps == [] and r.solver == {}

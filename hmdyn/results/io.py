@@ -178,10 +178,62 @@ def _py(v):
 
 
 def roundtrip(tree: dict) -> dict:
-    """``tree`` as :func:`read_tree` would give it back from a file, written to memory only
-    (what an in-memory result holds is exactly what its file would hold)."""
-    with _in_memory(tree) as f:
-        return _read(f)
+    """``tree`` as :func:`read_tree` would give it back from a file (what an in-memory result
+    holds is exactly what its file would hold).
+
+    Built in Python (:func:`_plain`) for the kinds of values hmdyn's layouts hold, which is
+    what :func:`_write` and :func:`_read` make of them; a tree with any other kind of value
+    goes through an HDF5 file in memory instead. On the main job the HDF5 image cost 0.1-0.2 s
+    of a 1 s run (45 arrays, gzip for the large ones), the Python copy a few ms."""
+    try:
+        return _plain(tree)
+    except _NotPlain:
+        with _in_memory(tree) as f:
+            return _read(f)
+
+
+class _NotPlain(TypeError):
+    """A value :func:`_plain` does not know how HDF5 would give back."""
+
+
+#: numpy kinds an HDF5 dataset gives back as they are: bool, integers, floats, bytes
+_PLAIN_KINDS = "biufS"
+
+
+def _plain_attr(v):
+    if isinstance(v, np.generic):  # before float: np.float64 is one
+        if v.dtype.kind in _PLAIN_KINDS:
+            return _py(v)
+    elif isinstance(v, str | bool | int | float):
+        return v
+    raise _NotPlain(type(v).__name__)
+
+
+def _plain_leaf(v):
+    if isinstance(v, str):
+        return v
+    if isinstance(v, list | tuple) and v and all(isinstance(x, str) for x in v):
+        return list(v)
+    arr = np.asarray(v)
+    if arr.dtype == object and arr.size == 0:  # an empty string dataset: read back as []
+        return []
+    if arr.dtype.kind not in _PLAIN_KINDS:
+        raise _NotPlain(str(arr.dtype))
+    return arr[()] if arr.ndim == 0 else arr.copy()
+
+
+def _plain(tree: dict) -> dict:
+    """What :func:`_read` returns for a file :func:`_write` made of ``tree``: attributes
+    (None left out) as Python scalars, strings as ``str``, lists of strings as lists, arrays
+    as copies with their dtype, 0-d values as numpy scalars; raises :class:`_NotPlain` for
+    any other kind of value."""
+    out: dict = {"@attrs": {k: _plain_attr(v) for k, v in tree.get("@attrs", {}).items()
+                            if v is not None}}
+    for k, v in tree.items():
+        if k == "@attrs":
+            continue
+        out[k] = _plain(v) if isinstance(v, dict) else _plain_leaf(v)
+    return out
 
 
 def read_tree(path: str | Path) -> dict:
