@@ -242,6 +242,25 @@ def test_the_low_rooms_do_not_load_the_heavy_libraries():
     assert r.stdout.strip() == "", r.stdout
 
 
+def test_hmdyn_check_loads_no_solver_figure_or_file_library():
+    """``hmdyn check`` validates and estimates without the machinery of a run: neither the
+    solvers (SUNDIALS, numba, the compiled kernels), nor matplotlib, h5py or dask load, for a
+    dynamic, a static and a sweep scenario (checked in a fresh interpreter)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom hmdyn.cli import main\n"
+            "assert main(['check', 'ramp_alpha.yaml', 'fig6_alpha170_branches.yaml', "
+            "'snap_locus.yaml']) == 0\n"
+            "print('loaded:', *(m for m in ('sksundae', 'numba', 'matplotlib', 'h5py', 'dask', "
+            "'distributed', 'hmdyn.dynamics.integrate', 'hmdyn.model.kernels', "
+            "'hmdyn.statics.shooting_kernel') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=PACKAGE.parent / "scenarios")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.splitlines()[-1] == "loaded:", r.stdout
+
+
 def test_every_analysis_has_its_checks():
     """Each registered analysis has its function in hmdyn.scenario.checks, and its module names
     that function as ``validate`` (one definition, run by the loader)."""

@@ -1,4 +1,6 @@
-"""HDF5 files: the only module that imports h5py. Writes are atomic (temporary name + rename).
+"""HDF5 files: the only module that imports h5py, and only when a file is written or read
+(checking a scenario or building an in-memory result loads no HDF5). Writes are atomic
+(temporary name + rename).
 
 A result is written as a *tree*: nested dicts whose leaves are arrays, strings or numbers, and
 whose ``"@attrs"`` entries become HDF5 attributes. The analysis-specific layouts (the contracts
@@ -15,7 +17,6 @@ import uuid
 from contextlib import contextmanager
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from ..version import __version__
@@ -33,6 +34,17 @@ __all__ = [
     "verify_tree",
     "ResultFileError",
 ]
+
+
+#: h5py's variable-length UTF-8 string type (``h5py.string_dtype()``, which it equals), for the
+#: empty string columns of the layouts, without importing h5py to build a tree
+STRING_DTYPE = np.dtype("O", metadata={"vlen": str})
+
+
+def _h5py():
+    import h5py
+
+    return h5py
 
 
 class ResultFileError(ValueError):
@@ -97,7 +109,7 @@ def provenance(scenario_text: str = "", **extra) -> dict:
     return attrs
 
 
-def _write(group: h5py.Group, tree: dict):
+def _write(group, tree: dict):
     for k, v in tree.items():
         if k == "@attrs":
             for ak, av in v.items():
@@ -107,9 +119,9 @@ def _write(group: h5py.Group, tree: dict):
         elif isinstance(v, dict):
             _write(group.create_group(k), v)
         elif isinstance(v, str):
-            group.create_dataset(k, data=v, dtype=h5py.string_dtype())
+            group.create_dataset(k, data=v, dtype=STRING_DTYPE)
         elif isinstance(v, list | tuple) and v and isinstance(v[0], str):
-            group.create_dataset(k, data=np.array(v, dtype=object), dtype=h5py.string_dtype())
+            group.create_dataset(k, data=np.array(v, dtype=object), dtype=STRING_DTYPE)
         else:
             arr = np.asarray(v)
             kw = {"compression": "gzip", "compression_opts": 4} if arr.size > 4096 else {}
@@ -120,7 +132,7 @@ def _write(group: h5py.Group, tree: dict):
 def _in_memory(tree: dict):
     """An HDF5 file holding ``tree``, open in memory (the core driver, no backing store)."""
     # the name only has to be unique in the process
-    with h5py.File(f"hmdyn-{uuid.uuid4().hex}.h5", "w", driver="core",
+    with _h5py().File(f"hmdyn-{uuid.uuid4().hex}.h5", "w", driver="core",
                    backing_store=False) as f:
         _write(f, tree)
         f.flush()
@@ -155,6 +167,7 @@ def write_tree(path: str | Path, tree: dict) -> Path:
 
 
 def _read(obj) -> dict:
+    h5py = _h5py()
     out: dict = {"@attrs": {k: _py(v) for k, v in obj.attrs.items()}}
     for k, v in obj.items():
         if isinstance(v, h5py.Group):
@@ -242,7 +255,7 @@ def read_tree(path: str | Path) -> dict:
     if not p.exists():
         raise ResultFileError(f"{p}: no such file")
     try:
-        with h5py.File(p, "r") as f:
+        with _h5py().File(p, "r") as f:
             return _read(f)
     except OSError as exc:
         raise ResultFileError(f"{p}: not a readable HDF5 file ({exc})") from None
@@ -263,6 +276,7 @@ def read_last(path: str | Path, names) -> dict:
     if not p.exists():
         raise ResultFileError(f"{p}: no such file")
     out: dict = {}
+    h5py = _h5py()
     try:
         with h5py.File(p, "r") as f:
             for name in names:
@@ -292,14 +306,14 @@ def _branch_group(b) -> dict:
 def _cp_group(cps) -> dict:
     cps = list(cps)
     return {
-        "kind": [c.kind for c in cps] or np.array([], dtype=h5py.string_dtype()),
+        "kind": [c.kind for c in cps] or np.array([], dtype=STRING_DTYPE),
         "pstar": np.array([c.pstar for c in cps]),
         "P": np.array([c.P for c in cps]),
         "theta_L": np.array([c.theta_L for c in cps]),
         "dx": np.array([c.dx for c in cps]),
         "dy": np.array([c.dy for c in cps]),
         "alpha_deg": np.array([c.alpha_deg for c in cps]),
-        "branches": [",".join(c.branches) for c in cps] or np.array([], dtype=h5py.string_dtype()),
+        "branches": [",".join(c.branches) for c in cps] or np.array([], dtype=STRING_DTYPE),
     }
 
 
@@ -329,7 +343,7 @@ def verify_tree(verdicts, margin: float) -> dict:
         return np.array([getattr(x, k) for x in v], dtype=dtype)
 
     def txt(k):
-        return [getattr(x, k) for x in v] or np.array([], dtype=h5py.string_dtype())
+        return [getattr(x, k) for x in v] or np.array([], dtype=STRING_DTYPE)
 
     return {"@attrs": {"margin": margin},
             "branch": txt("branch"), "alpha_deg": col("alpha_deg"), "pstar": col("pstar"),
