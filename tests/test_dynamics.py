@@ -54,6 +54,43 @@ def test_snap_emerges_after_the_fold_and_is_identified(sim):
     assert sim.tracks["B3"].fold["alpha_deg"] == pytest.approx(FOLD_ALPHA, abs=FOLD_TOL_N12)
 
 
+def test_events_are_named_by_the_followed_branches_as_the_diagrams_name_them(paper_beam,
+                                                                              monkeypatch):
+    """The events of the near-fold run name its states by the branches followed along the
+    program (two local Newton solves, hmdyn.statics.on_track) and compute a diagram only where
+    none of them reaches: here the start field's (for the initial B3) and the final field's
+    (B2 is not the start branch), two where the events took three before (the state after the
+    snap was labelled by a diagram of its own field). Each name is the one the diagram at that
+    state's own field gives (hmdyn.statics.closest_branch, the independent reference)."""
+    import importlib
+
+    equilibria = importlib.import_module("hmdyn.statics.equilibria")  # (the facade's function
+    calls = []  # of that name shadows the module)
+    real = equilibria.branch_diagram
+
+    def counted(beam, alpha_deg, pstar_max, **kw):
+        calls.append((alpha_deg, pstar_max))
+        return real(beam, alpha_deg, pstar_max, **kw)
+
+    monkeypatch.setattr(equilibria, "branch_diagram", counted)
+    run = dynamics.simulate(near_fold(**{"numerics.error_estimate": False}))
+    assert [a for a, _ in calls] == [130.0, 120.0]
+    res, snap = run.result, run.snaps[0]
+    ke = (int(np.searchsorted(res.tau, snap["tau_peak"])) + len(res.tau)) // 2  # on B2
+    for k, want in ((ke, snap["branch_to"]), (len(res.tau) - 1, run.final_static["branch"])):
+        lab, _ = statics.closest_branch(paper_beam, float(res.alpha_deg[k]),
+                                        float(res.pstar[k]), res.theta[k])
+        assert lab == want == "B2"
+    # a state on B2 does not belong to the followed B3, at a field where both exist
+    k = int(np.searchsorted(res.tau, 50.0))  # alpha = 127.5 deg, before the B3 fold
+    b2 = statics.equilibrium(paper_beam, float(res.alpha_deg[k]), 0.004, "B2", N=12)
+    assert statics.on_track(run.tracks["B3"], paper_beam, float(res.tau[k]),
+                            float(res.alpha_deg[k]), 0.004, b2) is None
+    d = statics.on_track(run.tracks["B3"], paper_beam, float(res.tau[k]),
+                         float(res.alpha_deg[k]), 0.004, res.theta[k])
+    assert d is not None and d < 1e-3  # the beam rides B3 quasi-statically there
+
+
 def test_rings_down_onto_static_B2(sim, paper_beam):
     """The final state is the static B2 at the final field, and the beam settles (theta_L
     within dynamics.SETTLE_TOL of the moving B2) after the snap's peak and no later than

@@ -75,14 +75,15 @@ def build(sc: Scenario, N: int | None = None):
     return model, prog, opts, N
 
 
-def initial_state(sc: Scenario, N: int):
-    """``(theta_full, omega_full, description)`` on the grid of degree N."""
+def initial_state(sc: Scenario, N: int, cache=None):
+    """``(theta_full, omega_full, description)`` on the grid of degree N (``cache``: the run's
+    :class:`~hmdyn.statics.DiagramCache`)."""
     ini = sc.initial
     z = BeamGrid(N).zeta
     if ini.branch:
         a, p = ini.alpha_deg, ini.pstar  # as given, else the program's first breakpoint's
         try:
-            th = statics.equilibrium(sc.beam, a, p, ini.branch, N=N)
+            th = statics.equilibrium(sc.beam, a, p, ini.branch, N=N, cache=cache)
         except ValueError as exc:
             raise ScenarioError(f"{sc.source}: initial.branch: {exc}") from None
         return th, np.zeros(N + 1), (f"static {ini.branch} at alpha = {deg_text(a)} deg, "
@@ -149,15 +150,16 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     from ..dynamics.integrate import IntegrationError, integrate
 
     say = say or (lambda m: None)
+    cache = statics.DiagramCache()  # the diagrams this run computes, each once
     model, prog, opts, N = build(sc)
-    th0, om0, desc = initial_state(sc, N)
+    th0, om0, desc = initial_state(sc, N, cache)
     target = sc.numerics.accuracy
     if target is not None:
         # the presets come from the flagship; a scene with sharper shapes needs a larger N
         while space_error(th0, model.grid) > TAIL_FRACTION * target and N < N_MAX:
             N = min(N_MAX, int(np.ceil(1.5 * N / 2) * 2))
             model, prog, opts, N = build(sc, N)
-            th0, om0, desc = initial_state(sc, N)
+            th0, om0, desc = initial_state(sc, N, cache)
         say(f"accuracy {target:g}: N = {N}, rtol = {opts.rtol:g}, atol = {opts.atol:g}")
     tau_end = float(prog.breakpoints[-1])
     if tau_end <= 0:
@@ -182,7 +184,7 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
                      model_desc=f"inertia {model.inertia}, c = {model.c_visc:g}, "
                                 f"eta = {model.eta:g}, extensible {sc.beam.extensible}")
     say("identifying events against the static branches")
-    identify_events(sim, sc.beam, prog, N, model, known=sc.initial.branch)
+    identify_events(sim, sc.beam, prog, N, model, known=sc.initial.branch, cache=cache)
     sim.windows = dense_windows(model, prog, res, sim.snaps, sim.final_static)
     if sc.numerics.error_estimate:
         say("estimating the error (rerun at rtol / 10)")

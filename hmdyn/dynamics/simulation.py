@@ -138,8 +138,27 @@ def estimate(res, res2, grid, snaps, snaps2=None) -> dict:
     return out
 
 
-def branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
-    """The branch the beam was on before output ``k0``: walk back until the state matches one.
+def _label(beam, res, k: int, tracks: dict, cache) -> tuple[str, float]:
+    """``(label, distance)`` of the state at output ``k``: the branch followed in ``tracks``
+    (label -> :class:`~hmdyn.statics.ProgramTrack`) that it belongs to, by two local Newton
+    solves (:func:`hmdyn.statics.on_track`), else the nearest equilibrium of the diagram at its
+    field (:func:`hmdyn.statics.closest_branch`, from the run's ``cache``)."""
+    a, p, th = float(res.alpha_deg[k]), float(res.pstar[k]), res.theta[k]
+    for lab, tr in tracks.items():
+        d = statics.on_track(tr, beam, float(res.tau[k]), a, p, th)
+        if d is not None and d < MATCH_TOL:
+            return lab, d
+    return statics.closest_branch(beam, a, p, th, cache=cache)
+
+
+#: a state within this distance (rad, nodal) of an equilibrium is on its branch
+MATCH_TOL = 0.05
+
+
+def branch_before(beam, res, k0: int, known: str | None, tol: float = MATCH_TOL, tracks=None,
+                  cache=None):
+    """The branch the beam was on before output ``k0``: walk back until the state matches one
+    (:func:`_label`, with the followed branches ``tracks`` and the run's diagram ``cache``).
 
     Near a fold the state lags behind the vanished branch, so the output just before a snap
     may match nothing; earlier outputs do.
@@ -150,8 +169,7 @@ def branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
     best = ("", np.inf)
     while k0 - back >= 0 and back <= 512:
         k = k0 - back
-        lab, d = statics.closest_branch(beam, float(res.alpha_deg[k]), float(res.pstar[k]),
-                                        res.theta[k])
+        lab, d = _label(beam, res, k, tracks or {}, cache)
         if d < tol:
             return lab, d
         best = min(best, (lab, d), key=lambda x: x[1])
@@ -159,32 +177,68 @@ def branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
     return best
 
 
-def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | None = None):
-    """Find the events of the run ``sim.result`` against the static branches of ``beam``: the
-    static equilibrium it settles on, each snap between branches (``known``: the branch the run
-    starts on, when it starts on one), the branches followed along the program, settling."""
+def _final_static(sim: Simulation, beam, N: int, cache) -> None:
+    """``sim.final_static``: the discrete equilibrium at the final field nearest the final
+    state, labelled by the start branch followed along the program when it ends there (no
+    diagram), else by the diagram at the final field."""
     res = sim.result
-    start = known
-    pts = prog.points
-    # the settled state: the discrete equilibrium at the final field nearest the final state
     aF, pF = float(res.alpha_deg[-1]), float(res.pstar[-1])
     grid = BeamGrid(N)
     sysF = statics.Collocation(beam, grid, alpha=np.radians(aF), param="P")
     try:
         uF = statics.newton(sysF, res.theta[-1][1:-1], pstar_to_P(pF, beam.S))
-        labF, dF = statics.closest_branch(beam, aF, pF, grid.full(uF))
-        sim.final_static = {"branch": labF, "theta": grid.full(uF),
-                            "error": float(np.max(np.abs(res.theta[-1] - grid.full(uF)))),
+        thF = grid.full(uF)
+        local = [(lab, d) for lab, tr in sim.tracks.items()
+                 if (d := statics.on_track(tr, beam, float(res.tau[-1]), aF, pF, thF))
+                 is not None]
+        labF, dF = local[0] if local else statics.closest_branch(beam, aF, pF, thF, cache=cache)
+        sim.final_static = {"branch": labF, "theta": thF,
+                            "error": float(np.max(np.abs(res.theta[-1] - thF))),
                             "theta_L": float(grid.E[-1] @ uF), "match": dF}
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
+
+
+def _track(beam, N: int, pts, theta, reverse: bool = False):
+    try:
+        return statics.track_program(beam, N, pts, theta, reverse=reverse)
+    except statics.ContinuationError:
+        return None
+
+
+def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | None = None,
+                    cache=None):
+    """Find the events of the run ``sim.result`` against the static branches of ``beam``: the
+    static equilibrium it settles on, each snap between branches (``known``: the branch the run
+    starts on, when it starts on one), the branches followed along the program, settling.
+
+    A state is named by the branch it belongs to among those followed along the program (the
+    start branch, the one settled on; :func:`hmdyn.statics.on_track`, two local Newton
+    solves), and only otherwise by the diagram at its field (``cache``: the run's
+    :class:`~hmdyn.statics.DiagramCache`, so one field costs one diagram)."""
+    res = sim.result
+    cache = statics.DiagramCache() if cache is None else cache
+    pts = prog.points
+    # the branch the run starts on, followed along the program
+    if known and len(pts) > 1:
+        tr = _track(beam, N, pts, res.theta[0])
+        if tr is not None:
+            sim.tracks[known] = tr
+    # the settled state: the discrete equilibrium at the final field nearest the final state,
+    # and its branch followed back along the program
+    _final_static(sim, beam, N, cache)
+    if sim.final_static is not None and len(pts) > 1:
+        lab = sim.final_static["branch"]
+        if lab not in sim.tracks:
+            tr = _track(beam, N, pts, sim.final_static["theta"], reverse=True)
+            if tr is not None:
+                sim.tracks[lab] = tr
     for ev in locate_snaps(model, prog, res):
         k0, kp, k1 = ev["k"]
-        lab_from, d_from = branch_before(beam, res, k0, known)
+        lab_from, d_from = branch_before(beam, res, k0, known, tracks=sim.tracks, cache=cache)
         ke = min(k1 + 1, len(res.tau) - 1)
-        lab_to, d_to = statics.closest_branch(beam, float(res.alpha_deg[ke]),
-                                              float(res.pstar[ke]), res.theta[ke])
-        if d_from > 0.05:  # the run started away from every equilibrium: no branch was left
+        lab_to, d_to = _label(beam, res, ke, sim.tracks, cache)
+        if d_from > MATCH_TOL:  # the run started away from every equilibrium: no branch left
             lab_from = "none"
         if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap
             continue
@@ -192,24 +246,9 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
                           "tau_peak": ev["tau_peak"], "branch_from": lab_from,
                           "branch_to": lab_to, "match_from": d_from, "match_to": d_to})
         known = lab_to
-    # static branches followed along the program: the one left and the one settled on
-    if start and len(pts) > 1:
-        lab = start
-        try:
-            sim.tracks[lab] = statics.track_program(beam, N, pts, res.theta[0])
-        except statics.ContinuationError:
-            pass
-    if sim.final_static is not None and len(pts) > 1:
-        lab = sim.final_static["branch"]
-        if lab not in sim.tracks:
-            try:
-                sim.tracks[lab] = statics.track_program(beam, N, pts, sim.final_static["theta"],
-                                                        reverse=True)
-            except statics.ContinuationError:
-                pass
     # settling: from when on theta_L stays within SETTLE_TOL of the branch it ends on (followed
     # along the program, so a beam that rings down while the field still moves counts as
     # settled once it rides the moving equilibrium)
     if sim.final_static is not None:
         sim.settle = settle_time(model, prog, res, sim.final_static,
-                             sim.tracks.get(sim.final_static["branch"]))
+                                 sim.tracks.get(sim.final_static["branch"]))

@@ -13,7 +13,7 @@
   :func:`critical_points`);
 - :mod:`.equilibria`: labelled equilibria at one field and the equilibrium followed along a
   field program (:func:`equilibrium`, :func:`equilibria`, :func:`track_program`,
-  :func:`closest_branch`).
+  :func:`closest_branch`, :func:`on_track`, :class:`DiagramCache`).
 
 This package's namespace is the statics' facade: ``from hmdyn import statics;
 statics.branch_diagram(...)``. Its modules import each other directly, never through this facade.
@@ -44,7 +44,15 @@ from .branches import (
 )
 from .continuation import ContinuationError, Curve, Point, newton, stability, trace
 from .diagram import UNDER_RESOLVED, _seed_from_shot, branch_diagram
-from .equilibria import ProgramTrack, closest_branch, equilibria, equilibrium, track_program
+from .equilibria import (
+    DiagramCache,
+    ProgramTrack,
+    closest_branch,
+    equilibria,
+    equilibrium,
+    on_track,
+    track_program,
+)
 from .folds import critical_points, fold_locus
 from .tracing import trace_branch
 
@@ -70,6 +78,8 @@ __all__ = [
     "equilibrium",
     "track_program",
     "closest_branch",
+    "DiagramCache",
+    "on_track",
     "pitchfork_pstar",
     "normalize_alpha_deg",
     # the solver pieces callers use through this module

@@ -123,9 +123,11 @@ def branch_diagram(
     if not pstar_max > 0:
         raise ValueError(f"pstar_max must be > 0, got {pstar_max!r}")
     problem = ""
+    seeds: list = []  # the shooting roots at the window's top: one scan for all attempts
     for refine in DIAGRAM_REFINE:
         try:
-            diag, problem = _diagram_once(beam, a_deg, pstar_max, N, points_per_branch * refine)
+            diag, problem = _diagram_once(beam, a_deg, pstar_max, N, points_per_branch * refine,
+                                          seeds)
         except ContinuationError as exc:
             problem = str(exc)
             continue
@@ -153,9 +155,10 @@ def _incomplete_message(a_deg: float, pstar_max: float, N: int, problem: str) ->
 
 
 def _diagram_once(beam: Beam, a_deg: float, pstar_max: float, N: int,
-                  points_per_branch: int) -> tuple[BranchDiagram, str]:
+                  points_per_branch: int, memo: list) -> tuple[BranchDiagram, str]:
     """One attempt of :func:`branch_diagram` at ``a_deg`` in [0, 180]: ``(diagram, problem)``,
-    ``problem`` empty when the diagram passed :func:`_completeness`."""
+    ``problem`` empty when the diagram passed :func:`_completeness`. ``memo`` holds the
+    shooting seeds once a first attempt has found them (they do not depend on the steps)."""
     alpha = np.radians(a_deg)
     pmax = float(pstar_to_P(pstar_max, beam.S))
     sys_ = _system(beam, N, alpha, pmax)
@@ -181,7 +184,9 @@ def _diagram_once(beam: Beam, a_deg: float, pstar_max: float, N: int,
                 curves.append(("PF", _with_origin(sys_, cur, cp)))
     # (3) seeds at P*_max from the paper's shooting method: every root of the scan, polished
     # on the collocation (a root that does not polish is kept as None: the check reports it)
-    seeds = _shooting_seeds(sys_, pmax)
+    if not memo:
+        memo.append(_shooting_seeds(sys_, pmax))
+    seeds = memo[0]
 
     def on_traced(u):
         for _, c in curves:

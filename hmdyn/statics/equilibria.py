@@ -4,7 +4,9 @@
 :func:`hmdyn.statics.diagram.branch_diagram`
 at one P* and polish them by Newton; :func:`track_program` follows one equilibrium along the
 piecewise-linear field program to where it folds (the quasi-static prediction of a snap);
-:func:`closest_branch` names the equilibrium nearest to a state.
+:func:`closest_branch` names the equilibrium nearest to a state; :func:`on_track` tells, by two
+local Newton solves, whether a state belongs to an equilibrium already followed along the
+program (no diagram); a :class:`DiagramCache` keeps the diagrams one run has computed.
 """
 
 from __future__ import annotations
@@ -23,12 +25,37 @@ from ..model.collocation import (
 from ..model.physics import Beam, deg_text, pstar_to_P
 from .branches import (
     StaticBranch,
+    _same,
     _system,
 )
 from .continuation import ContinuationError, newton, stability, trace
 from .diagram import branch_diagram
 
-__all__ = ["equilibrium", "equilibria", "ProgramTrack", "track_program", "closest_branch"]
+__all__ = ["equilibrium", "equilibria", "ProgramTrack", "track_program", "closest_branch",
+           "DiagramCache", "on_track"]
+
+
+class DiagramCache:
+    """The branch diagrams one run has computed, by beam, angle, window and N: what a run asks
+    twice (the same field labelled again) is computed once. Plain data, so it pickles with the
+    run; a run makes its own (no state is shared between runs)."""
+
+    def __init__(self):
+        self.diagrams: dict = {}
+
+    def diagram(self, beam: Beam, alpha_deg: float, pstar_max: float, N: int):
+        """:func:`branch_diagram` ``(beam, alpha_deg, pstar_max, N=N)``, computed once."""
+        key = (beam, float(alpha_deg), float(pstar_max), int(N))
+        if key not in self.diagrams:
+            self.diagrams[key] = branch_diagram(beam, alpha_deg, pstar_max, N=N)
+        return self.diagrams[key]
+
+
+def _diagram(cache: DiagramCache | None, beam: Beam, alpha_deg: float, pstar_max: float,
+             N: int):
+    if cache is None:
+        return branch_diagram(beam, alpha_deg, pstar_max, N=N)
+    return cache.diagram(beam, alpha_deg, pstar_max, N)
 
 
 def _brackets(b: StaticBranch, pstar: float) -> np.ndarray:
@@ -48,11 +75,11 @@ def _polish(sys_: Collocation, b: StaticBranch, k: int, pstar: float) -> np.ndar
 
 
 def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: int = DEFAULT_N,
-                pstar_max: float | None = None) -> np.ndarray:
+                pstar_max: float | None = None, cache: DiagramCache | None = None) -> np.ndarray:
     """theta at all N + 1 nodes of the equilibrium on ``branch`` at ``(alpha, P*)``.
 
-    The branch is traced with :func:`branch_diagram` up to ``max(pstar, pstar_max)`` and the
-    point at ``pstar`` is polished by Newton.
+    The branch is traced with :func:`branch_diagram` up to ``max(pstar, pstar_max)`` (from
+    ``cache`` when given) and the point at ``pstar`` is polished by Newton.
 
     Raises
     ------
@@ -60,7 +87,7 @@ def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: i
         If the branch does not exist at that field (the message lists those that do).
     """
     top = max(pstar * 1.05, pstar_max or 0.0)
-    d = branch_diagram(beam, alpha_deg, top, N=N)
+    d = _diagram(cache, beam, alpha_deg, top, N)
     if branch not in d.branches:
         raise ValueError(
             f"branch {branch} does not exist at alpha={deg_text(alpha_deg)} deg for P* <= {top:g}; "
@@ -77,10 +104,12 @@ def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: i
     return sys_.full(_polish(sys_, b, int(i[0]), pstar))
 
 
-def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N):
+def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N,
+               cache: DiagramCache | None = None):
     """Every equilibrium at one field, labelled: ``[(label, theta_full), ...]`` by theta_L.
 
-    From :func:`branch_diagram` up to just above ``pstar`` (checked there against shooting).
+    From :func:`branch_diagram` up to just above ``pstar`` (checked there against shooting;
+    from ``cache`` when given).
 
     Raises
     ------
@@ -89,7 +118,7 @@ def equilibria(beam: Beam, alpha_deg: float, pstar: float, *, N: int = DEFAULT_N
         another branch's equilibrium (one equilibrium under two labels) other than at a
         critical point, where two branches meet.
     """
-    d = branch_diagram(beam, alpha_deg, pstar * 1.0000001 if pstar > 0 else 1e-9, N=N)
+    d = _diagram(cache, beam, alpha_deg, pstar * 1.0000001 if pstar > 0 else 1e-9, N)
     sys_ = _system(beam, N, np.radians(normalize_alpha_deg(alpha_deg)), 1.0)
     out = []
     for lab in d.labels():
@@ -186,18 +215,57 @@ def track_program(beam: Beam, N: int, points, theta_full, *, reverse: bool = Fal
 
 
 def closest_branch(beam: Beam, alpha_deg: float, pstar: float, theta_full, *,
-                   N: int = DEFAULT_N) -> tuple[str, float]:
+                   N: int = DEFAULT_N, cache: DiagramCache | None = None) -> tuple[str, float]:
     """Label of the static equilibrium at ``(alpha, P*)`` nearest to a state, and the distance.
 
     The distance is the largest nodal difference of theta (rad), after interpolating the state
-    to the statics grid.
+    to the statics grid. The diagram comes from ``cache`` when given.
     """
     th = np.asarray(theta_full, float)
     if len(th) != N + 1:
         th = interp(th, BeamGrid(N).zeta)
     best = ("", np.inf)
-    for lab, eq in equilibria(beam, alpha_deg, pstar, N=N):
+    for lab, eq in equilibria(beam, alpha_deg, pstar, N=N, cache=cache):
         d = float(np.max(np.abs(eq - th)))
         if d < best[1]:
             best = (lab, d)
     return best
+
+
+def on_track(track: ProgramTrack, beam: Beam, tau: float, alpha_deg: float, pstar: float,
+             theta_full) -> float | None:
+    """Whether the state ``theta_full`` at ``tau`` (field ``(alpha_deg, pstar)``) belongs to
+    the equilibrium followed in ``track``: the distance (largest nodal difference, rad) from
+    the state to that equilibrium, or None.
+
+    Two local Newton solves at that field on the track's grid decide it, no diagram: one from
+    the track (its points on either side of ``tau``, interpolated), one from the state; the
+    state belongs to the track's equilibrium when both land on it. None where the track does
+    not reach ``tau`` (the branch folded before), where a solve fails or where they land on
+    different equilibria.
+    """
+    ts = track.tau
+    if not ts[0] <= tau <= ts[-1]:
+        return None
+    N = track.theta.shape[1] - 1
+    grid = BeamGrid(N)
+    th = np.asarray(theta_full, float)
+    if len(th) != N + 1:
+        th = interp(th, grid.zeta)
+    k = min(int(np.searchsorted(ts, tau, side="right")), len(ts) - 1)
+    j = max(k - 1, 0)
+    f = (tau - ts[j]) / (ts[k] - ts[j]) if ts[k] > ts[j] else 0.0
+    guess = track.theta[j] + f * (track.theta[k] - track.theta[j])
+    sys_ = Collocation(beam, grid, alpha=np.radians(alpha_deg), param="P")
+    P = pstar_to_P(pstar, beam.S)
+    try:
+        u_track = newton(sys_, guess[1:-1], P)
+        u_state = newton(sys_, th[1:-1], P)
+    except (ContinuationError, np.linalg.LinAlgError):
+        return None
+    # the track's equilibrium lies within the chord between its points (a solve that left
+    # it for another branch, near a fold, is no answer), and the state's is the same
+    chord = float(np.max(np.abs(track.theta[k] - track.theta[j])))
+    if np.max(np.abs(u_track - guess[1:-1])) > chord + 1e-9 or not _same(u_state, u_track):
+        return None
+    return float(np.max(np.abs(grid.full(u_track) - th)))
