@@ -480,3 +480,19 @@ def test_dense_output_is_not_spoiled_by_a_tiny_step_at_a_piece_end(inertia, end)
         Y, _ = piece_states(ts, ys, None, tq, 1 if inertia else None)
         worst = max(worst, np.max(np.abs(Y[:, 0] - np.sin(tq))))
     assert worst < (1e-9 if inertia else 2.5e-8)
+
+
+def test_running_max_is_the_largest_sample_in_each_window():
+    """The events' envelope (hmdyn.dynamics.events.running_max, a sparse table) against the
+    window's maximum taken directly, sample by sample, on irregular times with repeated ones and
+    windows from none (one sample) to all: equal to the last bit (a maximum is exact)."""
+    from hmdyn.dynamics.events import running_max
+
+    rng = np.random.default_rng(0)
+    for n in (1, 2, 7, 300):
+        tau = np.sort(rng.uniform(0.0, 100.0, n))
+        tau[n // 2 : n // 2 + 2] = tau[n // 2]
+        x = rng.standard_normal(n)
+        for width in (0.0, 0.3, 10.0, 1e6):
+            want = [x[(tau >= t - width / 2) & (tau <= t + width / 2)].max() for t in tau]
+            np.testing.assert_array_equal(running_max(x, tau, width), want)
