@@ -496,3 +496,46 @@ def test_running_max_is_the_largest_sample_in_each_window():
         for width in (0.0, 0.3, 10.0, 1e6):
             want = [x[(tau >= t - width / 2) & (tau <= t + width / 2)].max() for t in tau]
             np.testing.assert_array_equal(running_max(x, tau, width), want)
+
+
+def test_a_stage_that_ends_on_a_step_rule_takes_the_steps_of_single_steps():
+    """A stage of single steps ending where a rule over the steps holds (the ring-down's
+    stages, the lead-in) runs in CVODE's own loop with the rule as a terminal root function
+    (hmdyn.dynamics.stages.StepRule): its steps, states and end against the loop of single
+    steps from Python written here, for a stateful rule (the kinetic energy past its peak)
+    from a perturbed B2 under a constant field: the same to the last bit (measured)."""
+    from hmdyn.dynamics import integrate as integ
+    from hmdyn.dynamics.stages import _single_steps
+    from hmdyn.dynamics.step_budget import _Watch
+    from hmdyn.dynamics.step_policy import _PeakPassed
+
+    m, th, P = paper_equilibrium(N=12, c_visc=0.3, eta=0.01)
+    prog = FieldProgram([(0.0, 90.0, 0.004), (50.0, 90.0, 0.004)])
+    piece = integ._Piece(prog, 0, m.beam.S)
+    z = m.grid.zeta[1:-1]
+    y0 = m.pack(th + 0.2 * np.sin(0.5 * np.pi * z))  # released at rest: T rises, peaks, falls
+    sun = integ._sundials_options(m, SolverOptions(rtol=1e-8, atol=1e-10), 5, 0.0)
+
+    def fail(*why):
+        raise AssertionError(why)
+
+    def watch():
+        return _Watch(np.array([0.0, 50.0]), 10**6, None, prog, 10**7)
+
+    solver = integ._cvode_solver(m, piece, sun, watch())
+    solver.init_step(0.0, y0)
+    rule, ts, ys, t = _PeakPassed(m.kinetic_of_state(y0)), [0.0], [y0], 0.0
+    while t < 50.0:  # the loop of single steps
+        r = solver.step(50.0, method="onestep", tstop=50.0)
+        t, y = float(np.ravel(r.t)[-1]), np.asarray(r.y).reshape(-1).copy()
+        ts.append(t)
+        ys.append(y)
+        if rule(t, m.kinetic_of_state(y)):
+            break
+    t1, y1, (ts2, ys2, _), _ = _single_steps(
+        integ._cvode_solver, m, piece, sun, watch(), 0.0, y0, 50.0, False, None,
+        m.kinetic_of_state, _PeakPassed(m.kinetic_of_state(y0)), fail)
+    assert 5 < len(ts) < 1000 and t < 50.0  # the peak passed inside the stage
+    np.testing.assert_array_equal(ts2, ts)
+    np.testing.assert_array_equal(ys2, ys)
+    assert t1 == ts[-1] and np.array_equal(y1, ys[-1])

@@ -18,6 +18,7 @@ from .dense import StepHistory, step_derivatives
 from .field import FieldProgram
 from .rest import hold_rest, roots
 from .solver_options import INTEGRATORS, DynamicResult, IntegrationError, SolverOptions, _hint
+from .stages import _single_steps
 from .step_budget import _ProjectedTooMuchWork, _TooMuchWork, _Watch, _watch_time
 from .step_policy import (
     LEAD_COUNT,
@@ -119,30 +120,6 @@ def _sundials_options(model: BeamModel, opts: SolverOptions, max_order: int,
         max_num_steps=int(opts.max_num_steps),
         linsolver="dense",
     )
-
-
-def _single_steps(make, model, piece, sun_opts, watch, t, y, t1, is_ida, consistent, kinetic,
-                  stop, fail):
-    """Single solver steps from (t, y) until ``stop(tau, T)`` or t1; ``(t, y, (ts, ys, yps),
-    last result)``."""
-    tr, yr, ypr = [t], [y], ([consistent(y, t)] if is_ida else None)
-    solver = make(model, piece, sun_opts, watch)
-    if is_ida:
-        solver.init_step(t, y, ypr[0])
-    else:
-        solver.init_step(t, y)
-    while t < t1:
-        r = solver.step(t1, method="onestep", tstop=t1)
-        if not r.success:
-            fail(r.message, float(np.ravel(r.t)[-1]), r.status)
-        t, y = float(np.ravel(r.t)[-1]), np.asarray(r.y).reshape(-1).copy()
-        tr.append(t)
-        yr.append(y)
-        if is_ida:
-            ypr.append(np.asarray(r.yp).reshape(-1).copy())
-        if stop(t, kinetic(y)):
-            break
-    return t, y, (np.array(tr), np.array(yr), np.array(ypr) if is_ida else None), r
 
 
 class _Segments:

@@ -106,3 +106,4 @@ def roots(funcs, directions, ida: bool) -> _Roots:
     """Terminal root functions of the state for CVODE or IDA (``ida``): ``funcs[k](y)``
     crossing zero in ``directions[k]`` (+1 rising, -1 falling)."""
     return (_RootsIDA if ida else _Roots)(funcs, directions)
+
