@@ -177,33 +177,74 @@ def branch_before(beam, res, k0: int, known: str | None, tol: float = MATCH_TOL,
     return best
 
 
-def _final_static(sim: Simulation, beam, N: int, cache) -> None:
+def _final_static(sim: Simulation, beam, N: int, pts, cache) -> None:
     """``sim.final_static``: the discrete equilibrium at the final field nearest the final
-    state, labelled by the start branch followed along the program when it ends there (no
-    diagram), else by the diagram at the final field."""
+    state, and (in ``sim.tracks``) its branch followed back along the program.
+
+    Its name, without a diagram where the branches followed along the program give it: the
+    start branch's where that branch ends on it (:func:`hmdyn.statics.on_track`), else the name
+    at the program's start that its branch, followed back there, has in the diagram computed
+    for the initial state (:func:`_named_at_start`); only otherwise the diagram at the final
+    field's."""
     res = sim.result
     aF, pF = float(res.alpha_deg[-1]), float(res.pstar[-1])
     grid = BeamGrid(N)
     sysF = statics.Collocation(beam, grid, alpha=np.radians(aF), param="P")
     try:
         uF = statics.newton(sysF, res.theta[-1][1:-1], pstar_to_P(pF, beam.S))
-        thF = grid.full(uF)
-        local = [(lab, d) for lab, tr in sim.tracks.items()
-                 if (d := statics.on_track(tr, beam, float(res.tau[-1]), aF, pF, thF))
-                 is not None]
-        labF, dF = local[0] if local else statics.closest_branch(beam, aF, pF, thF, cache=cache)
-        sim.final_static = {"branch": labF, "theta": thF,
-                            "error": float(np.max(np.abs(res.theta[-1] - thF))),
-                            "theta_L": float(grid.E[-1] @ uF), "match": dF}
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
+        return
+    thF = grid.full(uF)
+    local = [(lab, d) for lab, tr in sim.tracks.items()
+             if (d := statics.on_track(tr, beam, float(res.tau[-1]), aF, pF, thF)) is not None]
+    back = None
+    if local:
+        labF, dF = local[0]
+    else:
+        back = _track(beam, N, pts, thF, reverse=True) if len(pts) > 1 else None
+        lab0 = _named_at_start(back, beam, N, pts, cache)
+        try:
+            labF, dF = (lab0, 0.0) if lab0 else statics.closest_branch(beam, aF, pF, thF,
+                                                                       cache=cache)
+        except Exception:  # noqa: BLE001 - no diagram at the final field
+            sim.final_static = None
+            return
+    sim.final_static = {"branch": labF, "theta": thF,
+                        "error": float(np.max(np.abs(res.theta[-1] - thF))),
+                        "theta_L": float(grid.E[-1] @ uF), "match": dF}
+    if back is not None and labF not in sim.tracks:
+        sim.tracks[labF] = back
 
 
 def _track(beam, N: int, pts, theta, reverse: bool = False):
+    """:func:`hmdyn.statics.track_program`, or None where the continuation fails."""
     try:
         return statics.track_program(beam, N, pts, theta, reverse=reverse)
     except statics.ContinuationError:
         return None
+
+
+def _one_naming(alpha_deg) -> bool:
+    """Whether the branches keep their names over these field angles: all within one half-turn
+    ``[m 180, (m + 1) 180)`` deg, the end at 180 deg (mod 360) included from below (the
+    diagram's names are mirrored across 180 deg, and B2 at 180 deg is the limit of B2 below)."""
+    lo, hi = float(np.min(alpha_deg)), float(np.max(alpha_deg))
+    m = np.floor(lo / 180.0)
+    return hi < (m + 1) * 180.0 or (hi == (m + 1) * 180.0 and m % 2 == 0)
+
+
+def _named_at_start(track, beam, N: int, pts, cache) -> str | None:
+    """The name of the branch followed back in ``track`` to the program's start, in the diagram
+    already computed there (the initial state's, in ``cache``), when the names hold over the
+    program's angles (:func:`_one_naming`); None otherwise."""
+    if track is None or track.fold is not None or not _one_naming([p[1] for p in pts]):
+        return None
+    tau0, a0, p0 = pts[0]
+    if track.tau[0] != tau0:
+        return None
+    d = cache.find(beam, a0, p0, N)
+    return statics.label_in(d, p0, track.theta[0]) if d is not None else None
 
 
 def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | None = None,
@@ -226,13 +267,7 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
             sim.tracks[known] = tr
     # the settled state: the discrete equilibrium at the final field nearest the final state,
     # and its branch followed back along the program
-    _final_static(sim, beam, N, cache)
-    if sim.final_static is not None and len(pts) > 1:
-        lab = sim.final_static["branch"]
-        if lab not in sim.tracks:
-            tr = _track(beam, N, pts, sim.final_static["theta"], reverse=True)
-            if tr is not None:
-                sim.tracks[lab] = tr
+    _final_static(sim, beam, N, pts, cache)
     for ev in locate_snaps(model, prog, res):
         k0, kp, k1 = ev["k"]
         lab_from, d_from = branch_before(beam, res, k0, known, tracks=sim.tracks, cache=cache)

@@ -31,13 +31,14 @@ class ContinuationError(RuntimeError):
     """Newton or the step-size control failed; the message says where."""
 
 
-def stability(system: System, u: np.ndarray, lam: float) -> tuple[float, int]:
-    """Smallest eigenvalue of the second variation ``H = -G_u`` and its count of negatives.
+def stability(system: System, u: np.ndarray, lam: float, G_u=None) -> tuple[float, int]:
+    """Smallest eigenvalue of the second variation ``H = -G_u`` and its count of negatives
+    (``G_u``: the Jacobian at ``(u, lam)`` when the caller has it).
 
     For Eq. 18b, ``-G_u`` is the collocated ``-d^2/dzeta^2 + q`` of physics.md; its spectrum is
     real to round-off, so the real parts are taken.
     """
-    ev = np.linalg.eigvals(-system.G_u(u, lam)).real
+    ev = np.linalg.eigvals(-(system.G_u(u, lam) if G_u is None else G_u)).real
     return float(ev.min()), int(np.count_nonzero(ev < 0.0))
 
 

@@ -50,6 +50,7 @@ from .equilibria import (
     closest_branch,
     equilibria,
     equilibrium,
+    label_in,
     on_track,
     track_program,
 )
@@ -80,6 +81,7 @@ __all__ = [
     "closest_branch",
     "DiagramCache",
     "on_track",
+    "label_in",
     "pitchfork_pstar",
     "normalize_alpha_deg",
     # the solver pieces callers use through this module

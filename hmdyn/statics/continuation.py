@@ -64,11 +64,11 @@ def _metric(system: System):
     return 1.0 / system.n, 1.0 / system.lam_scale**2
 
 
-def _tangent(system: System, u, lam, t_u_prev, t_lam_prev):
+def _tangent(system: System, u, lam, t_u_prev, t_lam_prev, G_u=None):
     wu, wl = _metric(system)
     n = system.n
     A = np.empty((n + 1, n + 1))
-    A[:n, :n] = system.G_u(u, lam)
+    A[:n, :n] = system.G_u(u, lam) if G_u is None else G_u
     A[:n, n] = system.G_lam(u, lam)
     A[n, :n] = wu * t_u_prev
     A[n, n] = wl * t_lam_prev
@@ -214,7 +214,8 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
             )
         return None
     u, lam, iters = res
-    t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam)
+    J = system.G_u(u, lam)  # for the tangent and the stability at the new point
+    t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam, J)
     cosang = wu * t_u @ prev.t_u + wl * t_lam * prev.t_lam
     if cosang < np.cos(np.radians(max_turn_deg)) and h > h_min:
         return None
@@ -230,8 +231,9 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
                 raise
             return None
         lam = edge
-        t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam)
-    me, nn = stability(system, u, lam)
+        J = system.G_u(u, lam)
+        t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam, J)
+    me, nn = stability(system, u, lam, J)
     pt = Point(u, lam, t_u, t_lam, me, nn)
     cp = None
     why = _jump(system, prev, pt, h, generic)

@@ -32,7 +32,7 @@ from .continuation import ContinuationError, newton, stability, trace
 from .diagram import branch_diagram
 
 __all__ = ["equilibrium", "equilibria", "ProgramTrack", "track_program", "closest_branch",
-           "DiagramCache", "on_track"]
+           "DiagramCache", "on_track", "label_in"]
 
 
 class DiagramCache:
@@ -49,6 +49,34 @@ class DiagramCache:
         if key not in self.diagrams:
             self.diagrams[key] = branch_diagram(beam, alpha_deg, pstar_max, N=N)
         return self.diagrams[key]
+
+
+    def find(self, beam: Beam, alpha_deg: float, pstar: float, N: int):
+        """A diagram already computed at this angle and N whose window holds ``pstar``, or
+        None."""
+        a = normalize_alpha_deg(alpha_deg)
+        for (b, a_k, top, n_k), d in self.diagrams.items():
+            if b == beam and n_k == N and normalize_alpha_deg(a_k) == a and 0 < pstar <= top:
+                return d
+        return None
+
+
+def label_in(diagram, pstar: float, theta_full) -> str | None:
+    """The label of the equilibrium ``theta_full`` (all nodes, on the diagram's grid) among the
+    branches of ``diagram`` at ``pstar`` (each branch polished there by Newton), or None when
+    it is none of them."""
+    beam = diagram.beam
+    sys_ = _system(beam, diagram.N, np.radians(normalize_alpha_deg(diagram.alpha_deg)), 1.0)
+    u = np.asarray(theta_full, float)[1:-1]
+    for lab in diagram.labels():
+        b = diagram.branches[lab]
+        for k in _brackets(b, pstar):
+            try:
+                if _same(_polish(sys_, b, k, pstar), u):
+                    return lab
+            except ContinuationError:
+                continue
+    return None
 
 
 def _diagram(cache: DiagramCache | None, beam: Beam, alpha_deg: float, pstar_max: float,
