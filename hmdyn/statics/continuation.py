@@ -130,6 +130,7 @@ def trace(
     tol: float = 1e-12,
     closed_check=None,
     generic: bool = False,
+    stop_at_fold: bool = False,
 ) -> Curve:
     """Follow a solution curve from ``(u0, lam0)`` until ``lam`` leaves ``[lam_min, lam_max]``.
 
@@ -146,6 +147,9 @@ def trace(
     generic : bool
         No bifurcations are expected (e.g. a field angle off 0/180 deg): a change of stability
         without a fold is then a jump between branches, not an event.
+    stop_at_fold : bool
+        End at the first fold (exit ``"fold"``), with the point past it: for a caller that
+        wants the branch only up to where it folds (the points before are the same).
 
     Returns
     -------
@@ -179,6 +183,9 @@ def trace(
         if cp is not None:
             curve.critical.append(cp)
         curve.points.append(pt)
+        if stop_at_fold and cp is not None and cp["kind"] == "fold":
+            curve.exit = "fold"
+            return curve
         if edge is not None:
             curve.exit = "lam_max" if edge == lam_max else "lam_min"
             return curve

@@ -214,9 +214,11 @@ def track_program(beam: Beam, N: int, points, theta_full, *, reverse: bool = Fal
             continue
         ps = PathSystem(beam, grid, a0=np.radians(a0), da=np.radians(a1 - a0),
                         P0=pstar_to_P(p0, beam.S), dP=pstar_to_P(p1 - p0, beam.S))
+        # the branch only up to where it folds: past the fold continuation would follow the
+        # other half back out of the segment (two thirds of the main job's B3 track)
         cur = trace(ps, u, 0.0, (np.zeros(grid.n), 1.0), lam_min=0.0, lam_max=1.0,
                     h0=0.2 / points_per_segment, h_max=2.0 / points_per_segment,
-                    max_points=20 * points_per_segment)
+                    max_points=20 * points_per_segment, stop_at_fold=True)
         folds = [c for c in cur.critical if c["kind"] == "fold"]
         stop = folds[0]["index"] if folds else len(cur.points)
         for p in cur.points[1:stop]:
