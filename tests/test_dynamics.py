@@ -57,11 +57,12 @@ def test_snap_emerges_after_the_fold_and_is_identified(sim):
 def test_events_are_named_by_the_followed_branches_as_the_diagrams_name_them(paper_beam,
                                                                               monkeypatch):
     """The events of the near-fold run name its states by the branches followed along the
-    program (two local Newton solves, hmdyn.statics.on_track) and compute a diagram only where
-    none of them reaches: here the start field's (for the initial B3) and the final field's
-    (B2 is not the start branch), two where the events took three before (the state after the
-    snap was labelled by a diagram of its own field). Each name is the one the diagram at that
-    state's own field gives (hmdyn.statics.closest_branch, the independent reference)."""
+    program (two local Newton solves, hmdyn.statics.on_track; the branch settled on by its name
+    at the program's start, in the initial state's diagram) and compute no diagram of their
+    own here: one diagram in all (the start field's, for the initial B3), where the run
+    computed three before (the final field's and the one after the snap). Each name is the one
+    the diagram at that state's own field gives (hmdyn.statics.closest_branch, the independent
+    reference)."""
     import importlib
 
     equilibria = importlib.import_module("hmdyn.statics.equilibria")  # (the facade's function
@@ -74,7 +75,7 @@ def test_events_are_named_by_the_followed_branches_as_the_diagrams_name_them(pap
 
     monkeypatch.setattr(equilibria, "branch_diagram", counted)
     run = dynamics.simulate(near_fold(**{"numerics.error_estimate": False}))
-    assert [a for a, _ in calls] == [130.0, 120.0]
+    assert [a for a, _ in calls] == [130.0]
     res, snap = run.result, run.snaps[0]
     ke = (int(np.searchsorted(res.tau, snap["tau_peak"])) + len(res.tau)) // 2  # on B2
     for k, want in ((ke, snap["branch_to"]), (len(res.tau) - 1, run.final_static["branch"])):
@@ -396,3 +397,17 @@ def test_ring_down_schedule_keeps_the_onset_and_the_settled_state():
     assert 0 < relaxed.relaxed_tau < t1 - a["tau_peak"]
     assert plain.relaxed_tau == 0.0
     assert np.max(np.abs(plain.theta[-1] - relaxed.theta[-1])) < 1e-12
+
+
+@pytest.mark.parametrize("angles, same", [
+    ((180, 110), True), ((40, 180), True), ((180, 180), True), ((0, 90), True),
+    ((170, 190), False), ((180, 200), False), ((190, 350), True), ((200, 360), True),
+    ((-10, 10), False), ((540, 400), True)])
+def test_names_carry_along_a_program_only_within_a_half_turn(angles, same):
+    """A branch's name carries along the field program only where the diagrams name branches
+    alike: off 0/180 deg the names of (180, 360) deg are the mirror of (0, 180) deg's, and at
+    exactly 180 deg they continue those below (B2 at 180 deg is the upper pitchfork half, the
+    limit of B2 below, the limit of B3 above): a program through 180 deg is named by diagrams."""
+    from hmdyn.dynamics.simulation import _one_naming
+
+    assert _one_naming(angles) is same

@@ -226,12 +226,14 @@ def _track(beam, N: int, pts, theta, reverse: bool = False):
 
 
 def _one_naming(alpha_deg) -> bool:
-    """Whether the branches keep their names over these field angles: all within one half-turn
-    ``[m 180, (m + 1) 180)`` deg, the end at 180 deg (mod 360) included from below (the
-    diagram's names are mirrored across 180 deg, and B2 at 180 deg is the limit of B2 below)."""
+    """Whether the branches keep their names over these field angles: all within one half-turn,
+    ``[m 180, (m + 1) 180]`` deg for even m, ``(m 180, (m + 1) 180]`` for odd m (the diagrams'
+    names are mirrored across 180 deg: B2 at 180 deg is the limit of B2 below it, of B3 above)."""
     lo, hi = float(np.min(alpha_deg)), float(np.max(alpha_deg))
-    m = np.floor(lo / 180.0)
-    return hi < (m + 1) * 180.0 or (hi == (m + 1) * 180.0 and m % 2 == 0)
+    for m in (np.floor(lo / 180.0), np.floor(lo / 180.0) - 1.0):
+        if hi <= (m + 1) * 180.0 and (m * 180.0 <= lo if m % 2 == 0 else m * 180.0 < lo):
+            return True
+    return False
 
 
 def _named_at_start(track, beam, N: int, pts, cache) -> str | None:

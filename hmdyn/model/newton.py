@@ -66,7 +66,7 @@ def newton(system: System, u0, lam: float, *, tol: float = 1e-12, maxiter: int =
     for _ in range(maxiter):
         du = np.linalg.solve(system.G_u(u, lam), -system.G(u, lam))
         u += du
-        step = float(np.max(np.abs(du))) / max(1.0, float(np.max(np.abs(u))))
+        step = float(np.abs(du).max()) / max(1.0, float(np.abs(u).max()))
         if _converged(step, prev, tol):
             return u
         prev = step

@@ -98,11 +98,12 @@ def _correct(system: System, u_p, lam_p, t_u, t_lam, *, tol, maxiter):
             d = np.linalg.solve(A, -r)
         except np.linalg.LinAlgError:
             return None
-        if not np.all(np.isfinite(d)):
+        if not np.isfinite(d).all():
             return None
         u += d[:n]
         lam += d[n]
-        step = max(float(np.max(np.abs(d[:n]))) / max(1.0, float(np.max(np.abs(u)))),
+        # (array methods, not np.max: the same maxima without numpy's dispatch per call)
+        step = max(float(np.abs(d[:n]).max()) / max(1.0, float(np.abs(u).max())),
                    abs(float(d[n])) / max(1.0, abs(lam)))
         if _converged(step, prev, tol):
             return u, lam, k
