@@ -172,34 +172,37 @@ def static_relaxation(repeat):
     for a in (90.0, 170.0):
         sc = relaxation(a)
         model, prog, opts, N = dynamic_run.build(sc)
+        P = model.beam.P(prog.pstar(0.0))
         th0 = np.zeros(N - 1)
-        tau_end = float(prog.breakpoints[-1])
-
-        def go():
-            return integ.integrate(model, prog, th0, tau_end=tau_end, every=1.0, options=opts)
-
-        go()
-        best = min((_timed(go) for _ in range(max(repeat, 5))), key=lambda x: x[0])
-        whole, r = best
+        # the equilibrium it relaxes to, and how long it takes to come within 1e-3 of it
+        r = _relax(model, prog, th0, opts, float(prog.breakpoints[-1]))
+        eq = model.full(model.equilibrium(r.theta[-1][1:-1], P, np.radians(a)))
+        err = np.max(np.abs(r.theta - eq), axis=1)
+        tau_end = float(np.ceil(r.tau[np.argmax(err <= 1e-3)]))
+        whole, r = min((_timed(_relax, model, prog, th0, opts, tau_end)
+                        for _ in range(max(repeat, 5))), key=lambda x: x[0])
         fixed = whole - r.wall_time
-        th = model.equilibrium(r.theta[-1][1:-1], model.beam.P(prog.pstar(tau_end)),
-                                           np.radians(a))
-        err = float(np.max(np.abs(model.full(th) - r.theta[-1])))
+        err = float(np.max(np.abs(r.theta[-1] - eq)))
         mpe = MPE_QUOTED[a]
         print(f"static relaxation, alpha {a:g} deg, P = 20 (accuracy 1e-3: N = {N}, rtol "
-              f"{opts.rtol:g}, {r.n_steps} steps): integrate {whole * 1e3:.1f} ms, solver "
+              f"{opts.rtol:g}; {tau_end:g} tau to within 1e-3 of the equilibrium, "
+              f"{r.n_steps} steps): integrate {whole * 1e3:.1f} ms, solver "
               f"{r.wall_time * 1e3:.1f} ms, fixed cost {fixed * 1e3:.1f} ms (target <= 5 ms: "
               f"{'met' if fixed <= 5e-3 else 'NOT met'}); final state vs the static equilibrium "
               f"{err:.1e} rad; MagnetoPyElastica (issue 18's time) {mpe:.1f} s: "
               f"{mpe / whole:.0f}x")
         w, stages, solver, _ = timed_run(sc, repeat)
-        report("  hmdyn.run of that scene (events named by a diagram at N = 40)", w, stages,
-               solver)
+        report("  hmdyn.run of that scene over 30 tau (its events name the final state by "
+               "a branch diagram at N = 40)", w, stages, solver)
 
 
-def _timed(f):
+def _relax(model, prog, th0, opts, tau_end):
+    return integ.integrate(model, prog, th0, tau_end=tau_end, every=1.0, options=opts)
+
+
+def _timed(f, *args):
     t0 = time.perf_counter()
-    r = f()
+    r = f(*args)
     return time.perf_counter() - t0, r
 
 

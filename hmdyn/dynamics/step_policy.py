@@ -68,7 +68,10 @@ def stability_radius(q: int, phi_deg: float, r_max: float = 20.0, n: int = 4000)
     the unit disk, at each ``z = s e^{i (pi - phi)}``, 0 < s < r, on the ray at angle phi from
     the negative real axis; inf when the whole ray up to r_max is stable (inside the wedge).
 
-    The roots of all n points come from one batch of companion-matrix eigenvalues.
+    The roots come from batches of companion-matrix eigenvalues, in order along the ray, up to
+    the batch holding the first unstable point (the radii the step caps use lie at a tenth to a
+    third of r_max = 5: a few batches, not all n points; each point's eigenvalues are those of
+    one batch of all n, so the radius is the same).
     """
     rho = _bdf_rho(q).astype(complex)
     r = np.linspace(r_max / n, r_max, n)
@@ -76,8 +79,15 @@ def stability_radius(q: int, phi_deg: float, r_max: float = 20.0, n: int = 4000)
     C = np.zeros((n, q, q), complex)
     C[:, 0, :] = -rho[1:][None, :] / lead[:, None]
     C[:, np.arange(1, q), np.arange(q - 1)] = 1.0
-    bad = np.max(np.abs(np.linalg.eigvals(C)), axis=1) > 1.0 + 1e-12
-    return float(r[np.argmax(bad)] - r_max / n) if np.any(bad) else float("inf")
+    for k0 in range(0, n, _RADIUS_BATCH):
+        bad = np.max(np.abs(np.linalg.eigvals(C[k0:k0 + _RADIUS_BATCH])), axis=1) > 1.0 + 1e-12
+        if np.any(bad):
+            return float(r[k0 + np.argmax(bad)] - r_max / n)
+    return float("inf")
+
+
+#: points along the ray per batch of :func:`stability_radius`
+_RADIUS_BATCH = 50
 
 
 _RADIUS_MAX = 5.0
