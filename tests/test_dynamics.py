@@ -411,3 +411,30 @@ def test_names_carry_along_a_program_only_within_a_half_turn(angles, same):
     from hmdyn.dynamics.simulation import _one_naming
 
     assert _one_naming(angles) is same
+
+
+@pytest.mark.parametrize("alpha_deg", [90.0, 180.0])
+def test_a_field_raised_from_zero_names_its_branch_without_a_diagram(paper_beam, monkeypatch,
+                                                                      alpha_deg):
+    """A run whose field rises from P* = 0 (the straight beam, the only equilibrium without a
+    field) names the branch it settles on by following it back there: the branch through the
+    straight beam, B2 (at 90 deg; B1, the straight beam itself, at 180 deg below the first
+    pitchfork), with no diagram computed; the diagram at the final field
+    (hmdyn.statics.closest_branch, the reference) names it the same."""
+    import importlib
+
+    equilibria = importlib.import_module("hmdyn.statics.equilibria")
+    calls = []
+    real = equilibria.branch_diagram
+    monkeypatch.setattr(equilibria, "branch_diagram",
+                        lambda *a, **k: calls.append(a[1]) or real(*a, **k))
+    run = dynamics.simulate(make_scene({
+        "field.program": [{"tau": 0, "alpha_deg": alpha_deg, "pstar": 0.0},
+                          {"tau": 20, "alpha_deg": alpha_deg, "pstar": 0.0008},
+                          {"tau": 40, "alpha_deg": alpha_deg, "pstar": 0.0008}],
+        "initial": {"imperfection": 0.01}, "numerics.N": 12, "numerics.error_estimate": False,
+        "output.every": 0.5}, "rise.yaml"))
+    assert calls == []
+    res = run.result
+    want = statics.closest_branch(paper_beam, alpha_deg, 0.0008, res.theta[-1])[0]
+    assert run.final_static["branch"] == want == ("B2" if alpha_deg == 90.0 else "B1")

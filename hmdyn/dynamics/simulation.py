@@ -237,14 +237,18 @@ def _one_naming(alpha_deg) -> bool:
 
 
 def _named_at_start(track, beam, N: int, pts, cache) -> str | None:
-    """The name of the branch followed back in ``track`` to the program's start, in the diagram
-    already computed there (the initial state's, in ``cache``), when the names hold over the
-    program's angles (:func:`_one_naming`); None otherwise."""
+    """The name of the branch followed back in ``track`` to the program's start, when the names
+    hold over the program's angles (:func:`_one_naming`): at P* = 0 the branch through the
+    straight beam, which the diagrams name B2 (B1 at exactly 180 deg); else its name in the
+    diagram already computed there (the initial state's, in ``cache``); None otherwise."""
     if track is None or track.fold is not None or not _one_naming([p[1] for p in pts]):
         return None
     tau0, a0, p0 = pts[0]
     if track.tau[0] != tau0:
         return None
+    if p0 == 0.0:  # the only equilibrium without a field is the straight beam
+        straight = float(np.max(np.abs(track.theta[0]))) < 1e-9
+        return ("B1" if statics.normalize_alpha_deg(a0) == 180.0 else "B2") if straight else None
     d = cache.find(beam, a0, p0, N)
     return statics.label_in(d, p0, track.theta[0]) if d is not None else None
 
