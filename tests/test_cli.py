@@ -176,8 +176,10 @@ def test_results_are_ordinary_files(tmp_path):
 
 
 def test_static_scenes_never_build_the_dynamic_operators(tmp_path):
-    """A branches / fold_locus / family run imports neither the dynamic model nor the solvers
-    (checked in a fresh interpreter: this test process has imported everything)."""
+    """A branches / fold_locus / family run imports neither the dynamic model, its compiled
+    kernels nor the solvers (checked in a fresh interpreter: this test process has imported
+    everything); the statics' own compiled kernels (the shooting's RK4, the couple of Eq. 18b)
+    load numba, by design (issue 18)."""
     code = (
         "import sys\n"
         "from hmdyn.cli import main\n"
@@ -185,7 +187,7 @@ def test_static_scenes_never_build_the_dynamic_operators(tmp_path):
         f"    assert main(['run', f'scenarios/{{f}}.yaml', '-o', {str(tmp_path)!r}, '-q',"
         " '--no-plots']) == 0\n"
         "bad = [m for m in ('hmdyn.model.beam_model', 'hmdyn.dynamics.integrate',"
-        " 'hmdyn.model.kernels', 'sksundae', 'numba') if m in sys.modules]\n"
+        " 'hmdyn.model.kernels', 'sksundae') if m in sys.modules]\n"
         "assert not bad, bad\n"
     )
     root = Path(__file__).resolve().parent.parent

@@ -84,8 +84,8 @@ def eq18b(D2E: np.ndarray, theta, P: float, alpha: float, beam: Beam) -> np.ndar
     grid's second-derivative matrix with the boundary conditions eliminated
     (:attr:`hmdyn.model.cheb.BeamGrid.D2E`).
     """
-    if _vector(theta):  # the compiled couple (hmdyn.model.kernels): the same numbers
-        from .kernels import couple
+    if _vector(theta):  # the compiled couple (hmdyn.model.statics_kernels): the same numbers
+        from .statics_kernels import couple
 
         return D2E @ theta + couple(theta, float(P), float(alpha), 0.5 * P * P * beam.kappa)
     return D2E @ theta + torque(theta, P, alpha, beam)
@@ -95,7 +95,7 @@ def eq18b_jacobian(D2E: np.ndarray, theta, P: float, alpha: float, beam: Beam) -
     """d :func:`eq18b` / d theta, (n, n): ``D2E + diag(torque_theta)`` (minus Eq. 18b's H)."""
     J = np.array(D2E, dtype=float)
     if _vector(theta):
-        from .kernels import couple_dtheta_diag
+        from .statics_kernels import couple_dtheta_diag
 
         return couple_dtheta_diag(J, theta, float(P), float(alpha), P * P * beam.kappa)
     J.flat[:: J.shape[0] + 1] += torque_dtheta(theta, P, alpha, beam)
@@ -145,8 +145,8 @@ class Collocation:
     def G_lam(self, u, lam):
         P, a = self._pa(lam)
         dP, da = self._dir()
-        if _vector(u) and (dP or da):  # compiled (hmdyn.model.kernels.couple_dlam)
-            from .kernels import couple_dlam
+        if _vector(u) and (dP or da):  # compiled (hmdyn.model.statics_kernels.couple_dlam)
+            from .statics_kernels import couple_dlam
 
             kap = self.beam.kappa
             return couple_dlam(u, float(P), float(a), P * kap, P * P * kap, float(dP), float(da))

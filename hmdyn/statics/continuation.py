@@ -149,8 +149,7 @@ def trace(
         No bifurcations are expected (e.g. a field angle off 0/180 deg): a change of stability
         without a fold is then a jump between branches, not an event.
     stop_at_fold : bool
-        End at the first fold (exit ``"fold"``), with the point past it: for a caller that
-        wants the branch only up to where it folds (the points before are the same).
+        End at the first fold (exit ``"fold"``), with the point past it (the same points).
 
     Returns
     -------
@@ -163,9 +162,9 @@ def trace(
     ------
     ContinuationError
         When Newton fails even at the smallest step, when a step still jumps between branches
-        at the smallest step (near a sharp imperfect pitchfork a step can land on another
-        branch and still converge: each step is checked and retried smaller, :func:`_attempt`),
-        or when a fold or bifurcation found between two points cannot be located there.
+        at the smallest step (near a sharp imperfect pitchfork a step can land on another branch
+        and converge: each step is checked and retried smaller, :func:`_attempt`), or when a
+        fold or bifurcation found between two points cannot be located there.
     """
     curve = Curve()
     u = np.array(u0, dtype=float)
@@ -184,14 +183,8 @@ def trace(
         if cp is not None:
             curve.critical.append(cp)
         curve.points.append(pt)
-        if stop_at_fold and cp is not None and cp["kind"] == "fold":
-            curve.exit = "fold"
-            return curve
-        if edge is not None:
-            curve.exit = "lam_max" if edge == lam_max else "lam_min"
-            return curve
-        if closed_check is not None and len(curve.points) > 3 and closed_check(pt.u, pt.lam):
-            curve.exit = "closed"
+        curve.exit = _exit(curve, cp, edge, lam_max, stop_at_fold, closed_check)
+        if curve.exit:
             return curve
         # step control: fewer Newton iterations and a straighter path allow a longer step
         turn = np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)))
@@ -199,6 +192,18 @@ def trace(
         h = float(np.clip(h * grow, h_min, h_max))
     curve.exit = "max_points"
     return curve
+
+
+def _exit(curve: Curve, cp, edge, lam_max: float, stop_at_fold: bool, closed_check) -> str:
+    """Why :func:`trace` ends at the point just added to ``curve`` ('' when it goes on)."""
+    pt = curve.points[-1]
+    if stop_at_fold and cp is not None and cp["kind"] == "fold":
+        return "fold"
+    if edge is not None:
+        return "lam_max" if edge == lam_max else "lam_min"
+    if closed_check is not None and len(curve.points) > 3 and closed_check(pt.u, pt.lam):
+        return "closed"
+    return ""
 
 
 def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max: float,
