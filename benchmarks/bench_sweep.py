@@ -13,8 +13,9 @@ Takes the cells of the flagship sweep (scenarios/snap_locus.yaml) with one ramp 
 It prints the start-up (cluster, imports, compile) apart from the cells' phase, the overhead
 per cell of the one-worker sweep against the in-process cells (dispatch, result transfer and
 table writes; target <= 20 %), the speed-up of two workers over one (target >= 1.7x on two
-cores), cells per second, and what 10 000 cells would take on N cores. Run it on an otherwise
-idle machine: the ratios are only as good as the cores are free.
+cores), cells per second, and what 10 000 cells would take on N cores, and the CPU time of a cell in
+this process (which a shared machine's load does not inflate). Run it on an otherwise idle
+machine: the ratios are only as good as the cores are free.
 """
 
 from __future__ import annotations
@@ -50,12 +51,14 @@ def main():
     print(f"{n} cells of snap_locus.yaml (ramp to tau = {args.ramp:g}), {os.cpu_count()} cores")
 
     warm_up()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     serial = [run_cell(c) for c in cells]
     t_serial = time.perf_counter() - t0
     per_cell = t_serial / n
+    cpu = (time.process_time() - c0) / n  # what a shared machine's load does not inflate
     assert all(r["status"] == "done" for r in serial), [r["message"] for r in serial]
-    print(f"in-process, one after the other: {t_serial:.2f} s ({per_cell:.3f} s per cell)")
+    print(f"in-process, one after the other: {t_serial:.2f} s ({per_cell:.3f} s per cell; "
+          f"{cpu:.3f} s of CPU per cell, {1.0 / cpu:.2f} cells/s per core if it were idle)")
 
     runs = {}
     for w in (1, 2):
