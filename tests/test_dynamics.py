@@ -438,3 +438,19 @@ def test_a_field_raised_from_zero_names_its_branch_without_a_diagram(paper_beam,
     res = run.result
     want = statics.closest_branch(paper_beam, alpha_deg, 0.0008, res.theta[-1])[0]
     assert run.final_static["branch"] == want == ("B2" if alpha_deg == 90.0 else "B1")
+
+
+def test_across_180_deg_the_diagrams_name_the_states(paper_beam):
+    """A field turned through 180 deg (170 -> 200 deg on B2): the diagrams' names are mirrored
+    across 180 deg, so no followed branch carries its name there, and the branch settled on is
+    named by the diagram at the final field (hmdyn.statics.closest_branch, the reference): the
+    beam that followed B2 ends on what the diagram at 200 deg calls B3."""
+    run = dynamics.simulate(make_scene({
+        "field.program": [{"tau": 0, "alpha_deg": 170, "pstar": 0.004},
+                          {"tau": 100, "alpha_deg": 200, "pstar": 0.004},
+                          {"tau": 150, "alpha_deg": 200, "pstar": 0.004}],
+        "initial": {"branch": "B2"}, "numerics.N": 12, "numerics.error_estimate": False,
+        "output.every": 0.5}, "cross.yaml"))
+    res = run.result
+    want = statics.closest_branch(paper_beam, 200.0, 0.004, res.theta[-1])[0]
+    assert run.final_static["branch"] == want == "B3"

@@ -138,17 +138,31 @@ def estimate(res, res2, grid, snaps, snaps2=None) -> dict:
     return out
 
 
-def _label(beam, res, k: int, tracks: dict, cache) -> tuple[str, float]:
+def _label(beam, res, k: int, tracks: dict, cache, named=None, prog=None) -> tuple[str, float]:
     """``(label, distance)`` of the state at output ``k``: the branch followed in ``tracks``
     (label -> :class:`~hmdyn.statics.ProgramTrack`) that it belongs to, by two local Newton
-    solves (:func:`hmdyn.statics.on_track`), else the nearest equilibrium of the diagram at its
-    field (:func:`hmdyn.statics.closest_branch`, from the run's ``cache``)."""
+    solves (:func:`hmdyn.statics.on_track`), where the branch's name, given at tau
+    ``named[label]``, holds between there and the state (:func:`_one_naming` over the program
+    ``prog``'s angles); else the nearest equilibrium of the diagram at its field
+    (:func:`hmdyn.statics.closest_branch`, from the run's ``cache``)."""
     a, p, th = float(res.alpha_deg[k]), float(res.pstar[k]), res.theta[k]
+    tau = float(res.tau[k])
     for lab, tr in tracks.items():
-        d = statics.on_track(tr, beam, float(res.tau[k]), a, p, th)
+        if named is None or not _one_naming(_angles(prog, named[lab], tau)):
+            continue
+        d = statics.on_track(tr, beam, tau, a, p, th)
         if d is not None and d < MATCH_TOL:
             return lab, d
     return statics.closest_branch(beam, a, p, th, cache=cache)
+
+
+def _angles(prog, t0: float, t1: float) -> np.ndarray:
+    """The field angles the program takes between ``t0`` and ``t1`` (its ends and the
+    breakpoints between: it is linear in between)."""
+    lo, hi = min(t0, t1), max(t0, t1)
+    bps = np.asarray(prog.breakpoints, dtype=float)
+    ts = np.concatenate([[lo, hi], bps[(bps > lo) & (bps < hi)]])
+    return np.asarray(prog.alpha_deg(ts), dtype=float)
 
 
 #: a state within this distance (rad, nodal) of an equilibrium is on its branch
@@ -156,9 +170,10 @@ MATCH_TOL = 0.05
 
 
 def branch_before(beam, res, k0: int, known: str | None, tol: float = MATCH_TOL, tracks=None,
-                  cache=None):
+                  cache=None, named=None, prog=None):
     """The branch the beam was on before output ``k0``: walk back until the state matches one
-    (:func:`_label`, with the followed branches ``tracks`` and the run's diagram ``cache``).
+    (:func:`_label`, with the followed branches ``tracks``, where they were named ``named``,
+    the program ``prog`` and the run's diagram ``cache``).
 
     Near a fold the state lags behind the vanished branch, so the output just before a snap
     may match nothing; earlier outputs do.
@@ -169,7 +184,7 @@ def branch_before(beam, res, k0: int, known: str | None, tol: float = MATCH_TOL,
     best = ("", np.inf)
     while k0 - back >= 0 and back <= 512:
         k = k0 - back
-        lab, d = _label(beam, res, k, tracks or {}, cache)
+        lab, d = _label(beam, res, k, tracks or {}, cache, named, prog)
         if d < tol:
             return lab, d
         best = min(best, (lab, d), key=lambda x: x[1])
@@ -177,9 +192,10 @@ def branch_before(beam, res, k0: int, known: str | None, tol: float = MATCH_TOL,
     return best
 
 
-def _final_static(sim: Simulation, beam, N: int, pts, cache) -> None:
+def _final_static(sim: Simulation, beam, N: int, pts, cache, named: dict) -> None:
     """``sim.final_static``: the discrete equilibrium at the final field nearest the final
-    state, and (in ``sim.tracks``) its branch followed back along the program.
+    state, and (in ``sim.tracks``, with the tau where its name was given in ``named``) its
+    branch followed back along the program.
 
     Its name, without a diagram where the branches followed along the program give it: the
     start branch's where that branch ends on it (:func:`hmdyn.statics.on_track`), else the name
@@ -196,8 +212,10 @@ def _final_static(sim: Simulation, beam, N: int, pts, cache) -> None:
         sim.final_static = None
         return
     thF = grid.full(uF)
-    local = [(lab, d) for lab, tr in sim.tracks.items()
-             if (d := statics.on_track(tr, beam, float(res.tau[-1]), aF, pF, thF)) is not None]
+    # the start branch names it where its name holds from the start to the end
+    same = _one_naming([q[1] for q in pts])
+    local = [(lab, d) for lab, tr in sim.tracks.items() if same
+             and (d := statics.on_track(tr, beam, float(res.tau[-1]), aF, pF, thF)) is not None]
     back = None
     if local:
         labF, dF = local[0]
@@ -215,6 +233,8 @@ def _final_static(sim: Simulation, beam, N: int, pts, cache) -> None:
                         "theta_L": float(grid.E[-1] @ uF), "match": dF}
     if back is not None and labF not in sim.tracks:
         sim.tracks[labF] = back
+        # where its name was given: at the start (it holds over the program) or at the end
+        named[labF] = float(pts[0][0]) if lab0 else float(res.tau[-1])
 
 
 def _track(beam, N: int, pts, theta, reverse: bool = False):
@@ -266,19 +286,22 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
     res = sim.result
     cache = statics.DiagramCache() if cache is None else cache
     pts = prog.points
+    named: dict = {}  # label of a followed branch -> the tau where that name was given
     # the branch the run starts on, followed along the program
     if known and len(pts) > 1:
         tr = _track(beam, N, pts, res.theta[0])
         if tr is not None:
             sim.tracks[known] = tr
+            named[known] = float(res.tau[0])
     # the settled state: the discrete equilibrium at the final field nearest the final state,
     # and its branch followed back along the program
-    _final_static(sim, beam, N, pts, cache)
+    _final_static(sim, beam, N, pts, cache, named)
     for ev in locate_snaps(model, prog, res):
         k0, kp, k1 = ev["k"]
-        lab_from, d_from = branch_before(beam, res, k0, known, tracks=sim.tracks, cache=cache)
+        lab_from, d_from = branch_before(beam, res, k0, known, tracks=sim.tracks, cache=cache,
+                                         named=named, prog=prog)
         ke = min(k1 + 1, len(res.tau) - 1)
-        lab_to, d_to = _label(beam, res, ke, sim.tracks, cache)
+        lab_to, d_to = _label(beam, res, ke, sim.tracks, cache, named, prog)
         if d_from > MATCH_TOL:  # the run started away from every equilibrium: no branch left
             lab_from = "none"
         if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap
