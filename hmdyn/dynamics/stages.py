@@ -52,14 +52,14 @@ def _single_steps(make, model, piece, sun_opts, watch, t, y, t1, is_ida, consist
     terminal root function (:class:`StepRule`): the solver evaluates it at
     the end of every step, where the rule sees exactly what a loop of single steps from Python
     saw, and the stage ends at the step where it first holds, its state exact. The steps are
-    bitwise those of single steps from Python (the main job: 2657 steps either way), at about
-    half the Python per step; what is left is the rule itself, stateful over the steps (a peak
-    passed, a swing over a window, steps at the cap), so it cannot be a C function.
+    bitwise those of single steps from Python (the main job: 2657 steps either way); what is
+    left of Python per step is the rule itself, stateful over the steps (a peak passed, a swing
+    over a window, steps at the cap), which scikit-sundae calls as a Python function.
 
-    IDA's steps stay single steps from Python: IDA's root check interpolates the state into
-    its own work vectors, and its steps then differ from those without a root function at
-    round-off (8.9e-16 from the second step on, measured), enough to change a run's step count
-    (the IDA main job took 2919 steps with it, 2831 without).
+    IDA's steps stay single steps from Python: with a root function its steps differ from
+    those without at round-off (measured on the IDA main job's lead-in: the same step times
+    over 300 steps, the states 8.9e-16 apart from the second step on), enough to change a run's
+    step count (the IDA main job took 2919 steps with it, 2831 without).
     """
     if is_ida:
         return _python_steps(make, model, piece, sun_opts, watch, t, y, t1, consistent, kinetic,
