@@ -511,7 +511,7 @@ def test_a_stage_that_ends_on_a_step_rule_takes_the_steps_of_single_steps():
 
     m, th, P = paper_equilibrium(N=12, c_visc=0.3, eta=0.01)
     prog = FieldProgram([(0.0, 90.0, 0.004), (50.0, 90.0, 0.004)])
-    piece = integ._Piece(prog, 0, m.beam.S)
+    piece = prog.piece(0, m.beam.S)
     z = m.grid.zeta[1:-1]
     y0 = m.pack(th + 0.2 * np.sin(0.5 * np.pi * z))  # released at rest: T rises, peaks, falls
     sun = integ._sundials_options(m, SolverOptions(rtol=1e-8, atol=1e-10), 5, 0.0)

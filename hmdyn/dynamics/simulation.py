@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import statics
-from ..model.cheb import BeamGrid
+from ..model.cheb import grid_for
 from ..model.physics import pstar_to_P
 from .events import accuracy_parts, locate_snaps, settle_time, snap_windows
 
-__all__ = ["Simulation", "identify_events", "dense_windows", "estimate", "space_error",
+__all__ = ["Simulation", "identify_events", "end_state", "dense_windows", "estimate", "space_error",
            "branch_before", "DENSE_PER_PERIOD"]
 
 
@@ -39,13 +39,15 @@ class Simulation:
     estimates: dict = field(default_factory=dict)  # the parts of the estimate (see _estimate)
     accuracy: float | None = None  # numerics.accuracy, when the scenario gave one
     windows: list[dict] = field(default_factory=list)  # dense samples through each snap
+    response: dict | None = None  # the steady response to an oscillation (dynamics.response)
+    program: object = None  # the field program integrated (hmdyn.dynamics.field.FieldProgram)
 
 
 def space_error(theta, grid) -> float:
     """Spatial truncation estimate (rad): the largest of the last three Chebyshev coefficients
     of theta, over all rows (times) given."""
-    c = np.abs(np.atleast_2d(np.asarray(theta)) @ grid.Vinv.T)
-    return float(np.max(c[:, -3:]))
+    c = np.abs(grid.coefficients(np.atleast_2d(np.asarray(theta))))
+    return float(np.max(c[..., -3:]))  # (of every segment of a programmed magnetization)
 
 
 #: dense output through a snap: at least this many samples per period of the first mode of
@@ -66,7 +68,7 @@ def dense_windows(model, prog, res, snaps, final=None) -> list[dict]:
     th = final["theta"] if final is not None else res.theta[0]
     P, a = res.pstar[-1] * res.S / 3.0, np.radians(res.alpha_deg[-1])
     try:
-        w = model.frequencies(th[1:-1], P, a)
+        w = model.frequencies(model.grid.interior(th), P, a)
         w1 = float(np.min(w[np.isfinite(w) & (w > 0)]))
     except Exception:  # noqa: BLE001 - no oscillatory mode (overdamped flow): steps only
         w1 = float("nan")
@@ -148,7 +150,7 @@ def _label(beam, res, k: int, tracks: dict, cache, named=None, prog=None) -> tup
     a, p, th = float(res.alpha_deg[k]), float(res.pstar[k]), res.theta[k]
     tau = float(res.tau[k])
     for lab, tr in tracks.items():
-        if named is None or not _one_naming(_angles(prog, named[lab], tau)):
+        if named is None or lab not in named or not _one_naming(_angles(prog, named[lab], tau)):
             continue
         d = statics.on_track(tr, beam, tau, a, p, th)
         if d is not None and d < MATCH_TOL:
@@ -192,36 +194,56 @@ def branch_before(beam, res, k0: int, known: str | None, tol: float = MATCH_TOL,
     return best
 
 
-def _final_static(sim: Simulation, beam, N: int, pts, cache, named: dict) -> None:
-    """``sim.final_static``: the discrete equilibrium at the final field nearest the final
-    state, and (in ``sim.tracks``, with the tau where its name was given in ``named``) its
-    branch followed back along the program.
+def end_state(model, prog, res):
+    """``(theta, alpha_deg, pstar, averaged)``: the state the run's end is judged by and its
+    field. Under an oscillation, theta averaged over the last whole drive period (64 samples
+    of the solver's interpolant) at the field of the breakpoints there, the mean field: a beam
+    that keeps oscillating is judged by the equilibrium it oscillates about, not by where the
+    last output catches it (``averaged`` True); else the final state at the final field."""
+    from .integrate import sample
 
-    Its name, without a diagram where the branches followed along the program give it: the
-    start branch's where that branch ends on it (:func:`hmdyn.statics.on_track`), else the name
-    at the program's start that its branch, followed back there, has in the diagram computed
-    for the initial state (:func:`_named_at_start`); only otherwise the diagram at the final
-    field's."""
+    osc = prog.oscillation
+    t1 = float(res.tau[-1])
+    t0 = t1 - (osc.period if osc is not None else 0.0)
+    if osc is None or t0 < max(osc.start + osc.rise, float(res.tau[0])):
+        return res.theta[-1], float(res.alpha_deg[-1]), float(res.pstar[-1]), False
+    t = t0 + (t1 - t0) * np.arange(64) / 64
+    th = sample(model, prog, res, t)["theta"].mean(axis=0)
+    a, p = prog.base(0.5 * (t0 + t1))
+    return th, float(a), float(p), True
+
+
+def _final_static(sim: Simulation, beam, N: int, pts, cache, named: dict, end,
+                  carry: bool) -> None:
+    """``sim.final_static``: the discrete equilibrium at the end's field (``end``, what
+    :func:`end_state` gives) nearest the end's state, and (in ``sim.tracks``, with the tau where
+    its name was given in ``named``) its branch followed back along the program.
+
+    Its name, without a diagram where the branches followed along the program give it
+    (``carry``): the start branch's where that branch ends on it
+    (:func:`hmdyn.statics.on_track`), else the name at the program's start that its branch,
+    followed back there, has (:func:`_named_at_start`); only otherwise the diagram at the end's
+    field."""
     res = sim.result
-    aF, pF = float(res.alpha_deg[-1]), float(res.pstar[-1])
-    grid = BeamGrid(N)
+    thE, aF, pF, _ = end
+    grid = grid_for(beam, N)
     sysF = statics.Collocation(beam, grid, alpha=np.radians(aF), param="P")
     try:
-        uF = statics.newton(sysF, res.theta[-1][1:-1], pstar_to_P(pF, beam.S))
+        uF = statics.newton(sysF, grid.interior(thE), pstar_to_P(pF, beam.S))
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
         return
     thF = grid.full(uF)
     # the start branch names it where its name holds from the start to the end
-    same = _one_naming([q[1] for q in pts])
+    same = carry and _one_naming([q[1] for q in pts])
     local = [(lab, d) for lab, tr in sim.tracks.items() if same
              and (d := statics.on_track(tr, beam, float(res.tau[-1]), aF, pF, thF)) is not None]
-    back = None
+    back, lab0 = None, None
     if local:
         labF, dF = local[0]
     else:
         back = _track(beam, N, pts, thF, reverse=True) if len(pts) > 1 else None
-        lab0 = _named_at_start(back, beam, N, pts, cache)
+        lab0 = _named_at_start(back, beam, N, pts, cache) if carry else None
         try:
             labF, dF = (lab0, 0.0) if lab0 else statics.closest_branch(beam, aF, pF, thF,
                                                                        cache=cache)
@@ -229,7 +251,7 @@ def _final_static(sim: Simulation, beam, N: int, pts, cache, named: dict) -> Non
             sim.final_static = None
             return
     sim.final_static = {"branch": labF, "theta": thF,
-                        "error": float(np.max(np.abs(res.theta[-1] - thF))),
+                        "error": float(np.max(np.abs(thE - thF))),
                         "theta_L": float(grid.E[-1] @ uF), "match": dF}
     if back is not None and labF not in sim.tracks:
         sim.tracks[labF] = back
@@ -285,30 +307,39 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
     :class:`~hmdyn.statics.DiagramCache`, so one field costs one diagram)."""
     res = sim.result
     cache = statics.DiagramCache() if cache is None else cache
-    pts = prog.points
-    named: dict = {}  # label of a followed branch -> the tau where that name was given
+    pts = prog.track_points or ()  # none for a drive table (its cubic is no breakpoint path)
+    # names carry along followed branches for the paper's beam under a program of breakpoints
+    # (an oscillation's angles are not its breakpoints')
+    carry = bool(pts) and prog.oscillation is None and beam.uniform
+    named: dict | None = {} if carry else None  # followed branch -> the tau it was named at
     # the branch the run starts on, followed along the program
     if known and len(pts) > 1:
         tr = _track(beam, N, pts, res.theta[0])
         if tr is not None:
             sim.tracks[known] = tr
-            named[known] = float(res.tau[0])
-    # the settled state: the discrete equilibrium at the final field nearest the final state,
+            if carry:
+                named[known] = float(res.tau[0])
+    # the settled state: the discrete equilibrium at the end's field nearest the end's state,
     # and its branch followed back along the program
-    _final_static(sim, beam, N, pts, cache, named)
+    end = end_state(model, prog, res)
+    _final_static(sim, beam, N, pts, cache, {} if named is None else named, end, carry)
     for ev in locate_snaps(model, prog, res):
         k0, kp, k1 = ev["k"]
         lab_from, d_from = branch_before(beam, res, k0, known, tracks=sim.tracks, cache=cache,
                                          named=named, prog=prog)
         ke = min(k1 + 1, len(res.tau) - 1)
-        lab_to, d_to = _label(beam, res, ke, sim.tracks, cache, named, prog)
+        if end[3] and k1 == len(res.tau) - 1:  # driven motion to the end: where it oscillates
+            lab_to, d_to = statics.closest_branch(beam, end[1], end[2], end[0], cache=cache)
+        else:
+            lab_to, d_to = _label(beam, res, ke, sim.tracks, cache, named, prog)
         if d_from > MATCH_TOL:  # the run started away from every equilibrium: no branch left
             lab_from = "none"
         if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap
             continue
         sim.snaps.append({"tau": ev["tau"], "alpha_deg": ev["alpha_deg"], "pstar": ev["pstar"],
                           "tau_peak": ev["tau_peak"], "branch_from": lab_from,
-                          "branch_to": lab_to, "match_from": d_from, "match_to": d_to})
+                          "branch_to": lab_to, "match_from": d_from, "match_to": d_to,
+                          "drive_phase_deg": float(prog.drive_phase_deg(ev["tau"]))})
         known = lab_to
     # settling: from when on theta_L stays within SETTLE_TOL of the branch it ends on (followed
     # along the program, so a beam that rings down while the field still moves counts as

@@ -5,7 +5,8 @@
 It estimates the memory and the output size a run needs, from the sizes that dominate them
 (dense Chebyshev operators and stored shapes for the statics, the stored state history for a
 dynamic run, the GIF frames), and refuses above ``limits.memory_gib`` / ``limits.output_gib``,
-naming the key that drives the size; and it reads the restart file of ``initial.from``.
+naming the key that drives the size; it reads the restart file of ``initial.from`` and the
+drive table of ``field.table``, and it checks an oscillation's step budget and output spacing.
 """
 
 from __future__ import annotations
@@ -66,16 +67,17 @@ def static_N(sc: Scenario, pstar_max: float | None = None) -> int:
     return statics.auto_N(P)
 
 
-def static_memory(N: int, n_curves: int = 1) -> float:
+def static_memory(N: int, n_curves: int = 1, segments: int = 1) -> float:
     """Bytes a static computation at Chebyshev degree N holds: the dense operators and the
-    stored shapes of up to nine branches per curve."""
-    n = float(N + 1)
-    return (BASE + STATIC_DENSE * n * n * 8.0 + static_output(N, n_curves))
+    stored shapes of up to nine branches per curve (a programmed magnetization has N + 1 nodes
+    per segment)."""
+    n = float(N + 1) * segments
+    return (BASE + STATIC_DENSE * n * n * 8.0 + static_output(N, n_curves, segments))
 
 
-def static_output(N: int, n_curves: int = 1) -> float:
+def static_output(N: int, n_curves: int = 1, segments: int = 1) -> float:
     """Bytes of the stored shapes (theta, x, y per point) of a static result."""
-    return n_curves * STATIC_BRANCHES * STATIC_POINTS * float(N + 1) * 3 * 8.0
+    return n_curves * STATIC_BRANCHES * STATIC_POINTS * float(N + 1) * segments * 3 * 8.0
 
 
 def window_max(sc: Scenario) -> float | None:
@@ -101,7 +103,8 @@ def _static(sc: Scenario) -> Estimate:
     n_curves = max(1, len(sc.alphas_deg))
     if sl:
         n_curves = len(sl)
-    memory, output = static_memory(N, n_curves), static_output(N, n_curves)
+    K = len(sc.beam.breaks) + 1  # Chebyshev grids, one per segment of the magnetization
+    memory, output = static_memory(N, n_curves, K), static_output(N, n_curves, K)
     if sc.numerics.N:
         key = "numerics.N"
     elif sc.field.window:
@@ -113,20 +116,39 @@ def _static(sc: Scenario) -> Estimate:
     return Estimate(memory, output, N, f"Chebyshev degree N = {N:.6g}", key)
 
 
+#: bytes per row of a drive table held during a run (its columns, the spline's coefficients
+#: and the integrator's copy of them, with a margin)
+TABLE_ROW = 256
+
+
+def _span(sc: Scenario) -> tuple[float, int]:
+    """``(tau_end, table rows)`` of a dynamic scenario; ``field.table`` is read (and checked)
+    for it."""
+    if sc.field.table:
+        from .drive_table import read_table
+
+        table = read_table(sc)
+        return table.tau[-1], len(table.tau)
+    return sc.field.program[-1].tau, 0
+
+
 def _dynamic(sc: Scenario) -> Estimate:
     from .resolve import N_MAX, numerics
 
     N, _, _ = numerics(sc)
     if sc.numerics.accuracy is not None:
         N = max(N, N_MAX)  # an accuracy target may raise N up to N_MAX (hmdyn.scenario.resolve)
-    tau_end = sc.field.program[-1].tau
+    tau_end, rows = _span(sc)
     every = float(sc.output.every)
     n_out = math.floor(tau_end / every * (1 + 1e-12)) + 2.0
-    state = n_out * (N + 1) * 8.0
-    memory = BASE + DYNAMIC_COPIES * state + DYNAMIC_SERIES * n_out * 8.0
-    output = 2 * state + 16 * n_out * 8.0  # theta, theta_tau; the per-time series
-    key = "numerics.N" if N + 1 > n_out else "output.every"
-    what = f"{n_out:.6g} output times of {N + 1} nodes"
+    nodes = (N + 1) * (len(sc.beam.breaks) + 1)  # per segment of a programmed magnetization
+    state = n_out * nodes * 8.0
+    memory = (BASE + DYNAMIC_COPIES * state + DYNAMIC_SERIES * n_out * 8.0
+              + TABLE_ROW * rows)
+    # theta, theta_tau; the per-time series; a drive table's samples (/field/table)
+    output = 2 * state + 16 * n_out * 8.0 + 3 * 8.0 * rows
+    key = "numerics.N" if nodes > n_out else "output.every"
+    what = f"{n_out:.6g} output times of {nodes} nodes"
     gif = sc.output.gif
     if gif.enabled:
         px = (6.0 * gif.dpi) * (4.5 * gif.dpi)
@@ -166,11 +188,49 @@ def _check_limits(sc: Scenario, est: Estimate):
                 f"or raise limits.{kind}_gib"))
 
 
+#: the fewest solver steps one period of an oscillation costs: CVODE on a sine drive around B2
+#: at 120 deg (N = 16) took 10-13 steps a period at rtol 1e-3, 56-74 at 1e-6 and 99-186 at
+#: 4.7e-8 (benchmarks/bench_drive.py); the floor stays below all of them, so the pre-flight
+#: refuses only runs that cannot fit the step budget at any tolerance
+DRIVE_STEPS_MIN = 5
+#: the most an output interval may span of a drive period: coarser histories alias the drive
+OUTPUTS_PER_PERIOD = 8
+
+
+def _check_drive(sc: Scenario) -> None:
+    """An oscillation's step budget (its periods times :data:`DRIVE_STEPS_MIN` within the
+    integrator's ``max_total_steps``) and output spacing (at least
+    :data:`OUTPUTS_PER_PERIOD` outputs per period), before the run starts."""
+    osc = sc.field.oscillation if sc.analysis == "dynamics" else None
+    if osc is None:
+        return
+    from ..dynamics.solver_options import SolverOptions
+
+    key = "frequency_hz" if "frequency_hz" in osc.si else "frequency"
+    given = sc.get(f"field.oscillation.{key}")
+    every, T = float(sc.output.every), osc.period
+    if every > T / OUTPUTS_PER_PERIOD * (1 + 1e-12):
+        raise ScenarioError(one_line(
+            f"{sc.source}: output.every = {excerpt(every)}: samples the drive (period "
+            f"{T:.4g} tau, field.oscillation.{key} = {excerpt(given)}) {T / every:.3g} times a "
+            f"period, and the histories would alias it (allowed: output.every <= period / "
+            f"{OUTPUTS_PER_PERIOD} = {T / OUTPUTS_PER_PERIOD:.4g})"))
+    periods = (sc.field.program[-1].tau - osc.start) / T
+    budget = SolverOptions().max_total_steps
+    if periods * DRIVE_STEPS_MIN > budget:
+        raise ScenarioError(one_line(
+            f"{sc.source}: field.oscillation.{key} = {excerpt(given)}: the run spans "
+            f"{periods:.3g} drive periods, at least {periods * DRIVE_STEPS_MIN:.3g} solver "
+            f"steps ({DRIVE_STEPS_MIN} a period), above the budget of {budget} steps: lower the "
+            "frequency or shorten field.program"))
+
+
 def preflight(sc: Scenario) -> Estimate:
     """Check what can be checked before the work starts; raise :class:`ScenarioError` (one line)
     or return the :class:`Estimate` of the run."""
     est = estimate(sc)
     _check_limits(sc, est)
+    _check_drive(sc)
     if sc.analysis == "dynamics" and sc.initial.from_path is not None:
         restart_state(sc)
     return est

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.cheb import BeamGrid, interp
+from ..model.cheb import grid_for, grid_of
 from ..model.collocation import (
     DEFAULT_N,
     Collocation,
@@ -67,7 +67,7 @@ def label_in(diagram, pstar: float, theta_full) -> str | None:
     it is none of them."""
     beam = diagram.beam
     sys_ = _system(beam, diagram.N, np.radians(normalize_alpha_deg(diagram.alpha_deg)), 1.0)
-    u = np.asarray(theta_full, float)[1:-1]
+    u = sys_.grid.interior(np.asarray(theta_full, float))
     for lab in diagram.labels():
         b = diagram.branches[lab]
         for k in _brackets(b, pstar):
@@ -99,7 +99,7 @@ def _polish(sys_: Collocation, b: StaticBranch, k: int, pstar: float) -> np.ndar
     ps = b.pstar
     f = (pstar - ps[k]) / (ps[k + 1] - ps[k]) if ps[k + 1] != ps[k] else 0.0
     guess = b.theta[k] + f * (b.theta[k + 1] - b.theta[k])
-    return newton(sys_, guess[1:-1], pstar_to_P(pstar, b.S))
+    return newton(sys_, sys_.grid.interior(guess), pstar_to_P(pstar, b.S))
 
 
 def equilibrium(beam: Beam, alpha_deg: float, pstar: float, branch: str, *, N: int = DEFAULT_N,
@@ -198,13 +198,13 @@ def track_program(beam: Beam, N: int, points, theta_full, *, reverse: bool = Fal
         Follow the program backwards in time (from its end), e.g. the branch a run settled on.
     """
     pts = [tuple(map(float, p)) for p in points]
-    grid = BeamGrid(N)
+    grid = grid_for(beam, N)
     segs = list(zip(pts[:-1], pts[1:], strict=True))
     if reverse:
         segs = [(b, a) for a, b in reversed(segs)]
     start = pts[-1] if reverse else pts[0]
     sys0 = Collocation(beam, grid, alpha=np.radians(start[1]), param="P")
-    u = newton(sys0, np.asarray(theta_full, float)[1:-1], pstar_to_P(start[2], beam.S))
+    u = newton(sys0, grid.interior(np.asarray(theta_full, float)), pstar_to_P(start[2], beam.S))
     out = {"tau": [start[0]], "alpha_deg": [start[1]], "pstar": [start[2]], "u": [u]}
     fold = None
     for (t0, a0, p0), (t1, a1, p1) in segs:
@@ -252,8 +252,9 @@ def closest_branch(beam: Beam, alpha_deg: float, pstar: float, theta_full, *,
     to the statics grid. The diagram comes from ``cache`` when given.
     """
     th = np.asarray(theta_full, float)
-    if len(th) != N + 1:
-        th = interp(th, BeamGrid(N).zeta)
+    grid = grid_for(beam, N)
+    if len(th) != grid.n_nodes:  # another resolution: interpolate the Chebyshev data
+        th = grid_of(beam, len(th)).interp(th, grid.zeta)
     best = ("", np.inf)
     for lab, eq in equilibria(beam, alpha_deg, pstar, N=N, cache=cache):
         d = float(np.max(np.abs(eq - th)))
@@ -277,25 +278,24 @@ def on_track(track: ProgramTrack, beam: Beam, tau: float, alpha_deg: float, psta
     ts = track.tau
     if not ts[0] <= tau <= ts[-1]:
         return None
-    N = track.theta.shape[1] - 1
-    grid = BeamGrid(N)
+    grid = grid_of(beam, track.theta.shape[1])
     th = np.asarray(theta_full, float)
-    if len(th) != N + 1:
-        th = interp(th, grid.zeta)
+    if len(th) != grid.n_nodes:  # another resolution: interpolate the Chebyshev data
+        th = grid_of(beam, len(th)).interp(th, grid.zeta)
     k = min(int(np.searchsorted(ts, tau, side="right")), len(ts) - 1)
     j = max(k - 1, 0)
     f = (tau - ts[j]) / (ts[k] - ts[j]) if ts[k] > ts[j] else 0.0
-    guess = track.theta[j] + f * (track.theta[k] - track.theta[j])
+    guess = grid.interior(track.theta[j] + f * (track.theta[k] - track.theta[j]))
     sys_ = Collocation(beam, grid, alpha=np.radians(alpha_deg), param="P")
     P = pstar_to_P(pstar, beam.S)
     try:
-        u_track = newton(sys_, guess[1:-1], P)
-        u_state = newton(sys_, th[1:-1], P)
+        u_track = newton(sys_, guess, P)
+        u_state = newton(sys_, grid.interior(th), P)
     except (ContinuationError, np.linalg.LinAlgError):
         return None
     # the track's equilibrium lies within the chord between its points (a solve that left
     # it for another branch, near a fold, is no answer), and the state's is the same
     chord = float(np.max(np.abs(track.theta[k] - track.theta[j])))
-    if np.max(np.abs(u_track - guess[1:-1])) > chord + 1e-9 or not _same(u_state, u_track):
+    if np.max(np.abs(u_track - guess)) > chord + 1e-9 or not _same(u_state, u_track):
         return None
     return float(np.max(np.abs(grid.full(u_track) - th)))
