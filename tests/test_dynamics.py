@@ -54,6 +54,44 @@ def test_snap_emerges_after_the_fold_and_is_identified(sim):
     assert sim.tracks["B3"].fold["alpha_deg"] == pytest.approx(FOLD_ALPHA, abs=FOLD_TOL_N12)
 
 
+def test_events_are_named_by_the_followed_branches_as_the_diagrams_name_them(paper_beam,
+                                                                              monkeypatch):
+    """The events of the near-fold run name its states by the branches followed along the
+    program (two local Newton solves, hmdyn.statics.on_track; the branch settled on by its name
+    at the program's start, in the initial state's diagram) and compute no diagram of their
+    own here: one diagram in all (the start field's, for the initial B3), where the run
+    computed three before (the final field's and the one after the snap). Each name is the one
+    the diagram at that state's own field gives (hmdyn.statics.closest_branch, the independent
+    reference)."""
+    import importlib
+
+    equilibria = importlib.import_module("hmdyn.statics.equilibria")  # (the facade's function
+    calls = []  # of that name shadows the module)
+    real = equilibria.branch_diagram
+
+    def counted(beam, alpha_deg, pstar_max, **kw):
+        calls.append((alpha_deg, pstar_max))
+        return real(beam, alpha_deg, pstar_max, **kw)
+
+    monkeypatch.setattr(equilibria, "branch_diagram", counted)
+    run = dynamics.simulate(near_fold(**{"numerics.error_estimate": False}))
+    assert [a for a, _ in calls] == [130.0]
+    res, snap = run.result, run.snaps[0]
+    ke = (int(np.searchsorted(res.tau, snap["tau_peak"])) + len(res.tau)) // 2  # on B2
+    for k, want in ((ke, snap["branch_to"]), (len(res.tau) - 1, run.final_static["branch"])):
+        lab, _ = statics.closest_branch(paper_beam, float(res.alpha_deg[k]),
+                                        float(res.pstar[k]), res.theta[k])
+        assert lab == want == "B2"
+    # a state on B2 does not belong to the followed B3, at a field where both exist
+    k = int(np.searchsorted(res.tau, 50.0))  # alpha = 127.5 deg, before the B3 fold
+    b2 = statics.equilibrium(paper_beam, float(res.alpha_deg[k]), 0.004, "B2", N=12)
+    assert statics.on_track(run.tracks["B3"], paper_beam, float(res.tau[k]),
+                            float(res.alpha_deg[k]), 0.004, b2) is None
+    d = statics.on_track(run.tracks["B3"], paper_beam, float(res.tau[k]),
+                         float(res.alpha_deg[k]), 0.004, res.theta[k])
+    assert d is not None and d < 1e-3  # the beam rides B3 quasi-statically there
+
+
 def test_rings_down_onto_static_B2(sim, paper_beam):
     """The final state is the static B2 at the final field, and the beam settles (theta_L
     within dynamics.SETTLE_TOL of the moving B2) after the snap's peak and no later than
@@ -359,3 +397,60 @@ def test_ring_down_schedule_keeps_the_onset_and_the_settled_state():
     assert 0 < relaxed.relaxed_tau < t1 - a["tau_peak"]
     assert plain.relaxed_tau == 0.0
     assert np.max(np.abs(plain.theta[-1] - relaxed.theta[-1])) < 1e-12
+
+
+@pytest.mark.parametrize("angles, same", [
+    ((180, 110), True), ((40, 180), True), ((180, 180), True), ((0, 90), True),
+    ((170, 190), False), ((180, 200), False), ((190, 350), True), ((200, 360), True),
+    ((-10, 10), False), ((540, 400), True)])
+def test_names_carry_along_a_program_only_within_a_half_turn(angles, same):
+    """A branch's name carries along the field program only where the diagrams name branches
+    alike: off 0/180 deg the names of (180, 360) deg are the mirror of (0, 180) deg's, and at
+    exactly 180 deg they continue those below (B2 at 180 deg is the upper pitchfork half, the
+    limit of B2 below, the limit of B3 above): a program through 180 deg is named by diagrams."""
+    from hmdyn.dynamics.simulation import _one_naming
+
+    assert _one_naming(angles) is same
+
+
+@pytest.mark.parametrize("alpha_deg", [90.0, 180.0])
+def test_a_field_raised_from_zero_names_its_branch_without_a_diagram(paper_beam, monkeypatch,
+                                                                      alpha_deg):
+    """A run whose field rises from P* = 0 (the straight beam, the only equilibrium without a
+    field) names the branch it settles on by following it back there: the branch through the
+    straight beam, B2 (at 90 deg; B1, the straight beam itself, at 180 deg below the first
+    pitchfork), with no diagram computed; the diagram at the final field
+    (hmdyn.statics.closest_branch, the reference) names it the same."""
+    import importlib
+
+    equilibria = importlib.import_module("hmdyn.statics.equilibria")
+    calls = []
+    real = equilibria.branch_diagram
+    monkeypatch.setattr(equilibria, "branch_diagram",
+                        lambda *a, **k: calls.append(a[1]) or real(*a, **k))
+    run = dynamics.simulate(make_scene({
+        "field.program": [{"tau": 0, "alpha_deg": alpha_deg, "pstar": 0.0},
+                          {"tau": 20, "alpha_deg": alpha_deg, "pstar": 0.0008},
+                          {"tau": 40, "alpha_deg": alpha_deg, "pstar": 0.0008}],
+        "initial": {"imperfection": 0.01}, "numerics.N": 12, "numerics.error_estimate": False,
+        "output.every": 0.5}, "rise.yaml"))
+    assert calls == []
+    res = run.result
+    want = statics.closest_branch(paper_beam, alpha_deg, 0.0008, res.theta[-1])[0]
+    assert run.final_static["branch"] == want == ("B2" if alpha_deg == 90.0 else "B1")
+
+
+def test_across_180_deg_the_diagrams_name_the_states(paper_beam):
+    """A field turned through 180 deg (170 -> 200 deg on B2): the diagrams' names are mirrored
+    across 180 deg, so no followed branch carries its name there, and the branch settled on is
+    named by the diagram at the final field (hmdyn.statics.closest_branch, the reference): the
+    beam that followed B2 ends on what the diagram at 200 deg calls B3."""
+    run = dynamics.simulate(make_scene({
+        "field.program": [{"tau": 0, "alpha_deg": 170, "pstar": 0.004},
+                          {"tau": 100, "alpha_deg": 200, "pstar": 0.004},
+                          {"tau": 150, "alpha_deg": 200, "pstar": 0.004}],
+        "initial": {"branch": "B2"}, "numerics.N": 12, "numerics.error_estimate": False,
+        "output.every": 0.5}, "cross.yaml"))
+    res = run.result
+    want = statics.closest_branch(paper_beam, 200.0, 0.004, res.theta[-1])[0]
+    assert run.final_static["branch"] == want == "B3"

@@ -77,11 +77,11 @@ def build(sc: Scenario, N: int | None = None, program=None):
     return model, prog, opts, N
 
 
-def initial_state(sc: Scenario, N: int, program=None):
+def initial_state(sc: Scenario, N: int, program=None, cache=None):
     """``(theta_full, omega_full, description)`` on the grid of degree N (per segment of a
     programmed magnetization; ``program``: the field program, whose field at tau = 0 a start on
     a branch takes when neither the scenario nor its breakpoints give one: a drive table's
-    first row)."""
+    first row; ``cache``: the run's :class:`~hmdyn.statics.DiagramCache`)."""
     ini = sc.initial
     grid = grid_for(sc.beam, N)
     z, rest = grid.zeta, np.zeros(grid.n_nodes)
@@ -92,7 +92,7 @@ def initial_state(sc: Scenario, N: int, program=None):
             a = float(prog.alpha_deg(0.0)) if a is None else a
             p = float(prog.pstar(0.0)) if p is None else p
         try:
-            th = statics.equilibrium(sc.beam, a, p, ini.branch, N=N)
+            th = statics.equilibrium(sc.beam, a, p, ini.branch, N=N, cache=cache)
         except ValueError as exc:
             raise ScenarioError(f"{sc.source}: initial.branch: {exc}") from None
         return th, rest, (f"static {ini.branch} at alpha = {deg_text(a)} deg, "
@@ -186,9 +186,10 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     from ..dynamics.integrate import IntegrationError, integrate
 
     say = say or (lambda m: None)
+    cache = statics.DiagramCache()  # the diagrams this run computes, each once
     prog = field_program(sc) if program is None else program
     model, prog, opts, N = build(sc, program=prog)
-    th0, om0, desc = initial_state(sc, N, prog)
+    th0, om0, desc = initial_state(sc, N, prog, cache)
     if off_start(sc, prog):
         say(f"start: static {sc.initial.branch}{off_start(sc, prog)}")
     target = sc.numerics.accuracy
@@ -197,7 +198,7 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
         while space_error(th0, model.grid) > TAIL_FRACTION * target and N < N_MAX:
             N = min(N_MAX, int(np.ceil(1.5 * N / 2) * 2))
             model, prog, opts, N = build(sc, N, prog)
-            th0, om0, desc = initial_state(sc, N, prog)
+            th0, om0, desc = initial_state(sc, N, prog, cache)
         say(f"accuracy {target:g}: N = {N}, rtol = {opts.rtol:g}, atol = {opts.atol:g}")
     tau_end = float(prog.end)
     if tau_end <= 0:
@@ -232,7 +233,7 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
                                 + ("" if sc.beam.uniform else "; magnetization "
                                    + sc.beam.magnetization.describe()))
     say("identifying events against the static branches")
-    identify_events(sim, sc.beam, prog, N, model, known=sc.initial.branch)
+    identify_events(sim, sc.beam, prog, N, model, known=sc.initial.branch, cache=cache)
     sim.windows = dense_windows(model, prog, res, sim.snaps, sim.final_static)
     sim.response = periodic_response(model, prog, res)
     if sc.numerics.error_estimate:

@@ -140,8 +140,42 @@ def estimate(res, res2, grid, snaps, snaps2=None) -> dict:
     return out
 
 
-def branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
-    """The branch the beam was on before output ``k0``: walk back until the state matches one.
+def _label(beam, res, k: int, tracks: dict, cache, named=None, prog=None) -> tuple[str, float]:
+    """``(label, distance)`` of the state at output ``k``: the branch followed in ``tracks``
+    (label -> :class:`~hmdyn.statics.ProgramTrack`) that it belongs to, by two local Newton
+    solves (:func:`hmdyn.statics.on_track`), where the branch's name, given at tau
+    ``named[label]``, holds between there and the state (:func:`_one_naming` over the program
+    ``prog``'s angles); else the nearest equilibrium of the diagram at its field
+    (:func:`hmdyn.statics.closest_branch`, from the run's ``cache``)."""
+    a, p, th = float(res.alpha_deg[k]), float(res.pstar[k]), res.theta[k]
+    tau = float(res.tau[k])
+    for lab, tr in tracks.items():
+        if named is None or lab not in named or not _one_naming(_angles(prog, named[lab], tau)):
+            continue
+        d = statics.on_track(tr, beam, tau, a, p, th)
+        if d is not None and d < MATCH_TOL:
+            return lab, d
+    return statics.closest_branch(beam, a, p, th, cache=cache)
+
+
+def _angles(prog, t0: float, t1: float) -> np.ndarray:
+    """The field angles the program takes between ``t0`` and ``t1`` (its ends and the
+    breakpoints between: it is linear in between)."""
+    lo, hi = min(t0, t1), max(t0, t1)
+    bps = np.asarray(prog.breakpoints, dtype=float)
+    ts = np.concatenate([[lo, hi], bps[(bps > lo) & (bps < hi)]])
+    return np.asarray(prog.alpha_deg(ts), dtype=float)
+
+
+#: a state within this distance (rad, nodal) of an equilibrium is on its branch
+MATCH_TOL = 0.05
+
+
+def branch_before(beam, res, k0: int, known: str | None, tol: float = MATCH_TOL, tracks=None,
+                  cache=None, named=None, prog=None):
+    """The branch the beam was on before output ``k0``: walk back until the state matches one
+    (:func:`_label`, with the followed branches ``tracks``, where they were named ``named``,
+    the program ``prog`` and the run's diagram ``cache``).
 
     Near a fold the state lags behind the vanished branch, so the output just before a snap
     may match nothing; earlier outputs do.
@@ -152,8 +186,7 @@ def branch_before(beam, res, k0: int, known: str | None, tol: float = 0.05):
     best = ("", np.inf)
     while k0 - back >= 0 and back <= 512:
         k = k0 - back
-        lab, d = statics.closest_branch(beam, float(res.alpha_deg[k]), float(res.pstar[k]),
-                                        res.theta[k])
+        lab, d = _label(beam, res, k, tracks or {}, cache, named, prog)
         if d < tol:
             return lab, d
         best = min(best, (lab, d), key=lambda x: x[1])
@@ -180,35 +213,126 @@ def end_state(model, prog, res):
     return th, float(a), float(p), True
 
 
-def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | None = None):
-    """Find the events of the run ``sim.result`` against the static branches of ``beam``: the
-    static equilibrium it settles on, each snap between branches (``known``: the branch the run
-    starts on, when it starts on one), the branches followed along the program, settling."""
+def _final_static(sim: Simulation, beam, N: int, pts, cache, named: dict, end,
+                  carry: bool) -> None:
+    """``sim.final_static``: the discrete equilibrium at the end's field (``end``, what
+    :func:`end_state` gives) nearest the end's state, and (in ``sim.tracks``, with the tau where
+    its name was given in ``named``) its branch followed back along the program.
+
+    Its name, without a diagram where the branches followed along the program give it
+    (``carry``): the start branch's where that branch ends on it
+    (:func:`hmdyn.statics.on_track`), else the name at the program's start that its branch,
+    followed back there, has (:func:`_named_at_start`); only otherwise the diagram at the end's
+    field."""
     res = sim.result
-    start = known
-    pts = prog.track_points or ()  # none for a drive table (its cubic is no breakpoint path)
-    # the settled state: the discrete equilibrium at the final field nearest the final state
-    thF, aF, pF, mean = end_state(model, prog, res)
+    thE, aF, pF, _ = end
     grid = grid_for(beam, N)
     sysF = statics.Collocation(beam, grid, alpha=np.radians(aF), param="P")
     try:
-        uF = statics.newton(sysF, grid.interior(thF), pstar_to_P(pF, beam.S))
-        labF, dF = statics.closest_branch(beam, aF, pF, grid.full(uF))
-        sim.final_static = {"branch": labF, "theta": grid.full(uF),
-                            "error": float(np.max(np.abs(thF - grid.full(uF)))),
-                            "theta_L": float(grid.E[-1] @ uF), "match": dF}
+        uF = statics.newton(sysF, grid.interior(thE), pstar_to_P(pF, beam.S))
     except Exception:  # noqa: BLE001 - a state far from any equilibrium (still moving)
         sim.final_static = None
+        return
+    thF = grid.full(uF)
+    # the start branch names it where its name holds from the start to the end
+    same = carry and _one_naming([q[1] for q in pts])
+    local = [(lab, d) for lab, tr in sim.tracks.items() if same
+             and (d := statics.on_track(tr, beam, float(res.tau[-1]), aF, pF, thF)) is not None]
+    back, lab0 = None, None
+    if local:
+        labF, dF = local[0]
+    else:
+        back = _track(beam, N, pts, thF, reverse=True) if len(pts) > 1 else None
+        lab0 = _named_at_start(back, beam, N, pts, cache) if carry else None
+        try:
+            labF, dF = (lab0, 0.0) if lab0 else statics.closest_branch(beam, aF, pF, thF,
+                                                                       cache=cache)
+        except Exception:  # noqa: BLE001 - no diagram at the final field
+            sim.final_static = None
+            return
+    sim.final_static = {"branch": labF, "theta": thF,
+                        "error": float(np.max(np.abs(thE - thF))),
+                        "theta_L": float(grid.E[-1] @ uF), "match": dF}
+    if back is not None and labF not in sim.tracks:
+        sim.tracks[labF] = back
+        # where its name was given: at the start (it holds over the program) or at the end
+        named[labF] = float(pts[0][0]) if lab0 else float(res.tau[-1])
+
+
+def _track(beam, N: int, pts, theta, reverse: bool = False):
+    """:func:`hmdyn.statics.track_program`, or None where the continuation fails."""
+    try:
+        return statics.track_program(beam, N, pts, theta, reverse=reverse)
+    except statics.ContinuationError:
+        return None
+
+
+def _one_naming(alpha_deg) -> bool:
+    """Whether the branches keep their names over these field angles: all within one half-turn,
+    ``[m 180, (m + 1) 180]`` deg for even m, ``(m 180, (m + 1) 180]`` for odd m (the diagrams'
+    names are mirrored across 180 deg: B2 at 180 deg is the limit of B2 below it, of B3 above)."""
+    lo, hi = float(np.min(alpha_deg)), float(np.max(alpha_deg))
+    for m in (np.floor(lo / 180.0), np.floor(lo / 180.0) - 1.0):
+        if hi <= (m + 1) * 180.0 and (m * 180.0 <= lo if m % 2 == 0 else m * 180.0 < lo):
+            return True
+    return False
+
+
+def _named_at_start(track, beam, N: int, pts, cache) -> str | None:
+    """The name of the branch followed back in ``track`` to the program's start, when the names
+    hold over the program's angles (:func:`_one_naming`): at P* = 0 the branch through the
+    straight beam, which the diagrams name B2 (B1 at exactly 180 deg); else its name in the
+    diagram already computed there (the initial state's, in ``cache``); None otherwise."""
+    if track is None or track.fold is not None or not _one_naming([p[1] for p in pts]):
+        return None
+    tau0, a0, p0 = pts[0]
+    if track.tau[0] != tau0:
+        return None
+    if p0 == 0.0:  # the only equilibrium without a field is the straight beam
+        straight = float(np.max(np.abs(track.theta[0]))) < 1e-9
+        return ("B1" if statics.normalize_alpha_deg(a0) == 180.0 else "B2") if straight else None
+    d = cache.find(beam, a0, p0, N)
+    return statics.label_in(d, p0, track.theta[0]) if d is not None else None
+
+
+def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | None = None,
+                    cache=None):
+    """Find the events of the run ``sim.result`` against the static branches of ``beam``: the
+    static equilibrium it settles on, each snap between branches (``known``: the branch the run
+    starts on, when it starts on one), the branches followed along the program, settling.
+
+    A state is named by the branch it belongs to among those followed along the program (the
+    start branch, the one settled on; :func:`hmdyn.statics.on_track`, two local Newton
+    solves), and only otherwise by the diagram at its field (``cache``: the run's
+    :class:`~hmdyn.statics.DiagramCache`, so one field costs one diagram)."""
+    res = sim.result
+    cache = statics.DiagramCache() if cache is None else cache
+    pts = prog.track_points or ()  # none for a drive table (its cubic is no breakpoint path)
+    # names carry along followed branches for the paper's beam under a program of breakpoints
+    # (an oscillation's angles are not its breakpoints')
+    carry = bool(pts) and prog.oscillation is None and beam.uniform
+    named: dict | None = {} if carry else None  # followed branch -> the tau it was named at
+    # the branch the run starts on, followed along the program
+    if known and len(pts) > 1:
+        tr = _track(beam, N, pts, res.theta[0])
+        if tr is not None:
+            sim.tracks[known] = tr
+            if carry:
+                named[known] = float(res.tau[0])
+    # the settled state: the discrete equilibrium at the end's field nearest the end's state,
+    # and its branch followed back along the program
+    end = end_state(model, prog, res)
+    _final_static(sim, beam, N, pts, cache, {} if named is None else named, end, carry)
     for ev in locate_snaps(model, prog, res):
         k0, kp, k1 = ev["k"]
-        lab_from, d_from = branch_before(beam, res, k0, known)
+        lab_from, d_from = branch_before(beam, res, k0, known, tracks=sim.tracks, cache=cache,
+                                         named=named, prog=prog)
         ke = min(k1 + 1, len(res.tau) - 1)
-        if mean and k1 == len(res.tau) - 1:  # driven motion to the end: where it oscillates
-            lab_to, d_to = statics.closest_branch(beam, aF, pF, thF)
+        if end[3] and k1 == len(res.tau) - 1:  # driven motion to the end: where it oscillates
+            lab_to, d_to = statics.closest_branch(beam, end[1], end[2], end[0], cache=cache)
         else:
-            lab_to, d_to = statics.closest_branch(beam, float(res.alpha_deg[ke]),
-                                                  float(res.pstar[ke]), res.theta[ke])
-        if d_from > 0.05:  # the run started away from every equilibrium: no branch was left
+            lab_to, d_to = _label(beam, res, ke, sim.tracks, cache, named, prog)
+        if d_from > MATCH_TOL:  # the run started away from every equilibrium: no branch left
             lab_from = "none"
         if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap
             continue
@@ -217,24 +341,9 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
                           "branch_to": lab_to, "match_from": d_from, "match_to": d_to,
                           "drive_phase_deg": float(prog.drive_phase_deg(ev["tau"]))})
         known = lab_to
-    # static branches followed along the program: the one left and the one settled on
-    if start and len(pts) > 1:
-        lab = start
-        try:
-            sim.tracks[lab] = statics.track_program(beam, N, pts, res.theta[0])
-        except statics.ContinuationError:
-            pass
-    if sim.final_static is not None and len(pts) > 1:
-        lab = sim.final_static["branch"]
-        if lab not in sim.tracks:
-            try:
-                sim.tracks[lab] = statics.track_program(beam, N, pts, sim.final_static["theta"],
-                                                        reverse=True)
-            except statics.ContinuationError:
-                pass
     # settling: from when on theta_L stays within SETTLE_TOL of the branch it ends on (followed
     # along the program, so a beam that rings down while the field still moves counts as
     # settled once it rides the moving equilibrium)
     if sim.final_static is not None:
         sim.settle = settle_time(model, prog, res, sim.final_static,
-                             sim.tracks.get(sim.final_static["branch"]))
+                                 sim.tracks.get(sim.final_static["branch"]))

@@ -64,11 +64,11 @@ def _metric(system: System):
     return 1.0 / system.n, 1.0 / system.lam_scale**2
 
 
-def _tangent(system: System, u, lam, t_u_prev, t_lam_prev):
+def _tangent(system: System, u, lam, t_u_prev, t_lam_prev, G_u=None):
     wu, wl = _metric(system)
     n = system.n
     A = np.empty((n + 1, n + 1))
-    A[:n, :n] = system.G_u(u, lam)
+    A[:n, :n] = system.G_u(u, lam) if G_u is None else G_u
     A[:n, n] = system.G_lam(u, lam)
     A[n, :n] = wu * t_u_prev
     A[n, n] = wl * t_lam_prev
@@ -98,11 +98,12 @@ def _correct(system: System, u_p, lam_p, t_u, t_lam, *, tol, maxiter):
             d = np.linalg.solve(A, -r)
         except np.linalg.LinAlgError:
             return None
-        if not np.all(np.isfinite(d)):
+        if not np.isfinite(d).all():
             return None
         u += d[:n]
         lam += d[n]
-        step = max(float(np.max(np.abs(d[:n]))) / max(1.0, float(np.max(np.abs(u)))),
+        # (array methods, not np.max: the same maxima without numpy's dispatch per call)
+        step = max(float(np.abs(d[:n]).max()) / max(1.0, float(np.abs(u).max())),
                    abs(float(d[n])) / max(1.0, abs(lam)))
         if _converged(step, prev, tol):
             return u, lam, k
@@ -130,6 +131,7 @@ def trace(
     tol: float = 1e-12,
     closed_check=None,
     generic: bool = False,
+    stop_at_fold: bool = False,
 ) -> Curve:
     """Follow a solution curve from ``(u0, lam0)`` until ``lam`` leaves ``[lam_min, lam_max]``.
 
@@ -146,6 +148,8 @@ def trace(
     generic : bool
         No bifurcations are expected (e.g. a field angle off 0/180 deg): a change of stability
         without a fold is then a jump between branches, not an event.
+    stop_at_fold : bool
+        End at the first fold (exit ``"fold"``), with the point past it (the same points).
 
     Returns
     -------
@@ -158,9 +162,9 @@ def trace(
     ------
     ContinuationError
         When Newton fails even at the smallest step, when a step still jumps between branches
-        at the smallest step (near a sharp imperfect pitchfork a step can land on another
-        branch and still converge: each step is checked and retried smaller, :func:`_attempt`),
-        or when a fold or bifurcation found between two points cannot be located there.
+        at the smallest step (near a sharp imperfect pitchfork a step can land on another branch
+        and converge: each step is checked and retried smaller, :func:`_attempt`), or when a
+        fold or bifurcation found between two points cannot be located there.
     """
     curve = Curve()
     u = np.array(u0, dtype=float)
@@ -179,11 +183,8 @@ def trace(
         if cp is not None:
             curve.critical.append(cp)
         curve.points.append(pt)
-        if edge is not None:
-            curve.exit = "lam_max" if edge == lam_max else "lam_min"
-            return curve
-        if closed_check is not None and len(curve.points) > 3 and closed_check(pt.u, pt.lam):
-            curve.exit = "closed"
+        curve.exit = _exit(curve, cp, edge, lam_max, stop_at_fold, closed_check)
+        if curve.exit:
             return curve
         # step control: fewer Newton iterations and a straighter path allow a longer step
         turn = np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)))
@@ -191,6 +192,18 @@ def trace(
         h = float(np.clip(h * grow, h_min, h_max))
     curve.exit = "max_points"
     return curve
+
+
+def _exit(curve: Curve, cp, edge, lam_max: float, stop_at_fold: bool, closed_check) -> str:
+    """Why :func:`trace` ends at the point just added to ``curve`` ('' when it goes on)."""
+    pt = curve.points[-1]
+    if stop_at_fold and cp is not None and cp["kind"] == "fold":
+        return "fold"
+    if edge is not None:
+        return "lam_max" if edge == lam_max else "lam_min"
+    if closed_check is not None and len(curve.points) > 3 and closed_check(pt.u, pt.lam):
+        return "closed"
+    return ""
 
 
 def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max: float,
@@ -214,7 +227,8 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
             )
         return None
     u, lam, iters = res
-    t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam)
+    J = system.G_u(u, lam)  # for the tangent and the stability at the new point
+    t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam, J)
     cosang = wu * t_u @ prev.t_u + wl * t_lam * prev.t_lam
     if cosang < np.cos(np.radians(max_turn_deg)) and h > h_min:
         return None
@@ -230,8 +244,9 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
                 raise
             return None
         lam = edge
-        t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam)
-    me, nn = stability(system, u, lam)
+        J = system.G_u(u, lam)
+        t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam, J)
+    me, nn = stability(system, u, lam, J)
     pt = Point(u, lam, t_u, t_lam, me, nn)
     cp = None
     why = _jump(system, prev, pt, h, generic)

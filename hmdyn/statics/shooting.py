@@ -77,7 +77,42 @@ def _pieces(beam: Beam, n: int):
 
 
 def _rk4(x, P, alpha, beam, n, variational, store):
-    """RK4 of Eq. 20 (and its variational equation) from the clamp; ``(end, history, zeta)``."""
+    """RK4 of Eq. 20 (and its variational equation) from the clamp; ``(end, history, zeta)``.
+
+    The paper's beam (a uniform magnetization) is integrated compiled (:func:`_rk4_uniform`,
+    history an array, zeta None: the uniform nodes), a programmed magnetization segment by
+    segment in numpy (:func:`_rk4_segments`)."""
+    if beam.uniform:
+        return _rk4_uniform(x, P, alpha, beam, n, variational, store)
+    return _rk4_segments(x, P, alpha, beam, n, variational, store)
+
+
+def _rk4_uniform(x, P, alpha, beam, n, variational, store):
+    """``n`` classical RK4 steps on [0, 1] of Eq. 20 (and with ``variational`` its Jacobi field
+    ``y'' = -torque_theta y``) from the states ``x`` (rows theta, theta'[, y, y'], one column per
+    shot): ``(x_end, history, None)``, the history ``(n + 1, rows, m)`` or None.
+
+    Compiled (:func:`hmdyn.statics.shooting_kernel.rk4_fan`), with the couple of Eq. 18b
+    (:func:`hmdyn.model.physics.torque`) given by its coefficients."""
+    from .shooting_kernel import rk4_fan
+
+    x = np.array(x, dtype=float)
+    h = 1.0 / n
+    kappa = beam.kappa
+    # the coefficients as torque() and torque_dtheta() form them (same products, same order)
+    c2 = 0.5 * P * P * kappa
+    q2 = P * P * kappa
+    hist = np.empty((n + 1 if store else 0, x.shape[0], x.shape[1]))
+    if store:
+        hist[0] = x
+    rk4_fan(x, float(P), float(c2), float(P), float(q2), float(alpha), h, int(n),
+            bool(variational), hist, 0)
+    return x, (hist if store else None), None
+
+
+def _rk4_segments(x, P, alpha, beam, n, variational, store):
+    """RK4 of Eq. 20 segment by segment for a programmed magnetization; ``(end, history,
+    zeta)``."""
 
     def f(x, mag):
         # Eq. 20b is theta'' = -torque; the Jacobi field obeys y'' = -torque_theta y.
@@ -130,7 +165,7 @@ def shoot(s, P: float, alpha: float, beam: Beam, n_steps: int | None = None) -> 
     m = s.size
     x0 = [np.zeros(m), s.copy(), np.zeros(m), np.ones(m)]
     _, hist, zeta = _rk4(x0, P, alpha, beam, n, True, True)
-    out = np.array(hist)  # (steps + 1, 4, m)
+    out = np.asarray(hist)  # (steps + 1, 4, m)
     if beam.uniform:
         zeta = np.linspace(0.0, 1.0, n + 1)
     return Shot(zeta, out[:, 0], out[:, 1], out[:, 2], out[:, 3])
