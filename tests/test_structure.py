@@ -108,13 +108,13 @@ def test_no_import_cycle_in_hmdyn():
 
 
 def test_every_registered_analysis_supplies_the_interface():
-    """Each registry line names a module with validate, compute, check, draw and WALL_TIME,
+    """Each registry line names a module with validate, compute, check, figures and WALL_TIME,
     and the module's docstring documents its file layout (names an HDF5 path)."""
     from hmdyn.analyses import REGISTRY
 
     for name in REGISTRY:
         mod = importlib.import_module(f"hmdyn.analyses.{name}")
-        for attr in ("validate", "compute", "check", "draw"):
+        for attr in ("validate", "compute", "check", "figures"):
             assert callable(getattr(mod, attr, None)), (name, attr)
         assert isinstance(mod.WALL_TIME, str), name
         assert "``/" in (mod.__doc__ or ""), name
@@ -240,6 +240,25 @@ def test_the_low_rooms_do_not_load_the_heavy_libraries():
                        cwd=PACKAGE.parent / "scenarios")
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "", r.stdout
+
+
+def test_hmdyn_check_loads_no_solver_figure_or_file_library():
+    """``hmdyn check`` validates and estimates without the machinery of a run: neither the
+    solvers (SUNDIALS, numba, the compiled kernels), nor matplotlib, h5py or dask load, for a
+    dynamic, a static and a sweep scenario (checked in a fresh interpreter)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom hmdyn.cli import main\n"
+            "assert main(['check', 'ramp_alpha.yaml', 'fig6_alpha170_branches.yaml', "
+            "'snap_locus.yaml']) == 0\n"
+            "print('loaded:', *(m for m in ('sksundae', 'numba', 'matplotlib', 'h5py', 'dask', "
+            "'distributed', 'hmdyn.dynamics.integrate', 'hmdyn.model.kernels', "
+            "'hmdyn.statics.shooting_kernel') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=PACKAGE.parent / "scenarios")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.splitlines()[-1] == "loaded:", r.stdout
 
 
 def test_every_analysis_has_its_checks():

@@ -88,7 +88,8 @@ def test_the_figures_of_a_physical_scene_are_in_seconds_millitesla_and_millimetr
         tmp_path, main_job_both_ways):
     """Drawn from the written file alone: the time axes in s, the field in mT, the tip path in
     mm (the data scaled by T0, G mu0 / |B0r| and L of the file's attributes)."""
-    from hmdyn.results import io, plots
+    from hmdyn.results import io, style
+    from hmdyn.results import plots_dynamic as plots
     from hmdyn.results.units import in_units
 
     _, b, si = main_job_both_ways
@@ -107,7 +108,9 @@ def test_the_figures_of_a_physical_scene_are_in_seconds_millitesla_and_millimetr
     # a dimensionless scene keeps the paper's axes
     plain = in_units(plots.history(io.read_tree(h5)) | {"@attrs": {}})
     assert plots.plot_tip_history(plain).axes[0].get_xlabel() == r"$\tau$"
-    assert plots.draw_dynamic(h5, tmp_path, "ramp_si", ["tip"])[0].exists()
+    fig = plots.figures(io.read_tree(h5), ["tip"])["tip"]  # as hmdyn run and hmdyn plot draw it
+    assert fig.axes[0].get_xlabel() == "$t$ (s)"
+    assert style.save(fig, tmp_path / "ramp_si_tip.png").exists()
 
 
 def test_a_sweep_row_of_a_physical_scene_has_the_si_snap():

@@ -35,7 +35,7 @@ from ._static import (
     root_attrs,
 )
 
-__all__ = ["validate", "compute", "check", "draw", "WALL_TIME", "diagrams"]
+__all__ = ["validate", "compute", "check", "figures", "WALL_TIME", "diagrams"]
 
 
 
@@ -107,20 +107,18 @@ def check(sc: Scenario, tree: dict, say=None) -> None:
     check_resolution(sc, tree, diagrams, say)
 
 
-def draw(h5, outdir, name: str, which, sc: Scenario, say=None) -> list:
-    """``outdir/<name>_<plot>.png``: theta_L, dx, dy, energy, min_eig against the load,
-    the shapes, the tip path."""
+def figures(tree: dict, which, sc: Scenario) -> dict:
+    """``{plot: Figure}``: theta_L, dx, dy, energy, min_eig against the load (``output.axis``),
+    the shapes, the tip path, of the branches the scenario keeps (``branches``)."""
     from ..results import plots
 
-    tree, labels = plots.read_tree(h5), sc.get("branches")
-    axis, dpi = sc.output.axis, sc.output.dpi
-    out = []
+    labels, axis = sc.get("branches"), sc.output.axis
+    out = {}
     for w in which:
         if w == "shapes":
-            fig = plots.plot_shapes(tree, axis, labels)
+            out[w] = plots.plot_shapes(tree, axis, labels)
         elif w == "tip_path":
-            fig = plots.plot_branch_tip_path(tree, labels)
+            out[w] = plots.plot_branch_tip_path(tree, labels)
         else:
-            fig = plots.plot_branches(tree, w, axis, labels)
-        out.append(plots.save(fig, plots.png_path(outdir, name, w), dpi))
+            out[w] = plots.plot_branches(tree, w, axis, labels)
     return out

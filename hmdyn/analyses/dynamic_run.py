@@ -45,7 +45,7 @@ from ..model.physics import deg_text
 from ..scenario.resolve import DEFAULTS, N_MAX, TAIL_FRACTION, field_program, numerics
 from ..scenario.scenario_type import Scenario
 
-__all__ = ["simulate", "build", "initial_state", "summary", "rehint", "scenario_hint",
+__all__ = ["simulate", "build", "initial_state", "off_start", "summary", "rehint", "scenario_hint",
            # re-exported from where they live (hmdyn.scenario.resolve, hmdyn.dynamics.simulation
            # and hmdyn.dynamics.events)
            "DEFAULTS", "N_MAX", "TAIL_FRACTION", "numerics", "field_program", "Simulation",
@@ -77,11 +77,11 @@ def build(sc: Scenario, N: int | None = None, program=None):
     return model, prog, opts, N
 
 
-def initial_state(sc: Scenario, N: int, program=None):
+def initial_state(sc: Scenario, N: int, program=None, cache=None):
     """``(theta_full, omega_full, description)`` on the grid of degree N (per segment of a
     programmed magnetization; ``program``: the field program, whose field at tau = 0 a start on
     a branch takes when neither the scenario nor its breakpoints give one: a drive table's
-    first row)."""
+    first row; ``cache``: the run's :class:`~hmdyn.statics.DiagramCache`)."""
     ini = sc.initial
     grid = grid_for(sc.beam, N)
     z, rest = grid.zeta, np.zeros(grid.n_nodes)
@@ -92,11 +92,11 @@ def initial_state(sc: Scenario, N: int, program=None):
             a = float(prog.alpha_deg(0.0)) if a is None else a
             p = float(prog.pstar(0.0)) if p is None else p
         try:
-            th = statics.equilibrium(sc.beam, a, p, ini.branch, N=N)
+            th = statics.equilibrium(sc.beam, a, p, ini.branch, N=N, cache=cache)
         except ValueError as exc:
             raise ScenarioError(f"{sc.source}: initial.branch: {exc}") from None
         return th, rest, (f"static {ini.branch} at alpha = {deg_text(a)} deg, "
-                          f"P* = {p:g}{_in_mT(sc, p)}")
+                          f"P* = {p:g}{_in_mT(sc, p)}" + (off_start(sc, program) or ""))
     if ini.imperfection is not None:
         amp = float(ini.imperfection)
         # first clamped-free mode shape of the rotation: theta(0) = 0, theta'(1) = 0
@@ -113,6 +113,27 @@ def initial_state(sc: Scenario, N: int, program=None):
             raise ScenarioError(f"{sc.source}: initial.from: {src}: /grid/zeta: {exc}") from None
         th, om = old.interp(th, z), old.interp(om, z)
     return th, om, f"last state of {src.name} (tau = {tau:g} there)"
+
+
+def off_start(sc: Scenario, program=None) -> str | None:
+    """``"; NOT the program's start ..."`` when ``initial.alpha_deg``/``initial.pstar`` put the
+    starting equilibrium at another field than the program's at tau = 0 (the field then jumps
+    there and the beam starts away from equilibrium), else None (also when neither is given:
+    the start is then the program's own)."""
+    ini, given = sc.initial, sc.data.get("initial") or {}
+    if ini is None or ini.branch is None or (given.get("alpha_deg") is None
+                                             and given.get("pstar") is None):
+        return None
+    prog = field_program(sc) if program is None else program
+    a0, p0 = float(prog.alpha_deg(0.0)), float(prog.pstar(0.0))
+    a = a0 if ini.alpha_deg is None else ini.alpha_deg
+    p = p0 if ini.pstar is None else ini.pstar
+    if abs(a - a0) <= 1e-12 * max(abs(a0), 1.0) and abs(p - p0) <= 1e-12 * max(p0, 1e-300):
+        return None
+    return (f"; NOT the program's start (alpha = {deg_text(a0)} deg, P* = {p0:g}): the field "
+            "jumps there at tau = 0 and the beam starts away from equilibrium (remove "
+            "initial.alpha_deg and initial.pstar to start on the branch at the program's "
+            "first field)")
 
 
 def rehint(exc, hint: str):
@@ -166,20 +187,30 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
     from ..dynamics.integrate import IntegrationError, integrate
 
     say = say or (lambda m: None)
+    cache = statics.DiagramCache()  # the diagrams this run computes, each once
     prog = field_program(sc) if program is None else program
     model, prog, opts, N = build(sc, program=prog)
-    th0, om0, desc = initial_state(sc, N, prog)
+    th0, om0, desc = initial_state(sc, N, prog, cache)
+    if off_start(sc, prog):
+        say(f"start: static {sc.initial.branch}{off_start(sc, prog)}")
     target = sc.numerics.accuracy
     if target is not None:
         # the presets come from the flagship; a scene with sharper shapes needs a larger N
         while space_error(th0, model.grid) > TAIL_FRACTION * target and N < N_MAX:
             N = min(N_MAX, int(np.ceil(1.5 * N / 2) * 2))
             model, prog, opts, N = build(sc, N, prog)
-            th0, om0, desc = initial_state(sc, N, prog)
+            th0, om0, desc = initial_state(sc, N, prog, cache)
         say(f"accuracy {target:g}: N = {N}, rtol = {opts.rtol:g}, atol = {opts.atol:g}")
     tau_end = float(prog.end)
     if tau_end <= 0:
         raise ScenarioError(f"{sc.source}: field.program: the last breakpoint must be at tau > 0")
+    from ..model import kernels
+
+    # the integrator's own kernel is the long compile (the others follow in seconds)
+    need = ("rhs_inertial",) if opts.integrator == "cvode" else ("residual_inertial",)
+    if kernels.cached(need) is False:  # the first run after installation
+        say("compiling the numba kernels, once after installation (later runs load them from "
+            "numba's cache); the progress bar starts when they are ready")
     say(f"integrating {tau_end:g} tau with {opts.integrator.upper()}, N = {N}")
 
     def run(options, progress=None):
@@ -203,7 +234,7 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
                                 + ("" if sc.beam.uniform else "; magnetization "
                                    + sc.beam.magnetization.describe()))
     say("identifying events against the static branches")
-    identify_events(sim, sc.beam, prog, N, model, known=sc.initial.branch)
+    identify_events(sim, sc.beam, prog, N, model, known=sc.initial.branch, cache=cache)
     sim.windows = dense_windows(model, prog, res, sim.snaps, sim.final_static)
     sim.response = periodic_response(model, prog, res)
     if sc.numerics.error_estimate:
@@ -283,7 +314,7 @@ def _snap_lines(sim: Simulation, sc: Scenario) -> list[str]:
                      f"{s['tau'] - f['tau']:.2f} tau{_in_s(sc, s['tau'] - f['tau'], '.3g')}")
         lines.append(line)
     if not sim.snaps:
-        lines.append("  no snap (the kinetic energy never rose above its quasi-static level)")
+        lines.append("  " + no_snap(sim, sc))
     return lines
 
 
@@ -347,15 +378,65 @@ def _progress_bar(tau_end: float, enabled: bool):
         return None, lambda: None
     from tqdm import tqdm
 
-    # leave=True: closing the bar ends its line, so the next message starts on a line of its
-    # own (a cleared bar left the cursor inside a line that a wrapped bar had overrun)
-    bar = tqdm(total=tau_end, unit="tau", delay=2.0, leave=True, dynamic_ncols=True,
-               bar_format="{l_bar}{bar}| tau {n:.1f}/{total:.0f} [{elapsed}<{remaining}] "
-                          "{postfix}")
+    bars = []
 
     def tick(tau, alpha_deg, pstar):
+        if not bars:  # made at the first step: its clock (and so its ETA) starts there, not
+            # during the initial equilibrium or a first run's compile of the kernels
+            # leave=True: closing the bar ends its line, so the next message starts on a line
+            # of its own (a cleared bar left the cursor inside a line a wrapped bar overran)
+            bars.append(tqdm(total=tau_end, unit="tau", delay=2.0, leave=True,
+                             dynamic_ncols=True,
+                             bar_format="{l_bar}{bar}| tau {n:.1f}/{total:.0f} "
+                                        "[{elapsed}<{remaining}] {postfix}"))
+        bar = bars[0]
         bar.n = min(float(tau), tau_end)
         bar.set_postfix_str(f"alpha={alpha_deg:.2f} deg P*={pstar:.5g}", refresh=False)
         bar.update(0)  # draws only once the delay has passed (close() draws the final state)
 
-    return tick, bar.close
+    def close():
+        if bars:
+            bars[0].close()
+
+    return tick, close
+
+
+def no_snap(sim: Simulation, sc: Scenario) -> str:
+    """Why a run did not snap, from the statics: where the static fold of the branch it started
+    on lies relative to the program (reached too late to leave it, or not at all)."""
+    lab = sc.initial.branch if sc.initial is not None else None
+    tr = sim.tracks.get(lab) if lab else None
+    r = sim.result  # the field where the run ended
+    end = (float(r.tau[-1]), float(r.alpha_deg[-1]), float(r.pstar[-1]))
+    if tr is not None and tr.fold is not None:
+        f = tr.fold
+        return (f"no snap: the program reaches the static fold of {lab} at tau = {f['tau']:.2f} "
+                f"(alpha = {f['alpha_deg']:.3f} deg, P* = {f['pstar']:.6g}), only "
+                f"{end[0] - f['tau']:.3g} tau before it ends, and the beam had not left {lab} "
+                "by then (a snap lags its fold): hold the field longer after it")
+    if tr is None:
+        return "no snap (the kinetic energy never rose above its quasi-static level)"
+    where = (f"the static branch {lab}, followed along the program, has no fold in it: it "
+             f"exists at every field of the program, so a quasi-static beam stays on it")
+    if lab == "B3":  # B3 starts at the first fold (Fig. 8): say where that fold lies
+        where += _first_fold_note(sc, *end[1:])
+    return f"no snap: {where}"
+
+
+def _first_fold_note(sc: Scenario, alpha_end: float, pstar_end: float) -> str:
+    """Where the first fold (the end of B3, Fig. 8) lies at the program's last field: its P*
+    at the last angle and its angle at the last P*, from the fold locus."""
+    cps = statics.fold_locus(sc.beam, np.linspace(180.0, 2.0, 90))
+    if not cps:
+        return ""
+    a = np.array([c.alpha_deg for c in cps])
+    p = np.array([c.pstar for c in cps])
+    note = (f"; at the program's last field (alpha = {deg_text(alpha_end)} deg, P* = "
+            f"{pstar_end:g})")
+    at = statics.fold_locus(sc.beam, [alpha_end])
+    if at:
+        note += f" B3 ends at P* = {at[0].pstar:.6g} (its fold)"
+    if np.all(np.diff(p) > 0) and p[0] <= pstar_end <= p[-1]:
+        note += (f", and at P* = {pstar_end:g} it ends at alpha = about "
+                 f"{np.interp(pstar_end, p, a):.1f} deg")
+    return note

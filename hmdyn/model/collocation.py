@@ -90,6 +90,11 @@ def eq18b(D2E: np.ndarray, theta, P: float, alpha: float, beam: Beam, mag=None) 
     (:attr:`hmdyn.model.cheb.BeamGrid.D2E`); ``mag`` a programmed magnetization's ``(m cos
     phi, m sin phi)`` at the interior nodes (:func:`nodal_magnetization`).
     """
+    if mag is None and beam.uniform and _vector(theta):
+        # the paper's couple compiled (hmdyn.model.statics_kernels): the same numbers
+        from .statics_kernels import couple
+
+        return D2E @ theta + couple(theta, float(P), float(alpha), 0.5 * P * P * beam.kappa)
     return D2E @ theta + torque(theta, P, alpha, beam, mag)
 
 
@@ -97,8 +102,17 @@ def eq18b_jacobian(D2E: np.ndarray, theta, P: float, alpha: float, beam: Beam,
                    mag=None) -> np.ndarray:
     """d :func:`eq18b` / d theta, (n, n): ``D2E + diag(torque_theta)`` (minus Eq. 18b's H)."""
     J = np.array(D2E, dtype=float)
+    if mag is None and beam.uniform and _vector(theta):
+        from .statics_kernels import couple_dtheta_diag
+
+        return couple_dtheta_diag(J, theta, float(P), float(alpha), P * P * beam.kappa)
     J.flat[:: J.shape[0] + 1] += torque_dtheta(theta, P, alpha, beam, mag)
     return J
+
+
+def _vector(theta) -> bool:
+    """A state the compiled couple takes: one float64 vector (other shapes use physics.py)."""
+    return isinstance(theta, np.ndarray) and theta.ndim == 1 and theta.dtype == np.float64
 
 
 def nodal_magnetization(beam: Beam, grid: BeamGrid, interior: bool = False):
@@ -169,6 +183,12 @@ class Collocation:
     def G_lam(self, u, lam):
         P, a = self._pa(lam)
         dP, da = self._dir()
+        if self.mag is None and self.beam.uniform and _vector(u) and (dP or da):
+            # compiled (hmdyn.model.statics_kernels.couple_dlam): the same numbers
+            from .statics_kernels import couple_dlam
+
+            kap = self.beam.kappa
+            return couple_dlam(u, float(P), float(a), P * kap, P * P * kap, float(dP), float(da))
         out = torque_dP(u, P, a, self.beam, self.mag) * dP if dP else 0.0
         if da:  # d torque / d alpha = -d torque / d theta
             out = out - torque_dtheta(u, P, a, self.beam, self.mag) * da

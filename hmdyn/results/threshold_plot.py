@@ -7,12 +7,9 @@ from __future__ import annotations
 
 import json
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import matplotlib.ticker  # noqa: E402
-import numpy as np  # noqa: E402
+from .style import figure, titled
 
 __all__ = ["plot_threshold", "key_label"]
 
@@ -47,7 +44,7 @@ def plot_threshold(tree):
     mp = json.loads(tree["sweep"]["@attrs"]["map"])
     th = tree["static"]["threshold"]
     key, xkey = th["@attrs"]["key"], mp["x"]
-    fig, ax = plt.subplots(figsize=(7.4, 4.8))
+    fig, ax = figure(figsize=(7.4, 5.0))
     x, y, snapped = _cells(tree, xkey, key)
     ax.plot(x[~snapped], y[~snapped], "o", mfc="white", mec="0.55", ms=3.5, lw=0,
             label="a cell that stays on its branch")
@@ -74,15 +71,14 @@ def plot_threshold(tree):
                    label=f"linear resonance of {at['branch']} at the mean field "
                          f"({at['resonance']:.4g}, second variation and mass)")
     if lx.size and lx.min() > 0 and lx.max() / lx.min() > 10:
+        from matplotlib.ticker import FuncFormatter, NullFormatter
+
         ax.set_xscale("log")
-        ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel(key_label(xkey))
     ax.set_ylabel(key_label(key))
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, loc="best", framealpha=0.85)
     n = int(np.sum([str(s) == "done" for s in np.atleast_1d(tree["cells"]["status"])]))
-    ax.set_title(f"{tree['@attrs'].get('name', '')}: the smallest oscillation that snaps the "
-                 f"beam ({n} cells)", fontsize=10)
-    fig.tight_layout()
-    return fig
+    return titled(fig, tree, f"the smallest oscillation that snaps the beam ({n} cells)")

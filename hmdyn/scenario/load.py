@@ -180,15 +180,17 @@ def _check_program(ctx, path, v):
                 ctx.fail(p, f"missing key {k}")
             if not _is_number(bp[k]):
                 ctx.fail(f"{p}.{k}", f"{_fmt(bp[k])} is not a finite number")
-        fk = _one_of(ctx, p, bp, STRENGTH_KEYS)
-        if not _is_number(bp[fk]) or bp[fk] < 0:
+        # none: the strength given once for the whole program (field.pstar; _fill_program)
+        fk = (_one_of(ctx, p, bp, STRENGTH_KEYS) if any(k in bp for k in STRENGTH_KEYS)
+              else None)
+        if fk is not None and (not _is_number(bp[fk]) or bp[fk] < 0):
             ctx.fail(f"{p}.{fk}", f"{_fmt(bp[fk])} must be a number >= 0")
         if out:  # one time unit and one kind of strength (P* and P, or tesla) in a program
             tk0 = next(k for k in TIME_KEYS if k in out[0])
             si0 = any(k in out[0] for k in SI_KEYS[1:])
-            if tk != tk0 or (fk in SI_KEYS) != si0:
-                mixed = f"{tk} after {tk0}" if tk != tk0 else f"{fk} after " + next(
-                    k for k in STRENGTH_KEYS if k in out[0])
+            fk0 = next((k for k in STRENGTH_KEYS if k in out[0]), None)  # None: field.pstar
+            if tk != tk0 or (fk is not None and fk0 is not None and (fk in SI_KEYS) != si0):
+                mixed = f"{tk} after {tk0}" if tk != tk0 else f"{fk} after {fk0}"
                 ctx.fail(f"{p}.{tk if tk != tk0 else fk}", f"mixes units in one program ("
                          f"{mixed}): give every breakpoint's time as {tk0} and its field "
                          f"as {'Ba_T or Ba_mT' if si0 else 'pstar or P'}")
@@ -197,11 +199,44 @@ def _check_program(ctx, path, v):
         if i > 0 and not bp[tk] > out[-1][tk]:
             ctx.fail(f"{p}.{tk}", f"{_fmt(bp[tk])} must be greater than the previous "
                      f"breakpoint's {tk} ({out[-1][tk]:g})")
-        out.append({tk: float(bp[tk]), "alpha_deg": float(bp["alpha_deg"]), fk: float(bp[fk])})
+        out.append({tk: float(bp[tk]), "alpha_deg": float(bp["alpha_deg"])}
+                   | ({fk: float(bp[fk])} if fk else {}))
     if len(out) < 2:
         ctx.fail(path, "needs at least two breakpoints (the first at tau = 0, the last at the "
                  "end of the run); add one with the tau where the run ends")
     return tuple(out)
+
+
+def _fill_program(ctx, data: dict, raw: dict):
+    """``field.pstar`` (or ``field.P``) of a dynamic scenario: one strength for the whole
+    program, set in every breakpoint. Given there, no breakpoint may give its own (the two
+    would disagree unseen); not given there, every breakpoint must."""
+    f = data.get("field") or {}
+    prog = f.get("program")
+    if not prog:
+        return
+    given = [k for k in ("pstar", "P") if f.get(k) is not None]
+    if len(given) > 1:
+        ctx.fail("field", "give only one of pstar, P")
+    value = None
+    if given:
+        k = given[0]
+        vals = f[k].get("values", ())
+        if len(vals) != 1 or not vals[0] >= 0:
+            ctx.fail(f"field.{k}", f"{_fmt(raw['field'][k])} is not allowed (allowed: one "
+                     "number >= 0, the strength of the whole field.program)")
+        value = vals[0]
+    out = []
+    for i, bp in enumerate(prog):
+        own = [q for q in STRENGTH_KEYS if q in bp]
+        if own and given:
+            ctx.fail(f"field.program[{i}].{own[0]}", f"given, and field.{given[0]} too: give the "
+                     f"strength once as field.{given[0]}, or in every breakpoint, not both")
+        if not own and not given:
+            ctx.fail(f"field.program[{i}]", "missing key pstar (or P): give it in every "
+                     "breakpoint, or once for the whole program as field.pstar")
+        out.append(bp if own else {**bp, given[0]: value})
+    f["program"] = tuple(out)
 
 
 def _check_segments(ctx, path, v):
@@ -420,6 +455,7 @@ def loads(text: str, source: str = "<string>", name: str | None = None) -> Scena
         ctx.fail("analysis", f"missing required key (allowed: {', '.join(ANALYSES)})")
     ctx.analysis = first["analysis"]
     data = _walk(ctx, SCHEMA, raw, "")
+    _fill_program(ctx, data, raw)
     beam, phys = _beam(ctx, data["beam"])
     _check_units(ctx, data, raw, phys)
     nm = data.get("name") or name or Path(source).stem
