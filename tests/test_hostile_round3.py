@@ -611,9 +611,9 @@ def test_an_interrupt_while_drawing_the_map_says_the_table_is_written(tmp_path, 
     def draw(*a, **k):
         raise Interrupted(signal.SIGTERM)
 
-    from hmdyn.results import plots
+    from hmdyn.results import plots_sweep
 
-    monkeypatch.setattr(plots, "draw_sweep", draw)
+    monkeypatch.setattr(plots_sweep, "draw_sweep", draw)
     rc, _, err = _main(capsys, "run", p, "-o", out)
     assert rc == 128 + signal.SIGTERM
     assert err.strip().splitlines()[-1] == (

@@ -269,4 +269,12 @@ def test_every_option_value_is_refused_in_one_line_or_reaches_the_work(tmp_path,
     if code == 0:
         return  # check of a file that is valid, init that copied (replaced), ...
     assert code == 2, (argv, code, err.getvalue()[-2000:])
+    if cmd == "check" and len(lines) > 1:  # one line per file with a mistake, and the count
+        import re
+
+        assert re.fullmatch(r"hmdyn: \d+ of \d+ files have a mistake", lines[-1]), lines
+        lines = lines[:-1]
+        assert 1 <= len(lines) <= len(argv) - 1, (argv, lines)
+        assert all(x.startswith("hmdyn: error: ") for x in lines), (argv, lines)
+        return
     assert len(lines) == 1 and lines[0].startswith("hmdyn: error: "), (argv, lines)

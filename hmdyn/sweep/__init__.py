@@ -307,10 +307,8 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
             io.write_tree(h5, _table_tree(sw, rows, extra, static, known))
             last_write[0] = time.perf_counter()
 
-    if cells:
-        n_run = _run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar, follow)
-    else:
-        n_run = 0
+    n_run = (_run_cells(sw, cells, rows, flush, extra, workers, scheduler, say, bar, follow)
+             if cells else 0)
     wall = time.perf_counter() - t0
     flush(force=True)  # every finished cell is in the table before the map's work
     try:
@@ -325,11 +323,16 @@ def run_sweep(sw: Sweep, outdir: str | Path, *, workers: int | None = None,
             timing={"startup": extra.get("startup_time", 0.0),
                     "cells": extra.get("cells_time", 0.0), "total": wall}), outdir)
     except KeyboardInterrupt as exc:  # the table is written: say so, not "unchanged"
-        signum = getattr(exc, "signum", signal.SIGINT)
-        raise SweepInterrupted(
-            f"interrupted by {signal.Signals(signum).name} while drawing the map: the table "
-            f"{h5} holds {len(rows)} of {len(sw.cells)} cells, the map was not written; run "
-            "the same command again to draw it", signum) from None
+        raise _map_interrupted(exc, h5, len(rows), len(sw.cells)) from None
+
+
+def _map_interrupted(exc, h5: Path, n_rows: int, n_cells: int) -> SweepInterrupted:
+    """What an interrupt after the cells leaves: the table written, the map not."""
+    signum = getattr(exc, "signum", signal.SIGINT)
+    return SweepInterrupted(
+        f"interrupted by {signal.Signals(signum).name} while drawing the map: the table {h5} "
+        f"holds {n_rows} of {n_cells} cells, the map was not written; run the same command "
+        "again to draw it", signum)
 
 
 def _drawn(sw: Sweep, out: SweepOutput, outdir: Path) -> SweepOutput:
