@@ -484,3 +484,33 @@ def test_across_180_deg_the_diagrams_name_the_states(paper_beam):
     res = run.result
     want = statics.closest_branch(paper_beam, 200.0, 0.004, res.theta[-1])[0]
     assert run.final_static["branch"] == want == "B3"
+
+
+def _ends_at(end: float):
+    """B3 at 130 deg turned to 125.1 deg (just past its fold, FOLD_ALPHA) in 200 tau, then held
+    until ``end``: the snap to B2 starts a few tau after tau 200 and peaks near tau 205."""
+    return make_scene({"field.program[1].alpha_deg": 125.1, "field.program[2].alpha_deg": 125.1,
+                       "field.program[2].tau": end, "numerics.error_estimate": False})
+
+
+def test_a_run_that_ends_mid_snap_reports_no_snap_but_the_transition_it_ends_in():
+    """A run cut off mid-transition knows neither the snap's peak nor where it lands: it
+    reports no snap (it reported B3 -> B2 with an onset at tau 13, 183 tau before the fold,
+    from a threshold set by the motion at the end) but the unfinished transition and the fold
+    it passed. The onset of the same snap held long enough lies after the fold, which the
+    program reaches at tau 200 (130 - FOLD_ALPHA) / 4.9 = 196.605 (FOLD_ALPHA by shooting)."""
+    tau_fold = 200.0 * (130.0 - FOLD_ALPHA) / (130.0 - 125.1)
+    rising = dynamics.simulate(_ends_at(201.0))  # the motion still grows at the last step
+    assert rising.snaps == []
+    u = rising.unfinished
+    assert u["branch_from"] == "B3" and u["nearest"] is None and u["tau"] == 201.0
+    assert abs(u["fold"]["tau"] - tau_fold) < 2e-5  # measured 4.0e-6 tau: N = 16 is 8.6e-8 deg off
+    line = dynamics.unfinished_line(u, _ends_at(201.0))
+    assert line.startswith("unfinished transition") and "field.program" in line
+    flight = dynamics.simulate(_ends_at(210.0))  # past the peak, still ringing about B2
+    assert flight.snaps == [] and flight.unfinished["nearest"][0] == "B2"
+    assert flight.unfinished["nearest"][1] > 0.05  # measured 0.074 rad: not yet on B2
+    held = dynamics.simulate(_ends_at(300.0))
+    assert held.unfinished is None
+    assert [(s["branch_from"], s["branch_to"]) for s in held.snaps] == [("B3", "B2")]
+    assert tau_fold < held.snaps[0]["tau"] < 210.0  # measured 204.86: 8.3 tau after the fold

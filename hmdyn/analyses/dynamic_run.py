@@ -242,8 +242,9 @@ def simulate(sc: Scenario, progress: Callable[[float, float, float], None] | Non
         tight = replace(opts, rtol=max(opts.rtol / 10.0, 1e-14), atol=opts.atol / 10.0,
                         atol_omega=None if opts.atol_omega is None else opts.atol_omega / 10.0)
         res2 = run(tight)
-        sim.estimates = estimate(res, res2, model.grid, sim.snaps,
-                                  locate_snaps(model, prog, res2))
+        # the tighter run's transitions alike: one cut off by the end is no snap
+        snaps2 = [e for e in locate_snaps(model, prog, res2) if not e["rising"]]
+        sim.estimates = estimate(res, res2, model.grid, sim.snaps, snaps2)
         sim.error_estimate = sim.estimates["error_estimate"]
         if sim.response is not None:  # the steady response's own uncertainty
             r2 = periodic_response(model, prog, res2)
@@ -313,9 +314,30 @@ def _snap_lines(sim: Simulation, sc: Scenario) -> list[str]:
                      f" P* = {f['pstar']:.6g} (tau = {f['tau']:.2f}); the snap lags the fold by "
                      f"{s['tau'] - f['tau']:.2f} tau{_in_s(sc, s['tau'] - f['tau'], '.3g')}")
         lines.append(line)
-    if not sim.snaps:
+    if sim.unfinished is not None:
+        lines.append("  " + unfinished_line(sim.unfinished, sc))
+    elif not sim.snaps:
         lines.append("  " + no_snap(sim, sc))
     return lines
+
+
+def unfinished_line(u: dict, sc: Scenario) -> str:
+    """The run ends mid-transition (``Simulation.unfinished``): no snap is reported, since
+    neither its peak nor where it lands is known; say where it is and how to see the rest."""
+    line = (f"unfinished transition: at the run's end (tau = {u['tau']:.4g}{_in_s(sc, u['tau'])}"
+            f", alpha = {u['alpha_deg']:.5g} deg, P* = {u['pstar']:.6g}) the beam has left "
+            f"{u['branch_from']} and is still moving (kinetic energy {u['motion']:.2e}, ")
+    if u["nearest"] is None:
+        line += "still rising)"
+    else:
+        lab, d = u["nearest"]
+        line += f"past its peak, {d:.2g} rad from the nearest equilibrium, {lab})"
+    f = u["fold"]
+    if f is not None:
+        line += (f", past the static fold of {u['branch_from']} at alpha = "
+                 f"{f['alpha_deg']:.3f} deg, P* = {f['pstar']:.6g} (tau = {f['tau']:.2f})")
+    return line + ("; no snap is reported: lengthen field.program (hold the last field "
+                   "longer) to see where it lands")
 
 
 def _response_line(sim: Simulation, sc: Scenario) -> str:

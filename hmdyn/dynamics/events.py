@@ -123,8 +123,10 @@ def locate_snaps(model, prog, res, *, fraction: float = SNAP_FRACTION) -> list[d
     refined on the step-local Hermite interpolant (hmdyn.dynamics.dense) between the neighbouring
     steps; the onset is where the motion last rises through ``fraction`` of the run's largest
     peak before that peak, a root of the interpolant (Brent). None of it depends on
-    ``output.every``. Returns dicts ``tau, tau_peak, alpha_deg, pstar, motion_peak`` and
-    ``k``, the output indices at or after the onset, the peak and the group's end.
+    ``output.every``. Returns dicts ``tau, tau_peak, alpha_deg, pstar, motion_peak``,
+    ``k``, the output indices at or after the onset, the peak and the group's end, and
+    ``rising``: the motion still grows at the run's last step (the run ends mid-transition, so
+    its peak and onset are unknown; the onset's level comes from the other transitions' peaks).
     """
     from scipy.optimize import brentq, minimize_scalar
 
@@ -141,14 +143,17 @@ def locate_snaps(model, prog, res, *, fraction: float = SNAP_FRACTION) -> list[d
                               method="bounded", options={"xatol": 1e-10 * max(1.0, b)})
         tp, mp = (float(opt.x), -float(opt.fun)) if -opt.fun > m[j] else (float(ts[j]), m[j])
         peaks.append((tp, mp))
-    level = fraction * max(p[1] for p in peaks)
+    rising = [j == len(ts) - 1 for _, j, _ in groups]
+    # a transition cut off by the run's end has not reached its peak: it sets no level
+    done = [p[1] for p, r in zip(peaks, rising, strict=True) if not r]
+    level = fraction * max(done or [p[1] for p in peaks])
 
     def rise(t):
         return _motion_at(model, prog, res, t) - level
 
     out = []
     last = len(res.tau) - 1
-    for (_, j, i1), (tp, mp) in zip(groups, peaks, strict=True):
+    for (_, j, i1), (tp, mp), up in zip(groups, peaks, rising, strict=True):
         below = np.nonzero(m[: j + 1] < level)[0]
         if below.size == 0:  # the run starts in motion: the onset is its start
             t_on = float(ts[0])
@@ -162,7 +167,7 @@ def locate_snaps(model, prog, res, *, fraction: float = SNAP_FRACTION) -> list[d
         k = tuple(min(int(np.searchsorted(res.tau, t)), last) for t in (t_on, tp, ts[i1]))
         out.append({"tau": t_on, "alpha_deg": float(prog.alpha_deg(t_on)),
                     "pstar": float(prog.pstar(t_on)), "tau_peak": tp, "motion_peak": mp,
-                    "k": k})
+                    "k": k, "rising": up})
     return out
 
 

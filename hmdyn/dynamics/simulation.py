@@ -17,7 +17,7 @@ import numpy as np
 from .. import statics
 from ..model.cheb import grid_for
 from ..model.physics import pstar_to_P
-from .events import accuracy_parts, locate_snaps, settle_time, snap_windows
+from .events import accuracy_parts, locate_snaps, motion, settle_time, snap_windows
 
 __all__ = ["Simulation", "identify_events", "end_state", "dense_windows", "estimate", "space_error",
            "branch_before", "DENSE_PER_PERIOD"]
@@ -41,6 +41,7 @@ class Simulation:
     windows: list[dict] = field(default_factory=list)  # dense samples through each snap
     response: dict | None = None  # the steady response to an oscillation (dynamics.response)
     program: object = None  # the field program integrated (hmdyn.dynamics.field.FieldProgram)
+    unfinished: dict | None = None  # the transition the run ends in (see _unfinished)
 
 
 def space_error(theta, grid) -> float:
@@ -156,6 +157,18 @@ def _label(beam, res, k: int, tracks: dict, cache, named=None, prog=None) -> tup
         if d is not None and d < MATCH_TOL:
             return lab, d
     return statics.closest_branch(beam, a, p, th, cache=cache)
+
+
+def _unfinished(res, known: str | None, tracks: dict, nearest=None) -> dict:
+    """The transition a run ends in (``Simulation.unfinished``): its motion still rising at
+    the last step (``nearest`` None), or past its peak but with the end's state on no branch
+    (``nearest``: the closest equilibrium's ``(label, distance)``). The branch it leaves, the
+    end's field and motion, and that branch's static fold along the program if it has one."""
+    tr = tracks.get(known) if known else None
+    return {"branch_from": known or "none", "tau": float(res.tau[-1]),
+            "alpha_deg": float(res.alpha_deg[-1]), "pstar": float(res.pstar[-1]),
+            "motion": float(motion(res)[-1]), "nearest": nearest,
+            "fold": None if tr is None or tr.fold is None else dict(tr.fold)}
 
 
 def _angles(prog, t0: float, t1: float) -> np.ndarray:
@@ -323,15 +336,22 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
     # and its branch followed back along the program
     end = end_state(model, prog, res)
     _final_static(sim, beam, N, pts, cache, {} if named is None else named, end, carry)
+    last = len(res.tau) - 1
     for ev in locate_snaps(model, prog, res):
         k0, kp, k1 = ev["k"]
+        if ev["rising"] and not end[3]:  # cut off by the run's end: no peak, no landing yet
+            sim.unfinished = _unfinished(res, known, sim.tracks)
+            continue
         lab_from, d_from = branch_before(beam, res, k0, known, tracks=sim.tracks, cache=cache,
                                          named=named, prog=prog)
-        ke = min(k1 + 1, len(res.tau) - 1)
-        if end[3] and k1 == len(res.tau) - 1:  # driven motion to the end: where it oscillates
+        ke = min(k1 + 1, last)
+        if end[3] and k1 == last:  # driven motion to the end: where it oscillates
             lab_to, d_to = statics.closest_branch(beam, end[1], end[2], end[0], cache=cache)
         else:
             lab_to, d_to = _label(beam, res, ke, sim.tracks, cache, named, prog)
+            if k1 == last and d_to > MATCH_TOL:  # still in flight at the end, on no branch
+                sim.unfinished = _unfinished(res, known, sim.tracks, (lab_to, d_to))
+                continue
         if d_from > MATCH_TOL:  # the run started away from every equilibrium: no branch left
             lab_from = "none"
         if lab_from == lab_to:  # a disturbance that died out on the same branch: not a snap
