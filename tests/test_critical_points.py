@@ -62,15 +62,32 @@ def test_the_pitchforks_at_180_deg_are_those_of_the_linearised_eq18b(extensible)
 
 
 def test_the_mirror_angle_mirrors_the_points_and_zero_has_none():
-    """Eq. 18b is odd under (alpha, theta) -> (360 deg - alpha, -theta): at 190 deg the points
-    of 170 deg with theta_L and dy negated (hmdyn.statics.folds follows the 170-deg locus and
-    mirrors it, so they agree to round-off: this holds the angle's way through the scenario); at 0
-    deg the straight beam is stable for every P (no critical point, empty arrays)."""
-    a, b = hmdyn.run(_scene(170)), hmdyn.run(_scene(190))
-    assert b.kind == a.kind
-    np.testing.assert_allclose(b.pstar, a.pstar, rtol=1e-14)
-    np.testing.assert_allclose(b.theta_L, -a.theta_L, rtol=1e-14)
-    np.testing.assert_allclose(b.dy, -a.dy, rtol=1e-14)
+    """Eq. 18b is odd under (alpha, theta) -> (360 deg - alpha, -theta), so the folds at 190
+    deg are those of 170 deg. hmdyn.statics.folds gets them by mirroring the 170-deg locus, so
+    they are held here to what shooting finds at 190 deg itself, with no mirror (issue 21: they
+    were held to the code's own mirror): the 170-deg shooting folds of tests/references.py (as
+    in the test above: measured 2.8e-11 and 2.4e-12), the fold shooting locates at 190 deg
+    from a seed 0.1 % off (measured 1.8e-12 relative; held to 1e-10), each stored shape a
+    singular equilibrium of the 190-deg shooting (references.assert_shooting_critical), its
+    tip angle the shot's (measured 3e-14; held to 1e-11) and of the other sign than at 170 deg
+    (-1.0986 and +0.4881 there: +1.0986 and -0.4881 here). At 0 deg the
+    straight beam is stable for every P (no critical point, empty arrays)."""
+    from hmdyn.model.cheb import BeamGrid
+    from hmdyn.statics import shooting
+
+    b = hmdyn.run(_scene(190))
+    assert b.kind == ["fold", "fold"]
+    assert b.pstar[0] == pytest.approx(FOLD1_PSTAR_170, abs=6e-11)
+    assert b.pstar[1] == pytest.approx(FOLD2_PSTAR_170, rel=1e-10)
+    beam, a = Beam(12 * 20.5**2, extensible=True), math.radians(190.0)
+    for i in range(2):
+        assert_shooting_critical(beam, 190.0, SimpleNamespace(theta=b.theta[i], P=b.P[i]))
+        s0 = float(BeamGrid(len(b.theta[i]) - 1).D[0] @ b.theta[i])
+        _, P_fold = shooting.fold(1.001 * b.P[i], 1.001 * s0, a, beam)
+        assert b.P[i] == pytest.approx(P_fold, rel=1e-10)
+        shot = shooting.shoot(s0, b.P[i], a, beam).theta[-1, 0]
+        assert b.theta_L[i] == pytest.approx(shot, abs=1e-11)
+    assert b.theta_L[0] > 0 > b.theta_L[1]  # the mirror of 170 deg's signs (-, +)
     none = hmdyn.run(_scene(0))
     assert len(none.kind) == 0 and none.pstar.shape == (0,) and none.theta.shape[0] == 0
 

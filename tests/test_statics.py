@@ -4,7 +4,7 @@ import re
 
 import numpy as np
 import pytest
-from references import assert_shooting_critical
+from references import FOLD1_PSTAR_170, assert_shooting_critical
 from shooting_check import ACCURACY, assert_complete, assert_physical_labels, shooting_equilibria
 
 from hmdyn import statics
@@ -22,11 +22,19 @@ def _shot_tips(beam, alpha_deg, pstar):
 @pytest.mark.parametrize("slenderness", [5.0, 10.0, 20.5, 50.0, 150.0])
 @pytest.mark.parametrize("extensible", [True, False])
 def test_pitchforks_match_eq26(slenderness, extensible):
+    """The pitchforks at 180 deg against Eq. 26 written out here (not hmdyn's pitchfork_pstar):
+    the straight beam's second variation -d2/dzeta2 - (P - P^2/S) vanishes where P - P^2/S =
+    k^2, k = (2n - 1) pi / 2, so P = (S - sqrt(S^2 - 4 S k^2)) / 2 (P = k^2 inextensible) and
+    P* = 3 P / S. Measured 4.9e-12 relative at most over the ten beams (the located point's
+    Newton tolerance); held to 5e-11."""
     beam = Beam(slenderness_to_S(slenderness), extensible)
+    S = beam.S
     cps = statics.critical_points(beam, 180.0, 2)
     assert [c.kind for c in cps] == ["pitchfork", "pitchfork"]
-    for c, n in zip(cps, (1, 3), strict=True):
-        assert c.pstar == pytest.approx(statics.pitchfork_pstar(n, beam), rel=1e-6)
+    for c, n in zip(cps, (1, 2), strict=True):
+        k2 = ((2 * n - 1) * np.pi / 2) ** 2
+        P = (S - np.sqrt(S * S - 4 * S * k2)) / 2 if extensible else k2
+        assert c.pstar == pytest.approx(3 * P / S, rel=5e-11)
         assert abs(c.theta_L) < 1e-12
 
 
@@ -101,6 +109,8 @@ def test_energy_is_consistent_with_the_field_derivative(diagram170):
     dUdP = (-c - b.P[:, None] * beam.kappa * c * c) @ grid.w
     num = np.gradient(b.energy, b.P)
     mid = slice(5, -5)
+    # np.gradient's second-order differences on the continuation's uneven steps: measured
+    # 2.9e-4 of max |dU/dP|; held to 2e-3
     assert np.max(np.abs(num[mid] - dUdP[mid])) < 2e-3 * np.max(np.abs(dUdP))
 
 
@@ -111,7 +121,9 @@ def test_inextensible_small_P_matches_linear_solution():
         th = statics.equilibrium(beam, alpha_deg, P_to_pstar(P, beam.S), "B2")
         z = statics.BeamGrid(len(th) - 1).zeta
         lin = P * np.sin(np.radians(alpha_deg)) * (z - z**2 / 2)  # theta'' = -P sin(alpha)
-        assert np.max(np.abs(th - lin)) < 5 * P * np.max(np.abs(lin))
+        # the next order is P^2 cos(alpha) sin(alpha) times an O(0.1) shape: measured 0.36,
+        # 9e-6 and 0.29 of P max|lin| at 30, 90 and 135 deg (5 P max|lin| stood here)
+        assert np.max(np.abs(th - lin)) < P * np.max(np.abs(lin))
 
 
 def test_inextensible_drops_the_stretch(paper_beam):
@@ -204,13 +216,21 @@ def test_fold_points_are_neutral_not_stable(diagram170):
 
 
 def test_fold_locus_trend(paper_beam):
-    """Sec. 4 on Fig. 8: lowering alpha raises the first-fold P* and lowers its theta_L."""
-    loc = statics.fold_locus(paper_beam, np.linspace(180, 30, 31))
+    """Sec. 4 on Fig. 8: lowering alpha raises the first-fold P* and lowers its theta_L. Two
+    points of the locus against their own references: at 180 deg the first pitchfork of Eq. 26
+    written out (measured 8e-14 relative; held to 1e-11), at 170 deg the shooting fold of
+    tests/references.py to its table's last digit (measured 2.8e-11; 6e-11, as elsewhere)."""
+    alphas = np.linspace(180, 30, 31)
+    loc = statics.fold_locus(paper_beam, alphas)
     assert len(loc) == 31
     ps = np.array([c.pstar for c in loc])
     th = np.array([c.theta_L for c in loc])
     assert np.all(np.diff(ps) > 0) and np.all(np.diff(th) < 0)
     assert loc[0].kind == "pitchfork"
+    S = paper_beam.S
+    P1 = (S - np.sqrt(S * S - 4 * S * (np.pi / 2) ** 2)) / 2
+    assert ps[0] == pytest.approx(3 * P1 / S, rel=1e-11)
+    assert alphas[2] == 170.0 and ps[2] == pytest.approx(FOLD1_PSTAR_170, abs=6e-11)
 
 
 def test_alpha_zero_has_no_critical_points(paper_beam):
