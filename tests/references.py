@@ -1,5 +1,5 @@
 """Reference values from methods independent of hmdyn's Chebyshev collocation, each with the
-test that recomputes it (so a constant here cannot drift from its source).
+test that recomputes it (so a constant here cannot drift from its source), and closed forms.
 
 L/h = 20.5 (S = 5043), extensible, P* = 0.004 unless stated.
 """
@@ -37,3 +37,27 @@ def assert_shooting_critical(beam, alpha_deg, cp):
     assert abs(sh.residual[0]) < 1e-10 and abs(sh.dresidual_ds[0]) < 1e-10
     off = shooting.shoot(shooting.solve(1.01 * cp.P, a, beam, s0), 1.01 * cp.P, a, beam)
     assert abs(off.dresidual_ds[0]) > 1e-4
+
+
+def rayleigh_frequency_ratio(beta, S):
+    """omega / omega_EB of the clamped-free beam's mode with Euler-Bernoulli root ``beta``
+    (omega_EB = beta^2) when rotary inertia is added (the 1/S term of Eq. 16b linearised about
+    the straight beam: a Rayleigh beam), to first order in 1/S: Rayleigh's quotient with the
+    kinetic energy int w^2 + (1/S) int w'^2 on the Euler-Bernoulli mode w gives 1 - q / (2 S),
+    q = int w'^2 / int w^2 (adaptive quadrature of the closed-form mode). The next term is
+    O((q/S)^2): 2e-3 of the correction at q/S = 2.6e-3 (the third mode at L/h = 50)."""
+    import numpy as np
+    from scipy.integrate import quad
+
+    sig = (np.cosh(beta) + np.cos(beta)) / (np.sinh(beta) + np.sin(beta))
+
+    def w(x):
+        return np.cosh(beta * x) - np.cos(beta * x) - sig * (np.sinh(beta * x) - np.sin(beta * x))
+
+    def dw(x):
+        return beta * (np.sinh(beta * x) + np.sin(beta * x)
+                       - sig * (np.cosh(beta * x) - np.cos(beta * x)))
+
+    q = quad(lambda x: dw(x) ** 2, 0, 1, epsabs=1e-13)[0] / quad(lambda x: w(x) ** 2, 0, 1,
+                                                                   epsabs=1e-13)[0]
+    return 1.0 - q / (2.0 * S)

@@ -128,6 +128,9 @@ def test_hmdyn_run_writes_the_file_and_figures(tmp_path):
         f"{name}.h5", f"{name}_theta_L.png", f"{name}_shapes.png"}
     back, mem = hmdyn.open(tmp_path / f"{name}.h5"), hmdyn.run(hmdyn.load(SHIPPED))
     assert back.analysis == "critical_points" and len(back.kind) == 4
+    # the first two are the shooting folds of tests/references.py (as in the first test)
+    assert back.pstar[0] == pytest.approx(FOLD1_PSTAR_170, abs=6e-11)
+    assert back.pstar[1] == pytest.approx(FOLD2_PSTAR_170, rel=1e-10)
     assert back["critical_points"]["@attrs"]["alpha_deg"] == 170.0
     for k in ("pstar", "P", "theta_L", "dx", "dy", "N", "zeta", "theta", "x", "y"):
         np.testing.assert_array_equal(back[f"critical_points/{k}"], mem[f"critical_points/{k}"])

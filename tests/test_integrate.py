@@ -11,7 +11,7 @@ import pickle  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from reference_fd import richardson  # noqa: E402
-from references import FOLD_ALPHA  # noqa: E402
+from references import FOLD_ALPHA, rayleigh_frequency_ratio  # noqa: E402
 from scipy.integrate import quad  # noqa: E402
 from scipy.interpolate import BarycentricInterpolator  # noqa: E402
 
@@ -210,10 +210,13 @@ def test_dense_output_is_not_spoiled_by_a_restart(inertia):
 
 
 # ------------------------------------------------------ physics in the time domain
-@pytest.mark.parametrize("inertia, S, tol", [("translational", 1e6, 1e-6), ("full", 3e4, 5e-3)])
+@pytest.mark.parametrize("inertia, S, tol", [("translational", 1e6, 1e-6), ("full", 3e4, 1e-7)])
 def test_mode1_period_matches_euler_bernoulli(inertia, S, tol):
     """Straight beam, P = 0, a small first-mode deflection, no damping: the period of theta_L
-    gives omega_1 = 1.8751^2 (rotary inertia lowers it by O(1/S))."""
+    gives omega_1 = 1.8751^2 (translational inertia: measured 3.9e-8 off), lowered by rotary
+    inertia as the Rayleigh beam's first-order correction says (tests/references.py: -7.75e-5
+    at S = 3e4; measured 2e-9 from it, the O(1/S^2) term; the 5e-3 band around
+    Euler-Bernoulli that stood here was 65 times the whole correction)."""
     m = BeamModel.create(S, 8, inertia=inertia, c_visc=0.0, eta=0.0)
     phi, w_lin = mode1(m, np.zeros(m.n), 0.0, 0.0)
     T1 = 2 * np.pi / w_lin
@@ -227,10 +230,9 @@ def test_mode1_period_matches_euler_bernoulli(inertia, S, tol):
     )
     tc = down_crossings(r.tau, r.theta_L)
     w_time = 2 * np.pi * (len(tc) - 1) / (tc[-1] - tc[0])
-    assert w_time == pytest.approx(w_lin, rel=1e-7)
-    assert w_time == pytest.approx(EB_BETA1**2, rel=tol)
-    if inertia == "full":
-        assert w_time < EB_BETA1**2
+    assert w_time == pytest.approx(w_lin, rel=1e-7)  # measured 1.6e-8
+    ratio = rayleigh_frequency_ratio(EB_BETA1, S) if inertia == "full" else 1.0
+    assert w_time == pytest.approx(EB_BETA1**2 * ratio, rel=tol)
 
 
 @pytest.mark.parametrize("integrator", ["cvode", "ida"])
@@ -252,7 +254,8 @@ def test_energy_is_conserved_in_a_bending_field(integrator):
     )
     E = r.kinetic + r.potential
     assert r.theta_L.min() > 0.3  # oscillating about a bent shape, not the straight beam
-    assert r.kinetic.max() > 1e-3 * abs(E.mean())
+    assert r.kinetic.max() > 1e-3 * abs(E.mean())  # measured 2.0e-3
+    # measured 1.40e-7 (both integrators): the time integration's drift at rtol 1e-10
     assert (E.max() - E.min()) / abs(E.mean()) < 1e-6
 
 
@@ -273,8 +276,8 @@ def test_energy_is_conserved_without_damping(integrator):
         options=SolverOptions(integrator=integrator, **TIGHT),
     )
     E = r.kinetic + r.potential
-    assert r.kinetic.max() > 0.4 * E.mean()  # it really oscillates
-    assert (E.max() - E.min()) / E.mean() < 1e-6
+    assert r.kinetic.max() > 0.4 * E.mean()  # it really oscillates (measured 1.0: all of it)
+    assert (E.max() - E.min()) / E.mean() < 1e-6  # measured 3.0e-7 (CVODE), 2.0e-7 (IDA)
 
 
 @pytest.mark.parametrize("integrator", ["cvode", "ida"])
@@ -292,8 +295,11 @@ def test_static_equilibrium_stays_put(integrator):
             every=1.0,
             options=SolverOptions(integrator=integrator, rest=rest),
         )
-        assert np.max(np.abs(r.theta - m.full(th))) < 1e-8
-        assert np.max(np.abs(r.theta_tau)) < 1e-8
+        # the static force there is round-off, so the beam moves by round-off: measured
+        # 8.2e-15 in theta and 1.7e-14 in its rate integrated (both integrators); 1e-12 leaves
+        # room for its growth over the steps (1e-8, the tolerance, stood here)
+        assert np.max(np.abs(r.theta - m.full(th))) < 1e-12
+        assert np.max(np.abs(r.theta_tau)) < 1e-12
         assert r.theta_L[0] > 1.0  # really bent
         assert (r.rest_tau == 30.0 and r.n_steps == 0) if rest else r.n_steps > 5
 
@@ -306,12 +312,16 @@ def test_overdamped_flow_relaxes_to_the_same_equilibrium():
     start = 0.5 * np.sin(0.5 * np.pi * z)
     prog = FieldProgram.constant(90.0, 0.004)
     m_none = BeamModel.create(PAPER_S, 12, inertia="none", c_visc=1.0, eta=0.0)
+    # both come to rest before their end, where a hold's samples are the Newton root itself
+    # (hmdyn.dynamics.rest): measured 2.0e-15 from the equilibrium, both; held to 1e-12 (1e-6
+    # stood here, which a run stopped a decade of decay early would have met)
     r = integrate(m_none, prog, start, tau_end=20.0, every=1.0)
-    assert np.max(np.abs(r.theta[-1] - m_none.full(th))) < 1e-6
+    assert np.max(np.abs(r.theta[-1] - m_none.full(th))) < 1e-12
     assert np.all(r.kinetic == 0)
-    assert np.all(np.diff(r.potential) <= 1e-9)  # a gradient flow only goes downhill
+    # a gradient flow only goes downhill: measured rises of 7.9e-14 at most (round-off at rest)
+    assert np.all(np.diff(r.potential) <= 1e-12)
     r = integrate(m_inert, prog, start, tau_end=80.0, every=1.0)
-    assert np.max(np.abs(r.theta[-1] - m_inert.full(th))) < 1e-6
+    assert np.max(np.abs(r.theta[-1] - m_inert.full(th))) < 1e-12
 
 
 def ramp_start(N):
@@ -330,20 +340,23 @@ def test_cvode_and_ida_agree_on_a_ramp():
     b = integrate(
         m, prog, th, tau_end=35.0, every=0.25, options=SolverOptions(integrator="ida", **opts)
     )
-    assert np.max(np.abs(a.theta_L - b.theta_L)) < 1e-7
+    assert np.max(np.abs(a.theta_L - b.theta_L)) < 1e-7  # measured 9.1e-9 at rtol 1e-9
     assert np.ptp(a.theta_L) > 0.05  # the tip really moved
     assert a.integrator == "cvode" and b.integrator == "ida"
 
 
 def test_spectral_convergence_in_N_of_the_equilibrium():
-    """theta_L of the bent equilibrium (alpha = 90 deg, P* = 0.004) converges geometrically:
-    4e-4, 1e-5, 1e-6, 7e-8, 3e-10 for N = 6, 8, 10, 12, 16."""
-    tips = {}
+    """theta_L of the bent equilibrium (alpha = 90 deg, P* = 0.004) converges geometrically to
+    the paper's shooting (the only equilibrium there; not to hmdyn's own N = 24, as before):
+    measured 4.4e-4, 1.1e-5, 1.2e-6, 6.8e-8, 3.1e-10 and 1.5e-13 for N = 6, 8, 10, 12, 16, 24."""
+    m24, _, P = paper_equilibrium(N=24)
+    (s,) = shooting.all_equilibria(P, np.pi / 2, m24.beam)
+    shot = shooting.shoot(s, P, np.pi / 2, m24.beam).theta[-1, 0]
+    err = []
     for N in (6, 8, 10, 12, 16, 24):
         m, th, _ = paper_equilibrium(N=N)
-        tips[N] = m.full(th)[-1]
-    err = [abs(tips[N] - tips[24]) for N in (6, 8, 10, 12, 16)]
-    assert err[-1] < 1e-9
+        err.append(abs(m.full(th)[-1] - shot))
+    assert err[-2] < 1e-9 and err[-1] < 1e-11
     assert all(b < a / 5 for a, b in zip(err, err[1:], strict=False))
 
 

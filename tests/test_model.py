@@ -10,6 +10,7 @@ import pickle  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from references import rayleigh_frequency_ratio  # noqa: E402
 
 from hmdyn.model.beam_model import INERTIA_LEVELS, BeamModel  # noqa: E402
 from hmdyn.model.cheb import BeamGrid  # noqa: E402
@@ -57,7 +58,9 @@ def test_analytic_jacobians_match_finite_differences(inertia, extensible):
     if not model.second_order:
         y = y[: model.n]
     J = model.rhs_jacobian(y, P, alpha)
-    assert rel_err(J, fd_jacobian(lambda v: model.rhs(v, P, alpha), y)) < 1e-6
+    # central differences at h = 1e-6: measured <= 3.2e-10 (CVODE's) and 7.7e-10 (IDA's)
+    # relative over the six models; 1e-8 is 13x that, 100x the differences' round-off
+    assert rel_err(J, fd_jacobian(lambda v: model.rhs(v, P, alpha), y)) < 1e-8
     # the yp shortcut CVODE uses must give the same matrix
     assert np.allclose(model.rhs_jacobian(y, P, alpha, model.rhs(y, P, alpha)), J, rtol=1e-12)
 
@@ -66,7 +69,7 @@ def test_analytic_jacobians_match_finite_differences(inertia, extensible):
     JI = model.residual_jacobian(y, yp, P, alpha, cj)
     fd = fd_jacobian(lambda v: model.residual(v, yp, P, alpha), y)
     fd += cj * fd_jacobian(lambda v: model.residual(y, v, P, alpha), yp)
-    assert rel_err(JI, fd) < 1e-6
+    assert rel_err(JI, fd) < 1e-8
 
 
 @pytest.mark.parametrize("inertia", ["full", "translational"])
@@ -77,11 +80,13 @@ def test_force_mass_and_their_jacobians(inertia):
     th, om = model.split(y)
     P, alpha = 2.5, 1.0
     dth, dom = model.force_jacobian(th, om, P, alpha)
-    assert rel_err(dth, fd_jacobian(lambda v: model.force(v, om, P, alpha), th)) < 1e-6
-    assert rel_err(dom, fd_jacobian(lambda v: model.force(th, v, P, alpha), om)) < 1e-6
+    # central differences at h = 1e-6: measured 3.0e-11, 3.0e-9 and 3.5e-10 relative (the
+    # omega derivative is small beside the force: its differences' round-off); held to 3e-8
+    assert rel_err(dth, fd_jacobian(lambda v: model.force(v, om, P, alpha), th)) < 3e-8
+    assert rel_err(dom, fd_jacobian(lambda v: model.force(th, v, P, alpha), om)) < 3e-8
     a = rng.standard_normal(model.n)
     dM = model.mass_derivative(th, a)
-    assert rel_err(dM, fd_jacobian(lambda v: model.mass(v) @ a, th)) < 1e-6
+    assert rel_err(dM, fd_jacobian(lambda v: model.mass(v) @ a, th)) < 3e-8
     # the first-order form is [omega, M^-1 F] (Eq. 16b)
     acc = np.linalg.solve(model.mass(th), model.force(th, om, P, alpha))
     assert np.allclose(model.rhs(y, P, alpha), np.concatenate([om, acc]), rtol=1e-10)
@@ -179,10 +184,16 @@ def test_straight_beam_frequencies_match_euler_bernoulli():
     trans = BeamModel(Beam(PAPER_S), BeamGrid(20), "translational", 0.0, 0.0)
     f = trans.frequencies(np.zeros(trans.n), 0.0, 0.0)[:3]
     assert np.allclose(f, eb, rtol=1e-9)
-    # full inertia at large S (L/h = 50): within 0.5 %, and below
-    full = BeamModel(Beam(slenderness_to_S(50.0)), BeamGrid(20), "full", 0.0, 0.0)
+    # full inertia at L/h = 50: the Rayleigh beam's first-order rotary correction (closed
+    # form, tests/references.py), -7.7e-5, -5.4e-4 and -1.3e-3; the model's shifts are that
+    # to 1.1e-4, 7.7e-4 and 1.9e-3 of the correction (its O(1/S^2) next term), held to 5e-3
+    # of it (a 0.5 % band around Euler-Bernoulli stood here, 4 to 65 times the shifts)
+    S50 = slenderness_to_S(50.0)
+    full = BeamModel(Beam(S50), BeamGrid(20), "full", 0.0, 0.0)
     f = full.frequencies(np.zeros(full.n), 0.0, 0.0)[:3]
-    assert np.all(f < eb) and np.allclose(f, eb, rtol=5e-3)
+    shift = np.array([rayleigh_frequency_ratio(b, S50) for b in EB_BETA]) - 1.0
+    assert np.all(f < eb)
+    np.testing.assert_allclose(f / eb - 1.0, shift, rtol=5e-3)
     # the rotary correction grows with the mode number and shrinks like 1/S
     paper = BeamModel(Beam(PAPER_S), BeamGrid(20), "full", 0.0, 0.0)
     big = BeamModel(Beam(100 * PAPER_S), BeamGrid(20), "full", 0.0, 0.0)
