@@ -77,12 +77,22 @@ def test_run_static_scenario_writes_contract_layout(tmp_path):
 
 
 def test_branches_command_writes_file_and_plot(tmp_path):
+    """The file holds the diagram's first pitchfork at 180 deg where Eq. 26 puts it, written
+    out here: P - P^2/S = (pi/2)^2, P = (S - sqrt(S^2 - S pi^2)) / 2 (measured 1.0e-13
+    relative; held to 1e-11), printed as the command says."""
+    import math
+
     r = _run("branches", "--alpha", "180", "--slenderness", "20.5", "--pstar-max", "0.003",
              "-o", str(tmp_path / "b.h5"), "--plot", str(tmp_path / "b.png"))
     assert r.returncode == 0, r.stderr
-    assert "pitchfork" in r.stdout and (tmp_path / "b.png").exists()
+    assert (tmp_path / "b.png").stat().st_size > 1000
+    S = 12 * 20.5**2
+    P = (S - math.sqrt(S * S - S * math.pi**2)) / 2
+    assert f"pitchfork P* = {3 * P / S:.8f}" in r.stdout
     with h5py.File(tmp_path / "b.h5") as f:
         assert set(f["branches"]) == {"B1", "B2", "B3"}
+        assert list(f["folds/kind"].asstr()) == ["pitchfork"]
+        assert f["folds/P"][0] == pytest.approx(P, rel=1e-11)
 
 
 def test_command_line_mistakes_are_one_line():

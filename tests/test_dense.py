@@ -106,12 +106,20 @@ def test_outputs_are_as_accurate_as_the_steps_on_the_flagship():
 @pytest.mark.parametrize("n", [None, 2])
 def test_piece_states_keep_the_layout(n):
     """Both paths return states of the input's width (with inertia: theta and omega; the
-    derivative as omega and acceleration)."""
+    derivative as omega and acceleration), each column the motion it carries: theta =
+    sin(0.05 t) and its rates in closed form (exact steps; the interpolation error inside the
+    long 2.2-tau steps at t = 1, measured 2.0e-8 in the states and 1.0e-8 in their rates with
+    n = None, 2e-12 and 1e-11 with n = 2; held to 1e-7 and 5e-8; only the shapes were checked
+    before)."""
     ts, ys, yps = _abrupt_history(0.0)
     ys4 = np.concatenate([ys[:, :1], ys[:, :1], ys[:, 1:], ys[:, 1:]], axis=1)
     yp4 = np.concatenate([yps[:, :1], yps[:, :1], yps[:, 1:], yps[:, 1:]], axis=1)
-    Y, YP = piece_states(ts, ys4, yp4, np.array([1.0, 9.0]), n)
+    t = np.array([1.0, 9.0])
+    Y, YP = piece_states(ts, ys4, yp4, t, n)
     assert Y.shape == (2, 4) and YP.shape == (2, 4)
+    th, om, ac = np.sin(0.05 * t), 0.05 * np.cos(0.05 * t), -0.0025 * np.sin(0.05 * t)
+    np.testing.assert_allclose(Y, np.stack([th, th, om, om], axis=1), rtol=0, atol=1e-7)
+    np.testing.assert_allclose(YP, np.stack([om, om, ac, ac], axis=1), rtol=0, atol=5e-8)
 
 
 def test_times_outside_the_run_are_refused():

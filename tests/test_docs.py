@@ -93,7 +93,9 @@ def test_a_sweep_table_is_a_dataframe_equal_to_its_csv(page):
     csv = pd.read_csv(d / "out" / "snap_locus_quick.csv", keep_default_na=False,
                       na_values={c: [""] for c in numeric}, dtype={c: str for c in _TEXT})
     pd.testing.assert_frame_equal(t, csv, check_exact=True)
-    assert t["status"].tolist() == ["done"] * 6 and np.isfinite(t["lag_deg"]).all()
+    # every cell snaps after its static fold (inertia and damping delay the snap): a lag > 0,
+    # where a finite one was asked before
+    assert t["status"].tolist() == ["done"] * 6 and (t["lag_deg"] > 0).all()
 
 
 def test_the_sweep_keeps_its_summary_and_hmdyn_plot_redraws_its_map(page, tmp_path):
@@ -117,9 +119,10 @@ def test_the_docs_site_builds_strictly(tmp_path):
     """`mkdocs build --strict` (the `docs` extra: mkdocs-material, mkdocstrings): every page of
     docs/ in the navigation, every link and anchor between them resolved, the API reference
     generated from the docstrings without a broken cross-reference. CI installs the extra
-    (.ci/run); without it this test cannot run."""
-    pytest.importorskip("mkdocs")
-    pytest.importorskip("mkdocstrings")
+    (.ci/run): without it the test fails on the import, it does not skip (issue 21: a test
+    that skips where CI lacks something passes without checking)."""
+    import mkdocs  # noqa: F401  (the docs extra)
+    import mkdocstrings  # noqa: F401
     env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
     r = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-f",
                         str(ROOT / "mkdocs.yml"), "-d", str(tmp_path / "site")],
@@ -136,8 +139,9 @@ def test_the_docs_site_builds_strictly(tmp_path):
 
 def test_a_broken_anchor_fails_the_build(tmp_path):
     """The strictness itself: the same site with one link to a heading that does not exist."""
-    pytest.importorskip("mkdocs")
     import shutil
+
+    import mkdocs  # noqa: F401  (the docs extra, as above)
 
     docs = tmp_path / "docs"
     shutil.copytree(ROOT / "docs", docs)

@@ -205,7 +205,7 @@ def test_folds_refuses_more_points_than_the_beam_has(capsys, flags, count):
 def test_folds_at_the_edge_finds_the_pitchforks_of_eq_26(capsys):
     """L/h = 2.75: S = 90.75 just above (3 pi)^2 = 88.83, so both pitchforks exist at 180 deg,
     at P* = 1.5 (1 - sqrt(1 - (n pi)^2 / S)) for n = 1, 3 (Eq. 26). Measured agreement 1e-10
-    relative (the located pitchforks of the automatic N = 40)."""
+    relative (the located pitchforks of the automatic N = 40); held to 1e-9."""
     import json
 
     rc, out, err = _main(capsys, "folds", "--alpha", "180", "--slenderness", "2.75", "--json")
@@ -213,7 +213,7 @@ def test_folds_at_the_edge_finds_the_pitchforks_of_eq_26(capsys):
     got = [f["pstar"] for f in json.loads(out)["folds"]]
     S = 12 * 2.75**2
     want = [1.5 * (1 - math.sqrt(1 - (n * math.pi) ** 2 / S)) for n in (1, 3)]
-    np.testing.assert_allclose(got, want, rtol=1e-8)
+    np.testing.assert_allclose(got, want, rtol=1e-9)
 
 
 def test_the_scenario_key_refuses_the_same(tmp_path, capsys):
@@ -603,7 +603,6 @@ def test_an_interrupt_while_drawing_the_map_says_the_table_is_written(tmp_path, 
                                                                       monkeypatch):
     """It said "out is unchanged" after the table had been written: now it says what is
     there, and the table holds every cell."""
-    from hmdyn import sweep
     from hmdyn.interrupts import Interrupted
 
     p, out = _table(tmp_path)
@@ -621,7 +620,6 @@ def test_an_interrupt_while_drawing_the_map_says_the_table_is_written(tmp_path, 
         "holds 2 of 2 cells, the map was not written; run the same command again to draw it")
     assert len(io.read_tree(out / "sw.h5")["cells"]["hash"]) == 2
     assert not (out / "sw_map.png").exists()
-    assert sweep.SweepInterrupted  # the kind the command line reports as kept work
 
 
 def test_a_zip_group_is_one_value_per_position(tmp_path, capsys):

@@ -122,18 +122,33 @@ def test_the_uniform_profile_written_out_gives_the_default_results_bit_for_bit()
 
 
 def test_a_programmed_beam_snaps_when_its_branch_ends_in_a_fold(tmp_path):
-    """The opposite-halves beam on F1a, its field weakening through the fold F1a is born in
-    (P* = 0.005129 by the statics): it snaps onto R after the fold, where F1a no longer
-    exists; the track of F1a along the program ends at that fold; the file carries the
-    profile and the grid (a joint twice); the summary names the profile."""
+    """The opposite-halves beam on F1a, its field weakening through the fold F1a is born in: it
+    snaps onto R after the fold, where F1a no longer exists; the track of F1a along the program
+    ends at that fold, which is the fold of the independent shooting of
+    tests/magnetization_reference.py (theta'(1) = 0 and its Jacobi field's y'(1) = 0, solved
+    in (theta'(0), P*) by fsolve: 0.00512853666; the track's measured 5.0e-12 relative from
+    it, held to 1e-10; a value of hmdyn's own output stood here); the file carries the profile
+    and the grid (a joint twice); the summary names the profile."""
+    from magnetization_reference import shoot_full
+    from scipy.optimize import fsolve
+
     sc = loads(SNAP, str(tmp_path / "snap.yaml"))
     r = hmdyn.run(sc, tmp_path)
     (s,) = r.snaps
     assert (s["branch_from"], s["branch_to"]) == ("F1a", "R")
     fold = r.tree["static"]["F1a"]["@attrs"]["fold_pstar"]
-    # the fold of F1a along the program, measured 0.0051285; the snap 0.005071 (the beam lags
-    # the fold: the field weakens by 2.7e-5 per tau)
-    assert abs(fold - 0.0051285) < 1e-6 and 0.004 < s["pstar"] < fold
+    S = 12 * 20.5**2
+
+    def fold_system(v):  # the shot's free-end condition and its derivative in theta'(0)
+        x = shoot_full(v[0], S * v[1] / 3, np.pi / 2, [(0.5, 1.0, 0, 0), (1.0, -1.0, 0, 0)],
+                       1.0 / S, 600)
+        return [x[1][0], x[3][0]]
+
+    (_, want), _, ok, msg = fsolve(fold_system, [5.3, 0.0052], xtol=1e-13, full_output=True)
+    assert ok == 1, msg
+    assert fold == pytest.approx(want, rel=1e-10)
+    # the snap lags the fold (measured 0.005071: the field weakens by 2.7e-5 per tau)
+    assert 0.004 < s["pstar"] < fold
     z = r.tree["grid"]["zeta"]
     assert z.size == 34 and np.count_nonzero(np.diff(z) == 0) == 1 and z[17] == 0.5
     mag = r.tree["magnetization"]

@@ -35,8 +35,10 @@ def test_shooting_matches_solve_bvp(paper_beam, alpha_deg, pstar, guess):
     sol = _bvp(P, a, paper_beam, guess)
     s = shooting.solve(P, a, paper_beam, float(sol.sol(0.0)[1]))
     sh = shooting.shoot(s, P, a, paper_beam)
-    assert np.max(np.abs(sh.theta[:, 0] - sol.sol(sh.zeta)[0])) < 1e-7
-    assert abs(sh.residual[0]) < 1e-11
+    # measured 1.9e-13 and 2.2e-13 (solve_bvp's collocation at tol 1e-10 and the RK4 agree far
+    # below that tolerance); held to 1e-11 (1e-7 stood here); the shot's own residual 4.7e-14
+    assert np.max(np.abs(sh.theta[:, 0] - sol.sol(sh.zeta)[0])) < 1e-11
+    assert abs(sh.residual[0]) < 1e-12
 
 
 def test_shooting_tip_and_energy_match_collocation(paper_beam):
@@ -47,7 +49,9 @@ def test_shooting_tip_and_energy_match_collocation(paper_beam):
     thL, dx, dy, U = sysc.observe(th[1:-1], P)
     s = shooting.solve(P, a, paper_beam, float(sysc.grid.D[0] @ th))
     q = shooting.tip_quad(s, P, a, paper_beam)
-    assert q == pytest.approx((thL, dx, dy), abs=1e-9)
+    # measured 4.5e-13 (tip) and 2.6e-10 (energy: the quadrature of the shot's RK4 energy
+    # density); held to 1e-11 and 1e-8
+    assert q == pytest.approx((thL, dx, dy), abs=1e-11)
     assert shooting.energy_quad(s, P, a, paper_beam) == pytest.approx(U, abs=1e-8)
 
 
@@ -111,7 +115,7 @@ def test_all_equilibria_counts_every_branch(paper_beam, diagram170):
     tips = sorted(shooting.shoot(si, P, np.radians(170.0), paper_beam).theta[-1, 0] for si in s)
     ends = sorted(b.theta_L[np.argmax(b.pstar)] for b in diagram170.branches.values())
     assert len(tips) == 5
-    assert np.allclose(tips, ends, atol=1e-8)
+    assert np.allclose(tips, ends, rtol=0, atol=5e-10)  # measured 3.9e-11 (1e-8 stood here)
 
 
 def test_s_bound_contains_every_root():

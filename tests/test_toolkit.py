@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from references import FOLD_ALPHA
 from scenes import make_scene
 
 from hmdyn.analyses import dynamic_run
@@ -145,7 +146,9 @@ def test_a_run_without_a_snap_says_where_the_fold_lies():
     says there was no fold on its branch, the P* of the fold at 126 deg, and the angle of the
     fold at P* = 0.004. That angle, from the fold locus (statics.fold_locus), is the fold a
     run through it finds by following B3 along its program (statics.track_program, another
-    continuation) at the same resolution (N = 16; at N = 8 it is 125.20): 125.18 deg."""
+    continuation) at the same resolution (N = 16; at N = 8 it is 125.20): 125.18 deg, the
+    shooting fold of tests/references.py to 1e-6 deg (measured 8.6e-8 at N = 16; it was held
+    to 125.18 within 0.01 deg)."""
     sc = make_scene(QUICK, **{"field.program[1].alpha_deg": 126,
                               "field.program[2].alpha_deg": 126})
     sim = dynamic_run.simulate(sc)
@@ -160,7 +163,7 @@ def test_a_run_without_a_snap_says_where_the_fold_lies():
                                                         "field.program[2].alpha_deg": 124,
                                                         "numerics.N": 16}))
     fold = through.tracks["B3"].fold["alpha_deg"]
-    assert abs(fold - 125.18) < 0.01
+    assert fold == pytest.approx(FOLD_ALPHA, abs=1e-6)
     assert f"at P* = 0.004 it ends at alpha = about {fold:.1f} deg" in line
 
 
