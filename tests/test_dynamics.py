@@ -150,6 +150,7 @@ def test_tracks_static_B3_away_from_the_fold(sim, paper_beam):
     for k in np.nonzero(r.alpha_deg > FOLD_ALPHA + 2.0)[0][::20]:
         sys_ = statics.Collocation(paper_beam, grid, alpha=np.radians(r.alpha_deg[k]))
         u = statics.newton(sys_, r.theta[k][1:-1], pstar_to_P(r.pstar[k], paper_beam.S))
+        # the quasi-static lag of a ramp at 0.05 deg/tau: measured 3.1e-4 rad at most
         assert abs(grid.E[-1] @ u - r.theta_L[k]) < 1e-3
         checked += 1
     assert checked >= 5
@@ -178,7 +179,13 @@ def test_cvode_and_ida_agree(sim):
 
 
 @pytest.mark.parametrize("sign, branch", [(1.0, "B2"), (-1.0, "B3")])
-def test_pitchfork_imperfection_picks_the_branch(sign, branch):
+def test_pitchfork_imperfection_picks_the_branch(paper_beam, sign, branch):
+    """At 180 deg above the first pitchfork the imperfection's sign picks the bent branch;
+    the run rests on it (a hold's samples are then the Newton root: measured 6e-15 from
+    hmdyn's static, held to 1e-12 where 1e-6 stood) and its tip angle is the paper's
+    shooting equilibrium of that sign (measured 4.7e-7: the N = 12 discretisation; 1e-6)."""
+    from hmdyn.statics import shooting
+
     sc = loads(f"""
 analysis: dynamics
 beam: {{slenderness: 20.5}}
@@ -189,9 +196,14 @@ model: {{damping: {{viscous: 0.3}}}}
 numerics: {{N: 12}}
 """, "pf.yaml")
     s = dynamics.simulate(sc)
-    assert s.final_static["branch"] == branch and s.final_static["error"] < 1e-6
+    assert s.final_static["branch"] == branch and s.final_static["error"] < 1e-12
     assert [x["branch_to"] for x in s.snaps][-1] == branch
     assert np.sign(s.result.theta_L[-1]) == sign
+    P = paper_beam.P(0.004)
+    tips = shooting.shoot(shooting.all_equilibria(P, np.pi, paper_beam), P, np.pi,
+                          paper_beam).theta[-1]
+    shot = tips[np.argmax(tips)] if sign > 0 else tips[np.argmin(tips)]
+    assert abs(s.result.theta_L[-1] - shot) < 1e-6
 
 
 def test_result_file_contract_and_restart(tmp_path):
@@ -397,12 +409,13 @@ def test_snap_window_holds_dense_samples(tmp_path):
 
 
 def test_overdamped_flow_snaps_at_the_same_fold():
-    """inertia: none carries no kinetic energy; its snap is still found, after the same fold."""
+    """inertia: none carries no kinetic energy; its snap is still found, after the same fold,
+    and the flow rests on B2 (measured 3.8e-15 from the static equilibrium; 1e-6 stood)."""
     sc = near_fold(**{"model.inertia": "none"})
     s = dynamics.simulate(sc)
     assert [(x["branch_from"], x["branch_to"]) for x in s.snaps] == [("B3", "B2")]
     assert 120.0 < s.snaps[0]["alpha_deg"] < FOLD_ALPHA
-    assert s.final_static["error"] < 1e-6
+    assert s.final_static["error"] < 1e-12
 
 
 def test_ring_down_schedule_keeps_the_onset_and_the_settled_state():

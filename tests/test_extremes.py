@@ -42,6 +42,16 @@ def test_boundary_layers_at_large_pstar_are_resolved(paper_beam):
     assert 0 < np.pi / 2 - tip < 1e-5
 
 
+def _shot_tip(beam, alpha_deg, pstar, theta):
+    """theta_L of the paper's shooting equilibrium (RK4 + Newton, Eq. 20) reached from the
+    clamp slope of the nodal shape ``theta``: the independent reference of a settled state."""
+    from hmdyn.statics import shooting
+
+    P, a = beam.P(pstar), np.radians(alpha_deg)
+    s = shooting.solve(P, a, beam, float(BeamGrid(len(theta) - 1).D[0] @ theta))
+    return float(shooting.shoot(s, P, a, beam).theta[-1, 0])
+
+
 def _run(program, N=12, rtol=1e-6, initial=None, model=None, every=0.5):
     """Simulate the base scene (tests/scenes.py) under ``program`` ``[(tau, alpha_deg, pstar)]``
     from ``initial`` (default: a tip imperfection 0.01) with ``model`` (default: the schema's)."""
@@ -67,22 +77,33 @@ def test_resolution_and_tolerance_extremes_settle_on_the_statics(N, rtol, tol):
 
 
 def test_exactly_zero_degrees_returns_to_the_straight_beam():
+    """The straight beam, the only equilibrium at alpha = 0: theta_L measured 4e-36 at the end
+    (the imperfection decayed to nothing); held to 1e-12 (1e-6 stood here)."""
     s = _run([(0, 0, 0.004), (30, 0, 0.004)])
-    assert abs(s.result.theta_L[-1]) < 1e-6 and s.final_static["branch"] == "B2"
+    assert abs(s.result.theta_L[-1]) < 1e-12 and s.final_static["branch"] == "B2"
 
 
-def test_abrupt_field_jump_is_integrated():
-    # 180 -> 110 deg in 0.1 tau: the field jumps, the beam follows dynamically
+def test_abrupt_field_jump_is_integrated(paper_beam):
+    """180 -> 110 deg in 0.1 tau: the field jumps, the beam follows dynamically and ends on
+    B2, the shooting equilibrium from its own clamp slope: measured 6.5e-8 from it at tau 40
+    (the last of the ringing; 6.3e-8 from hmdyn's own static B2), held to 5e-7 (hmdyn's own
+    B2 at 1e-5 stood here)."""
     s = _run([(0, 180, 0.004), (0.1, 110, 0.004), (40, 110, 0.004)],
              initial={"branch": "B3"})
-    assert np.all(np.isfinite(s.result.theta))
-    assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-5
+    th = s.result.theta[-1]
+    assert s.final_static["branch"] == "B2" and s.final_static["error"] < 5e-7
+    assert abs(th[-1] - _shot_tip(paper_beam, 110.0, 0.004, th)) < 5e-7
 
 
 # ------------------------------------------------------------------ the matrix (issue 5)
 @pytest.mark.parametrize("slenderness", [3.0, 300.0])
 def test_dynamics_at_extreme_slenderness_settles_on_the_statics(slenderness):
-    # P* chosen so that P = S P*/3 is 3 (the same bending-to-field balance at every S)
+    """P* chosen so that P = S P*/3 is 3 (the same bending-to-field balance at every S). The
+    run rests on B2, where a hold's samples are the Newton root (measured 1.2e-15 and 1.2e-14
+    from hmdyn's static; held to 1e-12, where 1e-6 stood), and that is the paper's shooting
+    equilibrium (the only one at 90 deg here): measured 2.6e-12 and 4.2e-13, held to 1e-10."""
+    from hmdyn.statics import shooting
+
     pstar = 9.0 / slenderness_to_S(slenderness)
     s = dynamics.simulate(make_scene({
         "beam.slenderness": slenderness,
@@ -90,17 +111,25 @@ def test_dynamics_at_extreme_slenderness_settles_on_the_statics(slenderness):
                           {"tau": 40, "alpha_deg": 90, "pstar": pstar}],
         "initial": {"imperfection": 0.01}, "numerics": {"N": 16, "error_estimate": False},
         "output.every": 0.5}, "slender.yaml"))
-    assert np.all(np.isfinite(s.result.theta))
-    assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
+    assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-12
+    beam = Beam(slenderness_to_S(slenderness))
+    P = beam.P(pstar)
+    (root,) = shooting.all_equilibria(P, np.pi / 2, beam)
+    shot = shooting.shoot(root, P, np.pi / 2, beam).theta[-1, 0]
+    assert abs(s.result.theta_L[-1] - shot) < 1e-10
 
 
-def test_dynamics_at_pstar_0p1_resolves_the_clamp_boundary_layer():
+def test_dynamics_at_pstar_0p1_resolves_the_clamp_boundary_layer(paper_beam):
     """P* = 0.1 (P = 168): a boundary layer of width 1/sqrt(P) = 0.08 at the clamp; N = 40
-    resolves it (Chebyshev tail below 1e-9) and the run settles on the static B2."""
+    resolves it (Chebyshev tail below 1e-9) and the run rests on the static B2 (measured
+    5.1e-15 from it; 1e-6 stood here), which is the paper's shooting equilibrium from the
+    settled clamp slope (measured 1.6e-11 in theta_L; held to 1e-9)."""
     s = _run([(0, 80, 0.1), (20, 90, 0.1), (40, 90, 0.1)], N=40, initial={"branch": "B2"})
     grid = BeamGrid(40)
-    assert grid.tail(s.result.theta[-1]) < 1e-9
-    assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
+    th = s.result.theta[-1]
+    assert grid.tail(th) < 1e-9
+    assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-12
+    assert abs(th[-1] - _shot_tip(paper_beam, 90.0, 0.1, th)) < 1e-9
 
 
 @pytest.mark.parametrize("alpha_deg", [np.degrees(1e-8), 180.0 - np.degrees(1e-8)])
@@ -227,11 +256,15 @@ def test_lightly_damped_high_modes_keep_bdf_low():
 def test_continuation_at_large_pstar_and_small_alpha_reaches_round_off(paper_beam):
     """alpha = 10 deg up to P* = 0.1: cond(G_u) ~ 2e8 there, Newton steps stagnate at
     1e-12..1e-11 (round-off), and continuation used to stall ("step fell below 1e-07"). The
-    diagram is traced, and two grids agree on it."""
+    diagram is traced at the automatic N = 80 and at 64, and each branch's end is the paper's
+    shooting equilibrium from its own clamp slope (the two grids were held to each other
+    before): measured 4.8e-11, 1.2e-9, 2.5e-10 at N = 80 (B2, B1, B3), held to 1e-8; 5.2e-11,
+    1.6e-8, 2.1e-9 at N = 64 (the N^4 eps round-off of its second derivative), held to 1e-7."""
     a = statics.branch_diagram(paper_beam, 10.0, 0.1, N=statics.auto_N(paper_beam.P(0.1)))
     b = statics.branch_diagram(paper_beam, 10.0, 0.1, N=64)
     assert {"B2", "B3"} <= set(a.labels()) and set(a.labels()) == set(b.labels())
-    for lab in a.labels():
-        assert a.branches[lab].pstar.max() == pytest.approx(0.1)
-        # N = 80 vs 64: 1.8e-8 measured, the N^4 eps round-off of the second derivative
-        assert a.branches[lab].theta_L[-1] == pytest.approx(b.branches[lab].theta_L[-1], abs=1e-6)
+    for d, tol in ((a, 1e-8), (b, 1e-7)):
+        for lab, br in d.branches.items():
+            assert br.pstar.max() == pytest.approx(0.1)
+            shot = _shot_tip(paper_beam, 10.0, 0.1, br.theta[-1])
+            assert abs(br.theta_L[-1] - shot) < tol, (d.N, lab)

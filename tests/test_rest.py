@@ -68,9 +68,9 @@ def test_a_hold_at_rest_is_its_equilibrium(flagship_pair):
     """The flagship (CVODE, N = 16, rtol 1e-8, the ring-down schedule) starts with 50 tau on
     its starting equilibrium and ends with 200 tau on B2 after the ramp: both holds come to
     rest, and there every sample is the static equilibrium at the final field, found here
-    independently by shooting on the continuous Eq. 18 (theta_L within 1e-7: the N = 16
-    discretisation, measured 1.7e-10 on B2 at the end, 8.2e-9 on B3 at the start; 1e-12
-    between the samples themselves, which are one state)."""
+    independently by shooting on the continuous Eq. 18 (the N = 16 discretisation: measured
+    1.7e-10 on B2 at the end, held to 1e-9, where 1e-7 stood; 8.2e-9 on B3 at the start, held
+    to 5e-8; 1e-12 between the samples themselves, which are one state)."""
     sc, on, off = flagship_pair
     assert on.rest_tau > 200.0  # the first hold from its start, the last after the ringing
     assert on.n_steps < off.n_steps - 150  # measured 3375 against 3565
@@ -80,7 +80,9 @@ def test_a_hold_at_rest_is_its_equilibrium(flagship_pair):
 
     roots, _ = shooting_equilibria(sc.beam, 110.0, 0.004)
     thL_B2 = min(roots, key=lambda r: abs(r - on.theta_L[-1]))
-    assert abs(on.theta_L[-1] - thL_B2) < 1e-7
+    assert abs(on.theta_L[-1] - thL_B2) < 1e-9
+    roots, _ = shooting_equilibria(sc.beam, 180.0, 0.004)
+    assert min(abs(r - on.theta_L[0]) for r in roots) < 5e-8
 
 
 def test_resting_costs_no_accuracy(flagship_pair):
