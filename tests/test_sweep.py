@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from references import FOLD_ALPHA
 
 from hmdyn.analyses import dynamic_run as dynamics
 from hmdyn.results import io
@@ -212,9 +213,15 @@ def test_local_cluster_of_two_processes_every_cell_equals_its_single_run(tmp_pat
         assert row["final_branch"] == sim.final_static["branch"] == "B2"
         assert row["fold_alpha_deg"] == sim.tracks["B3"].fold["alpha_deg"]
     # physics, independent of the sweep: the snap comes after the static fold (inertia and
-    # damping delay it), by less than the 6 deg the ramp covers
+    # damping delay it), by less than the 6 deg the ramp covers, and more damping delays it
+    # more (measured 0.59-0.60 deg at c = 0.3, 0.79-0.80 at 0.6); the fold of the P* = 0.004
+    # cells is the shooting fold of tests/references.py (measured 1.1e-4 deg off: the N = 12
+    # of the 1e-3 preset, as test_dynamics.FOLD_TOL_N12 says; held to 2e-4)
     lags = np.array([r["lag_deg"] for r in rows])
     assert np.all(lags > 0) and np.all(lags < 6)
+    assert np.all(lags[1::2] > lags[::2] + 0.1)  # the cells alternate c = 0.3, 0.6
+    for r in rows[2:4]:
+        assert r["fold_alpha_deg"] == pytest.approx(FOLD_ALPHA, abs=2e-4)
     # the file holds the table, the swept values, the scenario texts and the provenance
     t = io.read_tree(out.h5)
     assert t["@attrs"]["analysis"] == "sweep" and t["@attrs"]["scenario"] == p.read_text()
@@ -390,6 +397,7 @@ def test_a_row_holds_its_cells_own_measures(tmp_path):
     row = run_cell(cell)
     assert row["status"] == "done", row["message"]
     assert row["lag_tau"] > 0 and row["lag_deg"] > 0
+    assert row["fold_alpha_deg"] == pytest.approx(FOLD_ALPHA, abs=2e-4)  # as above: 1.1e-4
     # measured: lag_deg = 0.15 lag_tau to 1e-12 (both from the same snap and fold times)
     assert row["lag_deg"] == pytest.approx(0.15 * row["lag_tau"], rel=1e-9)
     assert row["snap_tau"] - row["lag_tau"] == pytest.approx(
