@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+from references import FOLD_ALPHA
 from scenes import make_scene
 
 from hmdyn.analyses import workprecision as bench
@@ -15,6 +16,9 @@ from hmdyn.cli import main
 SHORT = {"field.program": [{"tau": 0, "alpha_deg": 180, "pstar": 0.004},
                            {"tau": 100, "alpha_deg": 110, "pstar": 0.004},
                            {"tau": 160, "alpha_deg": 110, "pstar": 0.004}]}
+
+#: where SHORT's field passes the B3 fold by shooting (tests/references.py)
+TAU_FOLD = 100.0 * (180.0 - FOLD_ALPHA) / 70.0
 
 GRID = {"N": (8, 12), "rtol": (1e-3, 1e-5, 1e-7), "integrators": ("cvode",), "levels_N": 8,
         "static_N": (6, 8, 12, 16),
@@ -35,7 +39,10 @@ def test_every_cell_runs_and_finds_the_snap(result):
     for r in rows:
         assert r["status"] == "ok", r.get("reason")
         assert np.isfinite([r["accuracy"], r["err_max"], r["wall_s"]]).all()
-        assert np.isfinite(r["snap_tau"])  # every run snaps B3 -> B2
+        # every run snaps B3 -> B2 after the field passes the shooting fold (FOLD_ALPHA, at
+        # tau 78.31 on this ramp) and before the ramp ends (measured 80.47-81.48 over the
+        # grid: inertia and damping delay it 2-3 tau); it only had to be finite before
+        assert TAU_FOLD < r["snap_tau"] < 100.0, (r["N"], r["rtol"], r["inertia"])
         # the pointwise error is the snap's: in its window a timing error times the tip speed
         # (~7 rad/tau) dwarfs the quasi-static error before it (measured ratio 98 to 810
         # over the grid; a max of a subset could never fail the >= that stood here)
