@@ -125,10 +125,21 @@ def test_an_in_memory_result_holds_what_hdf5_gives_back():
 
 
 def test_static_result_through_the_same_api():
+    """A static scenario through hmdyn.run: the branches' ends at the window's top are the
+    equilibria the paper's shooting finds there (B2 the largest tip angle, B3 the smallest,
+    B1 the unstable one between; measured 1.3e-12 at most, held to 1e-10)."""
+    from shooting_check import shooting_equilibria
+
     r = hmdyn.run(hmdyn.load("fig6_alpha170_branches").replace({"field.pstar": 0.01}))
     assert r.analysis == "branches" and r.snaps == [] and r.solver == {}
     # the branch through P = 0 is B2 (stable), starting straight at P* = 0
     assert r["branches/B2/pstar"][0] == 0.0 and abs(r["branches/B2/theta_L"][0]) < 1e-12
+    thl, index = shooting_equilibria(hmdyn.load("fig6_alpha170_branches").beam, 170.0, 0.01)
+    assert list(index) == [0, 1, 0]  # ascending theta_L: B3, B1, B2
+    for lab, want in zip(("B3", "B1", "B2"), thl, strict=True):
+        k = int(np.argmax(r[f"branches/{lab}/pstar"]))
+        assert r[f"branches/{lab}/pstar"][k] == pytest.approx(0.01, rel=1e-12)
+        assert r[f"branches/{lab}/theta_L"][k] == pytest.approx(want, abs=1e-10), lab
 
 
 def test_cli_lists_copies_and_runs_shipped_scenarios(tmp_path):

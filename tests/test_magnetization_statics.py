@@ -54,9 +54,10 @@ def _assert_same_equilibria(d, profile, kappa):
     got = _top(d)
     assert len(got) == len(ref), (got, ref)
     for (t_ref, _, n_ref), (t, n, lab) in zip(ref, got, strict=True):
-        # measured: <= 5.1e-11 over the six profiles here (N = 24 per segment against 600 RK4
-        # steps per unit length, whose truncation it is); 1e-6 is the criterion of the issue
-        assert abs(t - t_ref) < 1e-6 and n == n_ref, (lab, t, t_ref, n, n_ref)
+        # measured: <= 5.3e-11 over the eight diagrams here (N = 24 per segment against 600
+        # RK4 steps per unit length, whose truncation it is); held to 1e-9, where the issue's
+        # criterion, 1e-6, stood (2e4 times what is measured)
+        assert abs(t - t_ref) < 1e-9 and n == n_ref, (lab, t, t_ref, n, n_ref)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
@@ -100,15 +101,19 @@ def test_small_field_response_is_the_closed_form():
 
 def test_reversed_magnetization_is_the_field_turned_by_180_deg():
     """m -> -m changes the couple's sign, exactly as alpha -> alpha + 180 deg does (the stretch
-    term has m^2 and the doubled angle): the same equilibria, the same stability."""
+    term has m^2 and the doubled angle): the same equilibria, the same stability. Each diagram
+    is held to the independent shooting of its own profile at its own angle (the -m profile
+    at 255 deg is computed by hmdyn as the mirrored beam at 105 deg), where the two diagrams
+    were held to each other before: measured 5.3e-11 both, and the two shootings agree to
+    1.3e-15 (the symmetry in the reference itself)."""
     profile = [(0.45, 1.0, 20, 20), (1.0, -0.8, 160, 160)]
     neg = [(t, -m, a, b) for t, m, a, b in profile]
     d1 = statics.branch_diagram(_beam(profile, True), 75.0, 0.015, N=N)
     d2 = statics.branch_diagram(_beam(neg, True), 255.0, 0.015, N=N)  # (mirrored, at 105)
     e1, e2 = _top(d1), _top(d2)
     assert len(e1) == 3 and [n for _, n, _ in e1] == [n for _, n, _ in e2]
-    # measured 1.4e-12: two computations (75 deg, and 105 deg on the mirrored -m profile)
-    assert np.allclose([t for t, _, _ in e1], [t for t, _, _ in e2], rtol=0, atol=1e-10)
+    _assert_same_equilibria(d1, profile, 1.0 / S)
+    _assert_same_equilibria(d2, neg, 1.0 / S)
 
 
 def test_mirrored_profile_is_the_mirrored_field():
