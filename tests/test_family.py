@@ -60,9 +60,10 @@ def elastica(theta_L, alpha):
 def test_fig2_b2_at_90_deg_for_three_aspect_ratios():
     """Fig. 2: B2 under a perpendicular field for L/h = 10, 20.5, 40 (S = 12 (L/h)^2). At small
     P the linear solution theta'' = -P gives theta_L = P/2 (the first point, P = 0.014..0.017:
-    within 1e-4 relative, measured 1.4e-5); theta_L rises monotonically toward alpha = 90 deg
-    without reaching it (Sec. 4); the end of each curve is the shooting equilibrium at
-    P* = 0.01 (to 1e-9)."""
+    within 1e-4 relative, measured 1.8e-5 to 2.7e-5, the O(P) next term); theta_L rises
+    monotonically toward alpha = 90 deg without reaching it (Sec. 4); the end of each curve is
+    the shooting equilibrium at P* = 0.01 (measured 6.4e-13 at most; held to 1e-11, where 1e-9
+    stood)."""
     sc, curves, _ = run_scenario("fig2_alpha90_aspect_ratios")
     assert [c["@attrs"]["slenderness"] for c in curves] == [10.0, 20.5, 40.0]
     for c in curves:
@@ -74,7 +75,7 @@ def test_fig2_b2_at_90_deg_for_three_aspect_ratios():
         theta = np.asarray(c["theta"])
         s = shooting.solve(P[-1], np.pi / 2, beam, float(_D0(theta.shape[1] - 1) @ theta[-1]))
         assert th[-1] == pytest.approx(shooting.shoot(s, P[-1], np.pi / 2, beam).theta[-1, 0],
-                                       abs=1e-9)
+                                       abs=1e-11)
 
 
 # --------------------------------------------------------------------------- Fig. 4
