@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from references import FOLD_ALPHA
 
 import hmdyn
 from hmdyn.scenario import ScenarioError
@@ -65,6 +66,7 @@ def test_run_in_memory_equals_the_written_file_and_pickles(tmp_path):
     snap = mem.snaps[0]
     assert set(snap) == set(back["events/snap"]) - {"@attrs"}
     assert (snap["branch_from"], snap["branch_to"]) == ("B3", "B2")
+    assert 122.0 < snap["alpha_deg"] < FOLD_ALPHA  # after the shooting fold, within the ramp
     assert snap["alpha_deg"] == back["events/snap/alpha_deg"][0]
     # the same run twice gives the same statistics, but for the time it took
     clock = ("wall_time",)

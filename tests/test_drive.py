@@ -63,8 +63,8 @@ def test_an_oscillation_adds_its_sine_and_restarts_only_where_the_slope_jumps():
                 assert a == pytest.approx(np.radians(float(p.alpha_deg(tt))), rel=1e-14)
     # the drive's phase (deg, in [0, 360)), nan before its start
     ph = prog.drive_phase_deg(np.array([1.0, 2.0, 3.0]))
-    assert np.isnan(ph[0]) and ph[1] == pytest.approx(30.0)
-    assert ph[2] == pytest.approx((360 * 0.4 * 1.0 + 30.0) % 360.0)
+    assert np.isnan(ph[0]) and ph[1] == pytest.approx(30.0, rel=1e-14)
+    assert ph[2] == pytest.approx((360 * 0.4 * 1.0 + 30.0) % 360.0, rel=1e-13)
     assert pickle.loads(pickle.dumps(prog)) == prog
     assert np.isnan(FieldProgram(base).drive_phase_deg(1.0))  # no oscillation, no phase
 

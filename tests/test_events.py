@@ -53,7 +53,8 @@ def test_applied_field_and_pstar_convert_with_the_shear_modulus():
     assert want == pytest.approx(0.0112670, rel=1e-5) and MU0 == 4e-7 * math.pi
     assert beam.pstar(Ba) == pytest.approx(want, rel=1e-14)
     assert beam.Ba_of_pstar(want) == pytest.approx(Ba, rel=1e-14)
-    assert Physical(L=0.0173, h=0.00084, E=3 * G, Br=Br, Ba=Ba).pstar() == pytest.approx(want)
+    assert Physical(L=0.0173, h=0.00084, E=3 * G, Br=Br, Ba=Ba).pstar() == pytest.approx(
+        want, rel=1e-14)
 
 
 def _run(tau, theta_L, rate, alpha_deg=None, kinetic=None):

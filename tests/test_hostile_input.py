@@ -585,6 +585,7 @@ def test_a_good_restart_file_passes_check(tmp_path, capsys):
     p.write_text(DYN.replace("initial: {imperfection: 0.01}", "initial: {from: good.h5}"))
     code, out, err = _main(capsys, "check", str(p))
     assert code == 0, err
+    assert out.startswith(f"{p}: ok (dynamics") and err == ""
 
 
 _KEY = re.compile(r"\b[a-z_]+(?:\.[a-z_]+)+\b")

@@ -59,16 +59,17 @@ def paper_equilibrium(N=16, alpha_deg=90.0, pstar=0.004, **kw):
 # ---------------------------------------------------------------- field programs
 def test_field_program_is_piecewise_linear_and_holds_after_the_end():
     prog = FieldProgram([(0, 180, 0.004), (50, 180, 0.004), (550, 110, 0.006)])
-    assert float(prog.alpha_deg(300.0)) == pytest.approx(145.0)
-    assert float(prog.pstar(300.0)) == pytest.approx(0.005)
-    assert float(prog.alpha(300.0)) == pytest.approx(np.deg2rad(145.0))
+    # linear interpolation: a few roundings (1e-14; pytest.approx's default 1e-6 stood here)
+    assert float(prog.alpha_deg(300.0)) == pytest.approx(145.0, rel=1e-14)
+    assert float(prog.pstar(300.0)) == pytest.approx(0.005, rel=1e-14)
+    assert float(prog.alpha(300.0)) == pytest.approx(np.deg2rad(145.0), rel=1e-14)
     t = np.array([0.0, 25.0, 550.0, 1e4])
     assert np.allclose(prog.alpha_deg(t), [180, 180, 110, 110])
     assert np.allclose(prog.pstar(t), [0.004, 0.004, 0.006, 0.006])
     assert np.array_equal(prog.breakpoints, [0.0, 50.0, 550.0])
     t0, t1, a0, da, p0, dp = prog.segment(1)
-    assert (t0, t1) == (50.0, 550.0) and da == pytest.approx(np.deg2rad(-70) / 500)
-    assert dp == pytest.approx(0.002 / 500)
+    assert (t0, t1) == (50.0, 550.0) and da == pytest.approx(np.deg2rad(-70) / 500, rel=1e-14)
+    assert dp == pytest.approx(0.002 / 500, rel=1e-12)
     assert prog.segment(2)[1] == np.inf
     assert pickle.loads(pickle.dumps(prog)) == prog
     assert FieldProgram.constant(90, 0.01).pstar(7.0) == 0.01

@@ -88,15 +88,16 @@ def test_kernels_and_analytic_jacobians(inertia, extensible):
         # measured: <= 8.5e-14 relative (the same arithmetic, compiled and in numpy)
         assert _rel(model.rhs(y, P, alpha), np.concatenate([om, acc])) < 1e-12
     J = model.rhs_jacobian(y, P, alpha)
-    # measured: <= 7.2e-9 relative (the finite differences' own error at h = 1e-6)
-    assert _rel(J, _fd(lambda v: model.rhs(v, P, alpha), y)) < 1e-6
+    # measured: <= 7.2e-9 relative (the finite differences' own error at h = 1e-6); held to
+    # 1e-7 (1e-6 stood here)
+    assert _rel(J, _fd(lambda v: model.rhs(v, P, alpha), y)) < 1e-7
     yp = model.rhs(y, P, alpha) + 0.2 * rng.standard_normal(y.size)
     assert np.max(np.abs(model.residual(y, model.rhs(y, P, alpha), P, alpha))) < 1e-10 * (
         np.max(np.abs(yp)))
     cj = 13.7
     fd = _fd(lambda v: model.residual(v, yp, P, alpha), y)
     fd += cj * _fd(lambda v: model.residual(y, v, P, alpha), yp)
-    assert _rel(model.residual_jacobian(y, yp, P, alpha, cj), fd) < 1e-6
+    assert _rel(model.residual_jacobian(y, yp, P, alpha, cj), fd) < 1e-7  # measured 4.0e-9
 
 
 def test_continuation_derivatives():

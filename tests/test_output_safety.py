@@ -191,9 +191,10 @@ def test_name_length_is_counted_in_utf8_bytes():
 
 def test_longest_allowed_name_is_accepted_by_the_file_system(tmp_path, capsys):
     """A name of exactly the allowed length is written with its longest figure name: the limit
-    is the file system's, not a guess below it (tmp_path is on a 255-byte NAME_MAX system)."""
-    if os.pathconf(tmp_path, "PC_NAME_MAX") != 255:
-        pytest.skip("the limit is stated for 255-byte file names")
+    is the file system's, not a guess below it. The documented limit is derived from a
+    255-byte NAME_MAX: a file system with another one fails here rather than skipping (issue
+    21: a skip on a condition a runner may meet passes without checking)."""
+    assert os.pathconf(tmp_path, "PC_NAME_MAX") == 255
     name = "n" * 228
     sc = _scenario(tmp_path, STATIC, **{"name: small": f"name: {name}",
                                         "plots: [theta_L]": "plots: [tip_path]"})

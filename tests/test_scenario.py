@@ -56,14 +56,17 @@ def test_mistakes_give_one_line_with_key_path(text, expected):
 def test_yaml12_floats_and_physical_units():
     sc = loads("analysis: branches\nbeam:\n  physical: {L: 17.3e-3, h: 0.84e-3, G: 101e3, "
                "Br: 0.143, Ba: 10e-3, rho: 1700}\nfield: {alpha_deg: 170}\n", "p.yaml")
-    assert sc.beam.slenderness == pytest.approx(17.3 / 0.84)
+    # each closed form evaluated in another order than hmdyn's: a few roundings (1e-14; the
+    # default 1e-6 of pytest.approx stood here)
+    assert sc.beam.slenderness == pytest.approx(17.3 / 0.84, rel=1e-14)
     # S = A L^2 / I = 12 (L/h)^2 for a rectangle (Eq. 15): 5090.0
     assert sc.beam.S == pytest.approx(12 * (17.3 / 0.84) ** 2, rel=1e-12)
     # P* = Br Ba / (G mu0) = 0.01127 (Eq. 15), mu0 = 4 pi 1e-7
-    assert sc.pstar_window()[1] == pytest.approx(0.143 * 0.01 / (101e3 * 4e-7 * 3.141592653589793))
+    assert sc.pstar_window()[1] == pytest.approx(
+        0.143 * 0.01 / (101e3 * 4e-7 * 3.141592653589793), rel=1e-14)
     # t = tau sqrt(rho A L^4 / (E I)) = tau L^2 sqrt(12 rho / (E h^2))  (Eq. 15)
     assert sc.physical.time_scale == pytest.approx(
-        17.3e-3**2 * (12 * 1700 / (3 * 101e3 * 0.84e-3**2)) ** 0.5)
+        17.3e-3**2 * (12 * 1700 / (3 * 101e3 * 0.84e-3**2)) ** 0.5, rel=1e-14)
 
 
 def test_defaults_are_filled_and_documented():
