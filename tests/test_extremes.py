@@ -211,7 +211,7 @@ def test_heavy_damping_creeps_onto_the_statics():
 def test_1e5_tau_ramp_snaps_just_past_the_fold():
     """180 -> 110 deg over 1e5 tau (0.0007 deg/tau): quasi-static up to the fold, then the
     snap; the lag behind the fold shrinks like rate^(2/3) (0.58 deg on the 500-tau flagship,
-    so ~0.02 deg here)."""
+    so 0.017 deg here; measured 0.0172 deg)."""
     s = _run([(0, 180, 0.004), (1e5, 110, 0.004), (1e5 + 50, 110, 0.004)],
              initial={"branch": "B3"}, every=2.0)
     assert len(s.snaps) == 1 and (s.snaps[0]["branch_from"], s.snaps[0]["branch_to"]) == (
