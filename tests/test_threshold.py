@@ -108,16 +108,19 @@ def test_a_threshold_map_needs_a_threshold():
     assert "needs sweep.threshold" in msg
 
 
-def test_the_shipped_threshold_sweep_is_the_one_asked_for():
+def test_the_shipped_threshold_sweep_is_the_one_asked_for(b3_fd):
     """scenarios/snap_threshold.yaml: B3 at 130 deg, P* = 0.004 (L/h = 20.5), the field angle
-    oscillated; frequencies from 1 % of B3's first natural frequency there to twice it, 20
-    periods each; the amplitude bisected to 0.05 deg; the map marks the quasi-static limit and
-    the linear resonance."""
+    oscillated; frequencies from 1 % of B3's first natural frequency there (by the finite-
+    difference linearisation of tests/reference_fd.py, 0.5346 per tau; a literal of that value
+    stood here) to about twice it, 20 periods each; the amplitude bisected to 0.05 deg; the
+    map marks the quasi-static limit and the linear resonance."""
     sw = load_sweep(SHIPPED)
     th = sw.threshold
     assert th.key == "field.oscillation.alpha_deg" and th.tol == 0.05
     assert sw.map["kind"] == "threshold" and sw.map["overlay"] == "snap_threshold"
-    f1 = 0.5346  # B3's first natural frequency at 130 deg (the map's resonance, tested below)
+    P, fd = b3_fd
+    f1 = richardson(*(natural_frequencies(b, x, P, np.radians(130.0))[0]
+                      for b, x in fd.values())) / (2 * np.pi)
     freqs = sorted({dict(c.overrides)["field.oscillation.frequency"] for c in sw.cells})
     assert freqs[0] <= 0.01 * f1 and freqs[-1] >= 1.8 * f1
     for c in sw.cells:
