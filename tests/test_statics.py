@@ -136,11 +136,16 @@ def test_inextensible_drops_the_stretch(paper_beam):
     # both tips against the paper's shooting with adaptive quadrature of Eq. 17 (to 1e-9;
     # measured 3e-13): the stretch moves theta_L by 3.7e-4 and dy by 1.0e-3 at this field
     P = pstar_to_P(0.004, paper_beam.S)
+    tips = []
     for bm, br in ((beam, b), (paper_beam, d2.branches["B2"])):
         (s,) = shooting.all_equilibria(P, np.pi / 2, bm)
-        tip = shooting.tip_quad(s, P, np.pi / 2, bm)
-        assert (br.theta_L[-1], br.dx[-1], br.dy[-1]) == pytest.approx(tip, abs=1e-9)
-    assert d2.branches["B2"].theta_L[-1] - b.theta_L[-1] == pytest.approx(3.7e-4, rel=0.01)
+        tips.append(shooting.tip_quad(s, P, np.pi / 2, bm))
+        assert (br.theta_L[-1], br.dx[-1], br.dy[-1]) == pytest.approx(tips[-1], abs=1e-9)
+    # the stretch's own effect, resolved far above those 1e-9: the shootings' difference (a
+    # literal 3.7e-4 taken from this code's output stood here)
+    shift = tips[1][0] - tips[0][0]
+    assert shift > 1e-4
+    assert d2.branches["B2"].theta_L[-1] - b.theta_L[-1] == pytest.approx(shift, abs=2e-9)
 
 
 def test_spectral_convergence_in_N(paper_beam):
