@@ -157,8 +157,17 @@ def test_a_run_without_a_snap_says_where_the_fold_lies():
     assert "B3, followed along the program, has no fold" in line
     from hmdyn import statics
 
-    pf = statics.fold_locus(sc.beam, [126.0])[0].pstar
+    cp = statics.fold_locus(sc.beam, [126.0])[0]
+    pf = cp.pstar
     assert f"B3 ends at P* = {pf:.6g}" in line and pf < 0.004  # still above it: B3 exists
+    # that P* is the fold the paper's shooting locates at 126 deg from a seed 0.1 % off
+    # (measured 2.6e-13 relative; held to 1e-10)
+    from hmdyn.model.cheb import BeamGrid
+    from hmdyn.statics import shooting
+
+    s0 = float(BeamGrid(len(cp.theta) - 1).D[0] @ cp.theta)
+    _, P_fold = shooting.fold(1.001 * cp.P, 1.001 * s0, np.radians(126.0), sc.beam)
+    assert cp.P == pytest.approx(P_fold, rel=1e-10)
     through = dynamic_run.simulate(make_scene(QUICK, **{"field.program[1].alpha_deg": 124,
                                                         "field.program[2].alpha_deg": 124,
                                                         "numerics.N": 16}))
