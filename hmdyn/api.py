@@ -56,6 +56,12 @@ def run(sc, outdir: str | Path | None = None, *, progress=None, figures: bool = 
     """
     from .sweep import Sweep
 
+    if outdir is not None:
+        from .results.outputs import OutputFolderError, blank_folder_problem
+
+        blank = blank_folder_problem(outdir)
+        if blank:
+            raise OutputFolderError(f"outdir {outdir!r}: {blank}")
     if isinstance(sc, Sweep):
         if outdir is None:
             raise ScenarioError(f"{sc.source}: a sweep writes its table as cells finish; give "

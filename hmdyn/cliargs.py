@@ -85,6 +85,19 @@ def _suffix(*suffixes):
     return conv
 
 
+def _path(what):
+    """argparse type: a path, refused when empty or blank (the shell passes ``-o ''`` and
+    ``"$UNSET"`` as an empty text, which a path library reads as the current folder)."""
+
+    def conv(s):
+        if not s.strip():
+            raise argparse.ArgumentTypeError(
+                f"{s!r} is {'blank' if s else 'empty'} (allowed: the path of {what})")
+        return s
+
+    return conv
+
+
 #: largest scheduler file read (Dask's is a few hundred bytes of JSON)
 SCHEDULER_FILE_BYTES = 2**20
 
@@ -153,8 +166,9 @@ def build_parser() -> argparse.ArgumentParser:
 def _add_file_commands(sub):
     """run, scenarios, init, check: the commands about scenario files."""
     p = sub.add_parser("run", help="run a scenario file")
-    p.add_argument("scenario")
-    p.add_argument("-o", "--outdir", default="out", help="output folder (default: out)")
+    p.add_argument("scenario", type=_path("a scenario file, or a shipped scenario's name"))
+    p.add_argument("-o", "--outdir", default="out", type=_path("a folder"),
+                   help="output folder (default: out)")
     p.add_argument("--no-plots", action="store_true", help="write the HDF5 file only")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     p.add_argument("--workers", type=_count("--workers"), default=None,
@@ -172,10 +186,11 @@ def _add_file_commands(sub):
 
     p = sub.add_parser("init", help="copy a shipped scenario out for editing (never overwrites)")
     p.add_argument("name", help="a shipped scenario (hmdyn scenarios lists them)")
-    p.add_argument("dir", nargs="?", default=".", help="folder or FILE.yaml (default: .)")
+    p.add_argument("dir", nargs="?", default=".", type=_path("a folder or FILE.yaml"),
+                   help="folder or FILE.yaml (default: .)")
 
     p = sub.add_parser("check", help="validate scenario files without running them")
-    p.add_argument("scenario", nargs="+")
+    p.add_argument("scenario", nargs="+", type=_path("a scenario file"))
 
 
 def _add_static_commands(sub):
@@ -212,15 +227,17 @@ def _add_static_commands(sub):
 def _add_tool_commands(sub):
     """plot, animate, bench, keys: pictures of a result, the work-precision study, the keys."""
     p = sub.add_parser("plot", help="draw the figures of a result file from the file alone")
-    p.add_argument("result", help="a result file written by hmdyn (any analysis, or a sweep)")
+    p.add_argument("result", type=_path("a result file"),
+                   help="a result file written by hmdyn (any analysis, or a sweep)")
     p.add_argument("--which", nargs="+", metavar="NAME",
                    help="figures to draw (names of output.plots, or map for a sweep; all for "
                         "every one; default: those the run drew)")
-    p.add_argument("-o", "--outdir", default=None,
+    p.add_argument("-o", "--outdir", default=None, type=_path("a folder"),
                    help="folder of the figures (default: the result file's folder)")
 
     p = sub.add_parser("animate", help="animated GIF of a dynamic result file")
-    p.add_argument("result", help="a result file of an 'analysis: dynamics' run")
+    p.add_argument("result", type=_path("a result file"),
+                   help="a result file of an 'analysis: dynamics' run")
     p.add_argument("-o", "--output", type=_suffix(".gif"), default=None,
                    help="GIF to write (default: next to RESULT, with its name: out/x.h5 -> "
                         "out/x.gif)")
@@ -236,9 +253,9 @@ def _add_tool_commands(sub):
     p = sub.add_parser("bench", help="work-precision study of a dynamic scenario: N, tolerances, "
                        "integrators, model levels (writes workprecision.json/.csv/.png)")
     p.add_argument("scenario", nargs="?", default="ramp_alpha",
-                   help="a dynamic scenario file or a shipped scenario's name (default: "
+                   type=_path("a scenario file, or a shipped scenario's name"), help="a dynamic scenario file or a shipped scenario's name (default: "
                         "ramp_alpha, the main job)")
-    p.add_argument("-o", "--outdir", default="benchmarks/results",
+    p.add_argument("-o", "--outdir", default="benchmarks/results", type=_path("a folder"),
                    help="output folder (default: benchmarks/results)")
     p.add_argument("--grid", choices=("full", "quick"), default="full",
                    help="full: the committed study (minutes); quick: a smoke test")

@@ -639,3 +639,31 @@ def test_a_zip_group_is_one_value_per_position(tmp_path, capsys):
                             "    field.program[1].tau: [4, 4.0]\n", name="bad")
     line = _refused(capsys, "check", bad)
     assert "bad.yaml: sweep.zip: values 1 and 2" in line and "give each value once" in line
+
+
+# --- empty and blank paths (an unset shell variable: -o "$OUT") --------------------------------
+@pytest.mark.parametrize("text", ["", " ", "\t"])
+@pytest.mark.parametrize("argv", [
+    ("run", "{x}"), ("run", "fig6_alpha170_branches", "-o", "{x}"), ("check", "a.yaml", "{x}"),
+    ("plot", "{x}"), ("plot", "r.h5", "-o", "{x}"), ("animate", "{x}"), ("bench", "{x}"),
+    ("bench", "ramp_alpha", "-o", "{x}"), ("init", "ramp_alpha", "{x}")])
+def test_an_empty_or_blank_path_is_refused_naming_it(tmp_path, capsys, monkeypatch, argv, text):
+    """``-o ''`` ran the main job into the current folder (Path("") is "."), ``hmdyn animate
+    ''`` was a ValueError traceback and the others named "." instead of what was given: each is
+    one line naming the empty text, before any work, and nothing is written."""
+    monkeypatch.chdir(tmp_path)
+    line = _refused(capsys, *[a.replace("{x}", text) for a in argv],
+                    match=f"{re.escape(repr(text))} is (empty|blank)")
+    assert "'.'" not in line
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("outdir", ["", "  "])
+def test_run_into_an_empty_folder_name_is_refused(tmp_path, monkeypatch, outdir):
+    """``hmdyn.run(sc, "")`` wrote the run into the current folder."""
+    from hmdyn.results.outputs import OutputFolderError
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(OutputFolderError, match=r"outdir '\s*': is (empty|blank)"):
+        hmdyn.run(hmdyn.load("fig6_alpha170_branches"), outdir)
+    assert list(tmp_path.iterdir()) == []

@@ -130,6 +130,15 @@ def name_problem(name, name_max: int = NAME_MAX) -> str | None:
     return None
 
 
+def blank_folder_problem(outdir) -> str | None:
+    """Why the text ``outdir`` names no output folder (empty or blank: ``Path("")`` would read
+    it as the current folder, where an unset shell variable was meant), or None."""
+    text = os.fspath(outdir)
+    if isinstance(text, str) and not text.strip():
+        return f"is {'blank' if text else 'empty'} (give a folder for the results)"
+    return None
+
+
 def file_target_problem(path) -> str | None:
     """Why a single output file (``hmdyn branches -o/--plot``, ``hmdyn animate -o``) cannot be
     written at ``path``, or None: checked before the work, as a run's folder is
@@ -271,6 +280,9 @@ class ResultSet:
     """
 
     def __init__(self, outdir, name: str, members: list[str] | None = None):
+        # the text as given: Path("") reads as the current folder, so an empty or blank
+        # -o (an unset shell variable) is told apart before it becomes one
+        self.given = os.fspath(outdir)
         self.outdir = Path(outdir)
         self.name = name
         self.members = list(members) if members is not None else member_names(name)
@@ -293,10 +305,12 @@ class ResultSet:
     def _preflight(self):
         out = self.outdir
         bad = _bad_char(str(out), separators="")
-        if bad or not str(out):
+        blank = blank_folder_problem(self.given)
+        if blank:
+            raise OutputFolderError(f"-o {self.given!r}: {blank}")
+        if bad:
             self._refuse(f"contains {_char_word(bad[1])} at position {bad[0]}, so it cannot "
-                         "name a folder (allowed: a path of printable characters)" if bad else
-                         "is empty (give a folder for the results)")
+                         "name a folder (allowed: a path of printable characters)")
         if len(os.fsencode(os.path.abspath(out))) > PATH_MAX:
             self._refuse(f"is longer than {PATH_MAX} bytes as a full path")
         if out.exists() and not out.is_dir():
