@@ -253,7 +253,8 @@ def _add_tool_commands(sub):
     p = sub.add_parser("bench", help="work-precision study of a dynamic scenario: N, tolerances, "
                        "integrators, model levels (writes workprecision.json/.csv/.png)")
     p.add_argument("scenario", nargs="?", default="ramp_alpha",
-                   type=_path("a scenario file, or a shipped scenario's name"), help="a dynamic scenario file or a shipped scenario's name (default: "
+                   type=_path("a scenario file, or a shipped scenario's name"),
+                   help="a dynamic scenario file or a shipped scenario's name (default: "
                         "ramp_alpha, the main job)")
     p.add_argument("-o", "--outdir", default="benchmarks/results", type=_path("a folder"),
                    help="output folder (default: benchmarks/results)")
