@@ -41,7 +41,8 @@ def test_static_fold_angle(paper_beam):
     tr = statics.track_program(paper_beam, 12, [(0, 130, 0.004), (1, 120, 0.004)], th)
     assert tr.fold["alpha_deg"] == pytest.approx(FOLD_ALPHA, abs=FOLD_TOL_N12)
     # the same fold from the P*-fold locus at that angle (two independent continuations)
-    # (the locus runs at N = 24, which resolves it to 1e-8; N = 12 differs by ~1e-6)
+    # (the locus runs at N = 24, which resolves it to 1e-8; at the N = 12 angle, 1.1e-4 deg
+    # off, it is measured 1.3e-6 relative from 0.004)
     cp = statics.fold_locus(paper_beam, [tr.fold["alpha_deg"]], N=24)[0]
     assert cp.pstar == pytest.approx(0.004, rel=1e-5)
 
@@ -165,8 +166,9 @@ def test_slower_ramp_snaps_closer_to_the_fold():
 def test_cvode_and_ida_agree(sim):
     """Away from the snap the two histories agree to 1e-4 rad (measured 2e-5); inside its
     window the pointwise difference is the timing difference times the tip speed (7 rad/tau
-    here), so only a loose bound holds there. The snap onsets, located on each solver's own
-    steps, agree to 1e-3 deg (measured 8e-6 deg: both are ~3e-5 deg from a tight run)."""
+    here), so only a loose bound holds there (measured 2.5e-3 rad, held to 1e-2). The snap
+    onsets, located on each solver's own steps, agree to 1e-4 deg (measured 1.8e-5 deg: both
+    are ~3e-5 deg from a tight run; 1e-3 stood here)."""
     ida = dynamics.simulate(near_fold(**{"numerics.integrator": "ida"}))
     r = sim.result
     assert ida.result.integrator == "ida"
@@ -175,7 +177,7 @@ def test_cvode_and_ida_agree(sim):
     window = (r.tau > ts - 10) & (r.tau < ts + 50)
     assert d[~window].max() < 1e-4
     assert d[window].max() < 1e-2
-    assert abs(ida.snaps[0]["alpha_deg"] - sim.snaps[0]["alpha_deg"]) < 1e-3
+    assert abs(ida.snaps[0]["alpha_deg"] - sim.snaps[0]["alpha_deg"]) < 1e-4
 
 
 @pytest.mark.parametrize("sign, branch", [(1.0, "B2"), (-1.0, "B3")])

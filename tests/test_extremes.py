@@ -222,11 +222,13 @@ def test_1e5_tau_ramp_snaps_just_past_the_fold():
 
 
 def test_finest_grid_and_tightest_tolerance_keep_an_equilibrium():
-    """N = 128 (round-off in D2 ~ N^4 eps) and rtol = 1e-12: a static equilibrium stays put."""
+    """N = 128 (round-off in D2 ~ N^4 eps) and rtol = 1e-12: a static equilibrium stays put.
+    The hold is at rest from its start, so its samples are the equilibrium itself: measured
+    2.2e-16 (one rounding) at both; held to 1e-12 (1e-8 stood here)."""
     for N, rtol in ((128, 1e-6), (12, 1e-12)):
         s = _run([(0, 120, 0.004), (5, 120, 0.004)], N=N, rtol=rtol, initial={"branch": "B2"})
         drift = np.max(np.abs(s.result.theta - s.result.theta[0]))
-        assert drift < 1e-8, (N, rtol, drift)
+        assert drift < 1e-12, (N, rtol, drift)
 
 
 def test_lightly_damped_high_modes_keep_bdf_low():
