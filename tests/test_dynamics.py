@@ -310,14 +310,15 @@ def test_flagship_cvode_and_ida_agree(flagship):
         assert fold == pytest.approx(FOLD_ALPHA, abs=1e-6)  # N = 16: measured 8.6e-8 off
         assert fold - 2.0 < s.snaps[0]["alpha_deg"] < fold
         assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
-    # away from the snap the two histories agree to a few times their tolerances (measured:
-    # 1.4e-4 rad at worst, in the ringing after the ramp starts at tau = 50); the snap instant,
-    # after a slow passage through the fold, located on each solver's steps, to 1e-3 deg
-    # (measured 4e-7 deg: each run's own estimate of its onset angle is ~2e-6 deg)
+    # away from the snap the two histories agree to a few times their tolerances (measured
+    # 2.2e-7 rad at worst on both BLAS kernels; held to 2e-6, where 3e-4 stood); the snap
+    # instant, after a slow passage through the fold, located on each solver's steps, within
+    # the two runs' own onset estimates together (5.0e-6 and 5.8e-6 deg): measured 9.2e-7 deg,
+    # held to 1e-5 (1e-3 stood)
     t = cv.result.tau
     away = np.abs(t - cv.snaps[0]["tau"]) > 20.0
-    assert np.max(np.abs(cv.result.theta_L - ida.result.theta_L)[away]) < 3e-4
-    assert abs(cv.snaps[0]["alpha_deg"] - ida.snaps[0]["alpha_deg"]) < 1e-3
+    assert np.max(np.abs(cv.result.theta_L - ida.result.theta_L)[away]) < 2e-6
+    assert abs(cv.snaps[0]["alpha_deg"] - ida.snaps[0]["alpha_deg"]) < 1e-5
 
 
 def test_error_estimate_covers_the_snap_angle_against_a_tight_run(sim):
