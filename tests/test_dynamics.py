@@ -104,8 +104,9 @@ def test_rings_down_onto_static_B2(sim, paper_beam):
     assert fs["branch"] == "B2" and fs["match"] < 1e-6
     # final state vs the static B2 equilibrium at the final field: after the snap the hold
     # rings down for ~90 tau at a decay rate ~0.5/tau, far below round-off, so only the
-    # Newton solve of the equilibrium and the solver's last steps remain (measured 3e-15)
-    assert fs["error"] < 1e-10
+    # Newton solve of the equilibrium and the solver's last steps remain (measured 7.8e-15;
+    # held to 1e-12, where 1e-10 stood)
+    assert fs["error"] < 1e-12
     th = statics.equilibrium(paper_beam, 120.0, 0.004, "B2", N=12)
     m = BeamModel.create(paper_beam.S, 12, c_visc=0.2, eta=0.01)  # near_fold's damping
     wn, zr = m.damping_ratios(th[1:-1], paper_beam.P(0.004), np.radians(120.0))
@@ -359,17 +360,17 @@ def test_error_estimate_tracks_the_true_time_integration_error(sim):
 def test_snap_events_do_not_depend_on_the_output_grid():
     """Onset, peak and settling come from the solver's steps, whose sequence does not depend
     on output.every (the grid does not even group them: that is done on the steps too):
-    every 0.5, 0.02 and 20 (longer than the whole snap) give the same events to < 1e-4 deg (the
-    issue's bound; measured equal to 1e-10 deg, round-off of the root finder)."""
+    every 0.5, 0.02 and 20 (longer than the whole snap) give the same events to the last bit
+    (measured identical on both BLAS kernels: the same steps, the same root finding; the
+    issue's bound, 1e-4 deg, stood here)."""
     a, b, c = (dynamics.simulate(near_fold(**{"numerics.error_estimate": False,
                                               "output.every": e}))
                for e in (0.5, 0.02, 20))
-    assert abs(c.snaps[0]["alpha_deg"] - a.snaps[0]["alpha_deg"]) < 1e-4
+    assert c.snaps[0]["alpha_deg"] == a.snaps[0]["alpha_deg"]
     sa, sb = a.snaps[0], b.snaps[0]
-    assert abs(sa["alpha_deg"] - sb["alpha_deg"]) < 1e-4
-    assert abs(sa["tau"] - sb["tau"]) < 1e-4 / 0.05  # alpha turns at 0.05 deg/tau
-    assert abs(sa["tau_peak"] - sb["tau_peak"]) < 1e-3
-    assert abs(a.settle["tau"] - b.settle["tau"]) < 1e-3
+    assert (sa["alpha_deg"], sa["tau"], sa["tau_peak"]) == (sb["alpha_deg"], sb["tau"],
+                                                            sb["tau_peak"])
+    assert a.settle["tau"] == b.settle["tau"]
     # the old rule (first output past the threshold) was off by up to one output spacing
     assert sa["tau"] % 0.5 != 0.0
 
