@@ -469,8 +469,12 @@ def test_flagship_ramp_snaps_from_b3_to_b2(fd_main_ramp):
     t_snap = crossing(r.tau, r.alpha_deg, r.theta_L)[0]
     assert t_snap == pytest.approx(t_fd, abs=1e-3)
     assert prog.alpha_deg(t_snap) < FOLD_ALPHA  # after the static fold
-    b2 = m.equilibrium(r.theta[-1][1:-1], P, np.deg2rad(110.0))
-    assert r.theta_L[-1] == pytest.approx(m.full(b2)[-1], abs=1e-9) and r.theta_L[-1] > 1.5
+    # it ends on B2 at 110 deg, the largest tip angle the shooting finds there (not the Newton
+    # root of this grid, as before): measured 1.7e-10 (the N = 16 discretisation), held to 1e-9
+    a = np.deg2rad(110.0)
+    b2 = max(shooting.shoot(s, P, a, m.beam).theta[-1, 0]
+             for s in shooting.all_equilibria(P, a, m.beam))
+    assert r.theta_L[-1] == pytest.approx(b2, abs=1e-9) and r.theta_L[-1] > 1.5
     assert r.kinetic[-1] < 1e-20
 
 
