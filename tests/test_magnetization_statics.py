@@ -213,7 +213,12 @@ def test_labels_by_birth_at_a_symmetric_field():
     assert len(pf) == 1 and set(pf[0].branches) == {"R", "P1+", "P1-"}
     R, p1, m1 = (d.branches[k] for k in ("R", "P1+", "P1-"))
     assert np.all(np.abs(R.theta_L) < 1e-12) and R.n_unstable[-1] == 1
-    assert p1.theta_L[-1] > 0 and np.isclose(p1.theta_L[-1], -m1.theta_L[-1], atol=1e-9)
+    # P1+ and P1- end on the independent shooting's two bent equilibria (+-2.6844967; measured
+    # 1.0e-11, held to 1e-9; they were held to each other's mirror before)
+    ref = ref_equilibria(pstar_to_P(0.01, S), 0.0, [(0.5, 1.0, 0, 0), (1.0, -1.0, 0, 0)], 0.0)
+    bent = sorted(t for t, _, _ in ref if abs(t) > 1e-6)
+    assert len(bent) == 2 and p1.theta_L[-1] > 0
+    assert abs(p1.theta_L[-1] - bent[1]) < 1e-9 and abs(m1.theta_L[-1] - bent[0]) < 1e-9
     births = [c.P for c in d.critical if c.kind == "pitchfork" or any(
         b.endswith("a") for b in c.branches)]
     assert births == sorted(births)

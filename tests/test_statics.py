@@ -73,10 +73,14 @@ def test_five_branches_with_paper_labels(diagram170, diagram180):
     # B1 and B3 share the first fold, B4 and B5 the second
     assert diagram170.critical[0].branches == ("B1", "B3")
     assert diagram170.critical[1].branches == ("B4", "B5")
-    # alpha = 180: B2 and B3 mirror each other, B1 is the straight beam
+    # alpha = 180: B2 and B3 mirror each other, B1 is the straight beam; B2 and B3 end on the
+    # largest and smallest tip angles of the shooting (+-3.1177101; measured 3.6e-14 and
+    # 2.6e-14, held to 1e-11; they were held to each other's mirror before)
     c = diagram180.branches
     assert np.max(np.abs(c["B1"].theta)) < 1e-12
-    assert np.allclose(c["B2"].theta_L[-1], -c["B3"].theta_L[-1], atol=1e-10)
+    tips180 = _shot_tips(diagram180.beam, 180.0, 0.02)
+    assert c["B2"].theta_L[-1] == pytest.approx(tips180[-1], abs=1e-11)
+    assert c["B3"].theta_L[-1] == pytest.approx(tips180[0], abs=1e-11)
 
 
 def test_eigenvalue_changes_sign_exactly_at_folds(diagram170, diagram180):
