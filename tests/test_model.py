@@ -80,13 +80,12 @@ def test_force_mass_and_their_jacobians(inertia):
     th, om = model.split(y)
     P, alpha = 2.5, 1.0
     dth, dom = model.force_jacobian(th, om, P, alpha)
-    # central differences at h = 1e-6: measured 3.0e-11, 3.0e-9 and 3.5e-10 relative (the
-    # omega derivative is small beside the force: its differences' round-off); held to 3e-8
+    # central differences at h = 1e-6: measured 3.0e-11 and 3.0e-9 relative (the omega
+    # derivative is small beside the force: its differences' round-off); held to 3e-8. (The
+    # derivative of M(theta) a is held through rhs_jacobian above: the mass_derivative that was
+    # tested here was a copy of its formula that nothing in hmdyn called.)
     assert rel_err(dth, fd_jacobian(lambda v: model.force(v, om, P, alpha), th)) < 3e-8
     assert rel_err(dom, fd_jacobian(lambda v: model.force(th, v, P, alpha), om)) < 3e-8
-    a = rng.standard_normal(model.n)
-    dM = model.mass_derivative(th, a)
-    assert rel_err(dM, fd_jacobian(lambda v: model.mass(v) @ a, th)) < 3e-8
     # the first-order form is [omega, M^-1 F] (Eq. 16b)
     acc = np.linalg.solve(model.mass(th), model.force(th, om, P, alpha))
     assert np.allclose(model.rhs(y, P, alpha), np.concatenate([om, acc]), rtol=1e-10)

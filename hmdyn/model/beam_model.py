@@ -376,16 +376,6 @@ class BeamModel:
             omf = np.zeros_like(omf)
         return self._jacobian_blocks(y, omf, np.zeros(self.n), self._kernel(thf), P, alpha)
 
-    def mass_derivative(self, theta, a) -> np.ndarray:
-        """``d(M(theta) a)/d theta`` at fixed a, (n, n): ``diag(KS a) - (KS a) E``."""
-        if not self.second_order:
-            return np.zeros((self.n, self.n))
-        KS = self._kernel(self.full(np.asarray(theta, dtype=float))).imag
-        af = self._E @ np.asarray(a, dtype=float)
-        dM = (KS * af) @ self._negE
-        dM.flat[self._diag] += KS @ af
-        return dM
-
     # --------------------------------------------------------- solver forms
     def rhs(self, y, P: float, alpha: float, out=None) -> np.ndarray:
         """First-order form for CVODE: ``y' = [omega, M^{-1} F]`` (``C^{-1} F_static`` if "none").
