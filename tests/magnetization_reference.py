@@ -97,9 +97,11 @@ def equilibria(P, alpha, profile, kappa, *, n_scan=2001, steps=600):
     sb = s_max(P, profile, kappa)
     fan = np.linspace(-sb, sb, n_scan)
     r = shoot(fan, P, alpha, profile, kappa, steps)[1]
-    idx = np.nonzero(np.sign(r[:-1]) * np.sign(r[1:]) < 0)[0]
+    # a root exactly on a shot (the straight beam at alpha = 0) opens the bracket it starts
+    idx = np.nonzero((r[:-1] == 0.0) | (np.sign(r[:-1]) * np.sign(r[1:]) < 0))[0]
     lo, hi = fan[idx], fan[idx + 1]
-    s = lo - r[idx] * (hi - lo) / (r[idx + 1] - r[idx])  # secant inside each bracket
+    d = r[idx + 1] - r[idx]
+    s = lo - r[idx] * (hi - lo) / np.where(d != 0.0, d, 1.0)  # secant inside each bracket
     for _ in range(6):  # Newton with d theta'(1)/ds = y'(1) of the Jacobi field, kept inside
         x = shoot_full(s, P, alpha, profile, kappa, steps)
         s = np.clip(s - x[1] / x[3], lo, hi)

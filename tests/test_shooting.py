@@ -190,3 +190,40 @@ def test_compiled_shooting_continues_stretch_by_stretch(paper_beam):
         rk4_fan(x, P, 0.5 * P * P * kap, P, P * P * kap, a, 1.0 / 1000, 500, True, hist, row0)
     np.testing.assert_array_equal(hist[:, 0], whole.theta)
     np.testing.assert_array_equal(hist[:, 3], whole.dy)
+
+
+def test_every_equilibrium_at_a_strong_field_is_found_where_roots_are_steep(paper_beam):
+    """At P* = 0.1, alpha = 90 deg two of the seven equilibria are steep roots of theta'(1; s)
+    (through +-25 within 2e-4 of s) beside a flat one, 0.026 apart, inside one scan interval
+    (0.043): a free Newton step from the scan's guess landed on the flat neighbour, and 5 were
+    reported. Each root is now its own bracket's. Reference: the branch diagram (continuation
+    of the collocation, another method) ends on seven equilibria there; their tips agree with
+    the shots' to the diagram's own discretisation error at P = 168 (measured 8.8e-6 rad)."""
+    P, alpha = pstar_to_P(0.1, paper_beam.S), np.radians(90.0)
+    s = shooting.all_equilibria(P, alpha, paper_beam)
+    n = shooting.default_steps(P)
+    tips = np.sort([float(np.ravel(shooting.shoot(x, P, alpha, paper_beam, n).theta)[-1])
+                    for x in s])
+    d = statics.branch_diagram(paper_beam, 90.0, 0.1)
+    ends = np.sort([b.theta_L[k] for b in d.branches.values() for k in {0, len(b.P) - 1}
+                    if abs(b.pstar[k] - 0.1) < 1e-12])
+    assert len(s) == len(ends) == 7
+    np.testing.assert_allclose(tips, ends, atol=2e-5)
+
+
+@pytest.mark.parametrize("delta", [1e-4, 1e-6])
+def test_a_root_pair_closer_than_the_scan_spacing_is_found(paper_beam, delta):
+    """delta deg before B3's fold (FOLD_ALPHA, by shooting) B3 and its unstable partner are
+    two roots of theta'(1; s) only sqrt(delta) apart: at 1e-6 deg 7.6e-4 in s, inside one scan
+    interval (0.0064), with no sign change between the scan's shots; the scan's refinement of
+    the dips of |theta'(1)| finds them. Past the fold there is only B2. The pair's spacing
+    follows the fold's normal form, proportional to sqrt(delta): against the spacing at 1e-2
+    deg, sqrt(delta / 1e-2) (measured within 0.6 %; 2 % allowed, the next term of the normal
+    form at 1e-2 deg)."""
+    P = pstar_to_P(0.004, paper_beam.S)
+    s = shooting.all_equilibria(P, np.radians(FOLD_ALPHA + delta), paper_beam)
+    assert len(s) == 3
+    ref = shooting.all_equilibria(P, np.radians(FOLD_ALPHA + 1e-2), paper_beam)
+    ratio = (s[1] - s[0]) / (ref[1] - ref[0])
+    assert ratio == pytest.approx(np.sqrt(delta / 1e-2), rel=2e-2)
+    assert len(shooting.all_equilibria(P, np.radians(FOLD_ALPHA - delta), paper_beam)) == 1

@@ -241,15 +241,20 @@ def scan(P: float, alpha: float, beam: Beam, *, n_scan: int = 1201, n_steps: int
     """Guesses of every root ``s`` of ``theta'(1; s)`` on ``|s| <= s_bound``, unpolished.
 
     A fan of ``n_scan`` coarse RK4 shots (no trajectory stored) brackets the sign changes and a
-    secant step inside each bracket gives the guess. Roots closer together than the scan
-    spacing (a fold within about 1e-6 of P) can be missed. ``brackets``: also return the
-    brackets ``(lo, hi)``, widened by half the spacing (the coarse residual's error).
+    secant step inside each bracket gives the guess. Two roots between neighbouring shots
+    leave no sign change there; they hide in a dip of ``|theta'(1; s)|`` towards zero, which
+    :func:`_refine_dips` samples more finely until it crosses zero or is seen not to (at
+    P* = 0.1, alpha = 90 deg, L/h = 20.5 two such pairs lie 0.026 apart in s, closer than the
+    0.043 spacing: B2 and B3 were missed). A pair closer than the finest level (the spacing /
+    8**8) can still be missed. ``brackets``: also return the brackets ``(lo, hi)``, widened by
+    half the local spacing (the coarse residual's error).
     """
     sb = s_bound(P, beam)
     n_scan = max(int(n_scan), int(40 * sb) + 1)
     grid = np.linspace(-sb, sb, n_scan)
     n_steps = max(int(n_steps), int(40 * np.sqrt(abs(P))))
     r = end_residual(grid, P, alpha, beam, n_steps)
+    grid, r = _refine_dips(grid, r, P, alpha, beam, n_steps)
     # a root exactly on a node opens the bracket that starts there only (counted once)
     idx = np.nonzero((r[:-1] == 0.0) | (np.sign(r[:-1]) * np.sign(r[1:]) < 0))[0]
     denom = r[idx + 1] - r[idx]
@@ -258,8 +263,72 @@ def scan(P: float, alpha: float, beam: Beam, *, n_scan: int = 1201, n_steps: int
                      grid[idx])
     if not brackets:
         return guess
-    h = 0.5 * (grid[1] - grid[0])
+    h = 0.5 * (grid[idx + 1] - grid[idx])
     return guess, grid[idx] - h, grid[idx + 1] + h
+
+
+#: levels of :func:`_refine_dips` (each divides a dip's spacing by 8)
+DIP_LEVELS = 8
+
+
+def _refine_dips(grid, r, P: float, alpha: float, beam: Beam, n_steps: int):
+    """The scan ``(grid, r)`` with more shots where ``|r|`` dips towards zero between two
+    neighbours of its own sign: a pair of roots closer than the spacing would leave no sign
+    change there. Around each such local minimum of ``|r|`` the two intervals are sampled
+    eight times more finely, and again around the dips of the new samples, for
+    :data:`DIP_LEVELS` levels. From the third level on a dip is left alone when the parabola
+    through its three samples stays on its side of zero with a margin (its vertex at least
+    half the smallest sample's value): the coarse levels do not trust the parabola, since a
+    steep root pair can hide inside one coarse interval. Where the scan had no dip, no shot is
+    added and the scan is unchanged."""
+    ss, rs = [grid], [r]
+    s_cur, r_cur = grid, r
+    for level in range(DIP_LEVELS):
+        a = np.abs(r_cur)
+        sg = np.sign(r_cur)
+        k = 1 + np.nonzero((a[1:-1] < a[:-2]) & (a[1:-1] <= a[2:]) & (sg[1:-1] != 0)
+                           & (sg[:-2] == sg[1:-1]) & (sg[2:] == sg[1:-1]))[0]
+        if level >= 2 and k.size:
+            k = k[~_dip_resolved(s_cur, r_cur, k)]
+        if k.size == 0:
+            break
+        # each dip's two intervals, 8 new shots in each; windows of neighbouring dips may
+        # share an end, so the samples are made unique
+        frac = np.arange(1, 8) / 8.0
+        new = np.concatenate([s_cur[k - 1][:, None] + frac * (s_cur[k] - s_cur[k - 1])[:, None],
+                              s_cur[k][:, None] + frac * (s_cur[k + 1] - s_cur[k])[:, None]],
+                             axis=1)
+        win = np.concatenate([s_cur[k - 1][:, None], new[:, :7], s_cur[k][:, None], new[:, 7:],
+                              s_cur[k + 1][:, None]], axis=1)
+        r_new = end_residual(new.ravel(), P, alpha, beam, n_steps).reshape(new.shape)
+        r_win = np.concatenate([r_cur[k - 1][:, None], r_new[:, :7], r_cur[k][:, None],
+                                r_new[:, 7:], r_cur[k + 1][:, None]], axis=1)
+        ss.append(new.ravel())
+        rs.append(r_new.ravel())
+        # the next level looks at the windows only, each on its own (a gap between two
+        # windows is no interval of the scan)
+        s_cur = np.concatenate([np.append(w, np.nan) for w in win])
+        r_cur = np.concatenate([np.append(w, np.nan) for w in r_win])
+    if len(ss) == 1:
+        return grid, r
+    s_all, r_all = np.concatenate(ss), np.concatenate(rs)
+    s_all, first = np.unique(s_all, return_index=True)
+    return s_all, r_all[first]
+
+
+def _dip_resolved(s, r, k) -> np.ndarray:
+    """Where the parabola through the samples ``k - 1, k, k + 1`` keeps the sign of ``r[k]``
+    with its vertex at least half as far from zero as ``r[k]``."""
+    x0, x1, x2 = s[k - 1], s[k], s[k + 1]
+    y0, y1, y2 = r[k - 1], r[k], r[k + 1]
+    d01, d12 = (y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1)
+    c = (d12 - d01) / (x2 - x0)  # the second divided difference
+    b = d01 - c * (x0 + x1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xv = np.where(c != 0.0, -b / (2.0 * c), x1)
+    xv = np.clip(xv, x0, x2)
+    yv = y1 + d01 * (xv - x1) + c * (xv - x0) * (xv - x1)
+    return (np.sign(yv) == np.sign(y1)) & (np.abs(yv) >= 0.5 * np.abs(y1))
 
 
 def solve_bracketed(P: float, alpha: float, beam: Beam, guess, lo, hi, *, tol: float = 1e-12,
@@ -291,6 +360,41 @@ def solve_bracketed(P: float, alpha: float, beam: Beam, guess, lo, hi, *, tol: f
     return np.where(done, s, np.nan)
 
 
+def solve_in_sign_change(P: float, alpha: float, beam: Beam, guess, a, b, *,
+                         tol: float = 1e-12, maxiter: int = 100,
+                         n_steps: int | None = None) -> np.ndarray:
+    """The root of ``theta'(1; s)`` inside each bracket ``[a, b]`` across which it changes sign
+    at the polishing resolution: Newton from the guess, a bisection wherever a Newton step
+    would leave the bracket, the bracket shrunk by every evaluation (so each bracket's root is
+    its own, even where the residual is not monotone in it). NaN where the ends do not change
+    sign. Vectorised over the brackets."""
+    n = default_steps(P) if n_steps is None else int(n_steps)
+    a, b = np.array(np.atleast_1d(a), dtype=float), np.array(np.atleast_1d(b), dtype=float)
+    ra, rb = (end_residual(a, P, alpha, beam, n), end_residual(b, P, alpha, beam, n))
+    ok = np.sign(ra) * np.sign(rb) < 0
+    x = np.clip(np.array(np.atleast_1d(guess), dtype=float), a, b)
+    done = ~ok
+    for _ in range(maxiter):
+        todo = np.nonzero(~done)[0]
+        if todo.size == 0:
+            break
+        z = x[todo]
+        out, _, _ = _rk4([np.zeros(z.size), z.copy(), np.zeros(z.size), np.ones(z.size)],
+                         P, alpha, beam, n, True, False)
+        r, dr = out[1], out[3]
+        left = np.sign(r) == np.sign(ra[todo])  # the root lies right of z
+        a[todo] = np.where(left, z, a[todo])
+        ra[todo] = np.where(left, r, ra[todo])
+        b[todo] = np.where(left, b[todo], z)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            nz = z - r / dr
+        inside = np.isfinite(nz) & (nz > a[todo]) & (nz < b[todo])
+        new = np.where(inside, nz, 0.5 * (a[todo] + b[todo]))
+        x[todo] = new
+        done[todo] = (np.abs(new - z) <= tol * np.maximum(1.0, np.abs(new))) | (r == 0.0)
+    return np.where(ok & done, x, np.nan)
+
+
 def all_equilibria(P: float, alpha: float, beam: Beam, *, n_steps: int | None = None):
     """Every equilibrium at one field: the roots ``s`` of ``theta'(1; s)``, polished by Newton.
 
@@ -299,15 +403,21 @@ def all_equilibria(P: float, alpha: float, beam: Beam, *, n_steps: int | None = 
     guess, lo, hi = scan(P, alpha, beam, brackets=True)
     if guess.size == 0:
         return np.empty(0)
-    if beam.uniform:
-        s = np.sort(solve(P, alpha, beam, guess, n_steps=n_steps))
-    else:  # a profile's folds can be sharp: each root polished inside its own bracket
-        s = solve_bracketed(P, alpha, beam, guess, lo, hi, n_steps=n_steps)
-        if np.isnan(s).any():
-            raise RuntimeError(f"shooting Newton did not converge at P={P:g}, "
-                               f"alpha={np.degrees(alpha):g} deg from {np.isnan(s).sum()} of "
-                               f"{s.size} guesses of the scan")
-        s = np.sort(s)
+    # each root polished inside its own bracket: near a sharp fold, and at large P where a
+    # root can be steep (theta'(1) through 50 within 2e-4 of s), a free Newton step from a
+    # coarse guess lands on the neighbouring root (at P* = 0.1, alpha = 90 deg, L/h = 20.5 it
+    # found 5 of the 7 equilibria)
+    h = 0.25 * (hi - lo)  # the widening of scan's brackets: half the local spacing
+    s = solve_in_sign_change(P, alpha, beam, guess, lo + h, hi - h, n_steps=n_steps)
+    rest = np.isnan(s)  # no sign change at the polishing resolution: Newton in the bracket
+    if rest.any():
+        s[rest] = solve_bracketed(P, alpha, beam, guess[rest], lo[rest], hi[rest],
+                                  n_steps=n_steps)
+    if np.isnan(s).any():
+        raise RuntimeError(f"shooting Newton did not converge at P={P:g}, "
+                           f"alpha={np.degrees(alpha):g} deg from {np.isnan(s).sum()} of "
+                           f"{s.size} guesses of the scan")
+    s = np.sort(s)
     keep = np.concatenate([[True], np.diff(s) > 1e-8 * max(1.0, s_bound(P, beam))])
     return s[keep]
 
