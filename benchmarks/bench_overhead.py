@@ -1,7 +1,7 @@
 """What a run costs besides its solve, measured in one run: the whole run against the solver's
 own time and the share of each stage, for three scenes, and the time of ``hmdyn check``.
 
-    python benchmarks/bench_overhead.py [--repeat 3]
+    python benchmarks/bench_overhead.py [--repeat 3] [--only main|strong|relax|check ...]
 
 Scenes (each run once to load the compiled kernels, then ``--repeat`` times; the fastest
 repetition is printed, the machine being shared):
@@ -226,13 +226,20 @@ def check_time(repeat):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--only", choices=("main", "strong", "relax", "check"), action="append",
+                    help="run only these scenes (repeatable; default all)")
     args = ap.parse_args()
+    only = set(args.only or ("main", "strong", "relax", "check"))
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"{os.cpu_count()} cores, load average {load:.2f} at the start")
-    main_job(args.repeat)
-    strong(max(1, args.repeat // 3))
-    static_relaxation(args.repeat)
-    check_time(args.repeat)
+    if "main" in only:
+        main_job(args.repeat)
+    if "strong" in only:
+        strong(max(1, args.repeat // 3))
+    if "relax" in only:
+        static_relaxation(args.repeat)
+    if "check" in only:
+        check_time(args.repeat)
     if hasattr(os, "getloadavg"):
         print(f"load average {os.getloadavg()[0]:.2f} at the end")
 

@@ -164,6 +164,17 @@ class Collocation:
         """The same at every node."""
         return nodal_magnetization(self.beam, self.grid)
 
+    @cached_property
+    def compiled(self):
+        """``(D2E, field, kappa)`` for the compiled steps of :mod:`hmdyn.model.statics_kernels`
+        (``field``: what ``lam`` is, as :meth:`_pa` says), or None where they do not apply (a
+        programmed magnetization: the numpy forms of physics.py)."""
+        if self.mag is not None or not self.beam.uniform:
+            return None
+        mode = 0.0 if self.param == "P" else 1.0
+        field = (mode, float(self.P), float(self.alpha), 0.0, 0.0, 0.0, 0.0)
+        return np.ascontiguousarray(self.grid.D2E, dtype=float), field, float(self.beam.kappa)
+
     def _pa(self, lam):
         """``(P, alpha)`` at the parameter value ``lam``."""
         return (lam, self.alpha) if self.param == "P" else (self.P, lam)
@@ -234,6 +245,14 @@ class PathSystem(Collocation):
     da: float = 0.0
     P0: float = 0.0
     dP: float = 0.0
+
+    @cached_property
+    def compiled(self):
+        """As :attr:`Collocation.compiled`, along the path."""
+        if self.mag is not None or not self.beam.uniform:
+            return None
+        field = (2.0, 0.0, 0.0, float(self.P0), float(self.dP), float(self.a0), float(self.da))
+        return np.ascontiguousarray(self.grid.D2E, dtype=float), field, float(self.beam.kappa)
 
     def _pa(self, s):
         return self.P0 + s * self.dP, self.a0 + s * self.da

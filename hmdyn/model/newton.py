@@ -62,6 +62,14 @@ def newton(system: System, u0, lam: float, *, tol: float = 1e-12, maxiter: int =
         If it does not converge.
     """
     u = np.array(u0, dtype=float)
+    kern = getattr(system, "compiled", None)
+    if kern is not None and u.ndim == 1:  # the same steps compiled (model.statics_kernels)
+        from .statics_kernels import newton_fixed
+
+        u, ok = newton_fixed(*kern, u, float(lam), float(tol), ROUNDOFF_STEP, int(maxiter))
+        if ok:
+            return u
+        raise ContinuationError(f"Newton did not converge at lam={lam:.10g}")
     prev = np.inf
     for _ in range(maxiter):
         du = np.linalg.solve(system.G_u(u, lam), -system.G(u, lam))

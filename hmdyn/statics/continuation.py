@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.newton import (  # re-exported: the continuation's Newton and stability
+    ROUNDOFF_STEP,
     ContinuationError,
     System,
     _converged,
@@ -65,23 +66,49 @@ def _metric(system: System):
 
 
 def _tangent(system: System, u, lam, t_u_prev, t_lam_prev, G_u=None):
+    t_u, t_lam, _ = _tangent_J(system, u, lam, t_u_prev, t_lam_prev, G_u)
+    return t_u, t_lam
+
+
+def _tangent_J(system: System, u, lam, t_u_prev, t_lam_prev, G_u=None):
+    """The unit tangent at ``(u, lam)`` oriented by ``(t_u_prev, t_lam_prev)``, and the
+    Jacobian ``G_u`` there (given, or formed here): ``(t_u, t_lam, G_u)``."""
     wu, wl = _metric(system)
     n = system.n
-    A = np.empty((n + 1, n + 1))
-    A[:n, :n] = system.G_u(u, lam) if G_u is None else G_u
-    A[:n, n] = system.G_lam(u, lam)
-    A[n, :n] = wu * t_u_prev
-    A[n, n] = wl * t_lam_prev
-    rhs = np.zeros(n + 1)
-    rhs[n] = 1.0
-    t = np.linalg.solve(A, rhs)
+    kern = getattr(system, "compiled", None)
+    if kern is not None and G_u is None:  # the same solve compiled (model.statics_kernels)
+        from ..model.statics_kernels import tangent
+
+        t, G_u = tangent(*kern, u, float(lam), np.asarray(t_u_prev, float),
+                         float(t_lam_prev), wu, wl)
+    else:
+        G_u = system.G_u(u, lam) if G_u is None else G_u
+        A = np.empty((n + 1, n + 1))
+        A[:n, :n] = G_u
+        A[:n, n] = system.G_lam(u, lam)
+        A[n, :n] = wu * t_u_prev
+        A[n, n] = wl * t_lam_prev
+        rhs = np.zeros(n + 1)
+        rhs[n] = 1.0
+        t = np.linalg.solve(A, rhs)
+    # (numpy's t[n] ** 2 is libm's pow, which a compiled square is not: normalised here)
     t /= np.sqrt(wu * t[:n] @ t[:n] + wl * t[n] ** 2)
-    return t[:n], float(t[n])
+    return t[:n], float(t[n]), G_u
 
 
 def _correct(system: System, u_p, lam_p, t_u, t_lam, *, tol, maxiter):
     """Newton on ``[G = 0; <t, x - x_p> = 0]``; returns ``(u, lam, iterations)`` or ``None``."""
     wu, wl = _metric(system)
+    kern = getattr(system, "compiled", None)
+    if kern is not None:  # the same steps compiled (model.statics_kernels)
+        from ..model.statics_kernels import correct
+
+        try:
+            u, lam, k = correct(*kern, u_p, float(lam_p), t_u, float(t_lam), wu, wl, tol,
+                                ROUNDOFF_STEP, maxiter)
+        except np.linalg.LinAlgError:  # singular: as numpy's solve below
+            return None
+        return (u, float(lam), k) if k > 0 else None
     n = system.n
     u, lam = u_p.copy(), float(lam_p)
     A = np.empty((n + 1, n + 1))
@@ -227,8 +254,8 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
             )
         return None
     u, lam, iters = res
-    J = system.G_u(u, lam)  # for the tangent and the stability at the new point
-    t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam, J)
+    # the tangent, and the Jacobian for the stability at the new point
+    t_u, t_lam, J = _tangent_J(system, u, lam, prev.t_u, prev.t_lam)
     cosang = wu * t_u @ prev.t_u + wl * t_lam * prev.t_lam
     if cosang < np.cos(np.radians(max_turn_deg)) and h > h_min:
         return None
@@ -244,8 +271,7 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
                 raise
             return None
         lam = edge
-        J = system.G_u(u, lam)
-        t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam, J)
+        t_u, t_lam, J = _tangent_J(system, u, lam, prev.t_u, prev.t_lam)
     me, nn = stability(system, u, lam, J)
     pt = Point(u, lam, t_u, t_lam, me, nn)
     cp = None
