@@ -38,8 +38,24 @@ def stability(system: System, u: np.ndarray, lam: float, G_u=None) -> tuple[floa
     For Eq. 18b, ``-G_u`` is the collocated ``-d^2/dzeta^2 + q`` of physics.md; its spectrum is
     real to round-off, so the real parts are taken.
     """
-    ev = np.linalg.eigvals(-(system.G_u(u, lam) if G_u is None else G_u)).real
+    H = -(system.G_u(u, lam) if G_u is None else G_u)
+    if H.shape[0] < _GEEV_SMALL and H.dtype == np.float64:
+        # LAPACK's dgeev called directly: the eigenvalues numpy's eigvals gives (the same
+        # routine, unblocked below this size whatever the workspace), without its 20 us of
+        # wrapping a call at the statics' sizes (a third of the stability count's cost)
+        from scipy.linalg.lapack import dgeev
+
+        ev, _, _, _, info = dgeev(H, compute_vl=0, compute_vr=0)
+        if info == 0:
+            return float(ev.min()), int(np.count_nonzero(ev < 0.0))
+    ev = np.linalg.eigvals(H).real
     return float(ev.min()), int(np.count_nonzero(ev < 0.0))
+
+
+#: dgeev reduces to Hessenberg form unblocked and iterates with its small-matrix QR (dlahqr)
+#: below 75 unknowns (LAPACK's NMIN), so its eigenvalues there do not depend on the workspace
+#: numpy's wrapper queries; above it numpy's eigvals is called
+_GEEV_SMALL = 75
 
 
 #: a Newton step that stops shrinking (less than halved) while below this relative size has
