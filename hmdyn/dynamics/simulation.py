@@ -146,7 +146,8 @@ def _label(beam, res, k: int, tracks: dict, cache, named=None, prog=None) -> tup
     solves (:func:`hmdyn.statics.on_track`), where the branch's name, given at tau
     ``named[label]``, holds between there and the state (:func:`_one_naming` over the program
     ``prog``'s angles); else the nearest equilibrium of the diagram at its field
-    (:func:`hmdyn.statics.closest_branch`, from the run's ``cache``)."""
+    (:func:`hmdyn.statics.closest_branch`, from the run's ``cache``), without the diagram
+    where the state's equilibrium is provably on B2 (:func:`hmdyn.statics.name_state`)."""
     a, p, th = float(res.alpha_deg[k]), float(res.pstar[k]), res.theta[k]
     tau = float(res.tau[k])
     for lab, tr in tracks.items():
@@ -155,7 +156,7 @@ def _label(beam, res, k: int, tracks: dict, cache, named=None, prog=None) -> tup
         d = statics.on_track(tr, beam, tau, a, p, th)
         if d is not None and d < MATCH_TOL:
             return lab, d
-    return statics.closest_branch(beam, a, p, th, cache=cache)
+    return statics.name_state(beam, a, p, th, cache=cache)
 
 
 def _angles(prog, t0: float, t1: float) -> np.ndarray:
@@ -223,7 +224,8 @@ def _final_static(sim: Simulation, beam, N: int, pts, cache, named: dict, end,
     (``carry``): the start branch's where that branch ends on it
     (:func:`hmdyn.statics.on_track`), else the name at the program's start that its branch,
     followed back there, has (:func:`_named_at_start`); only otherwise the diagram at the end's
-    field."""
+    field, and that only where continuation to P* = 0 does not show it to be B2
+    (:func:`hmdyn.statics.name_state`)."""
     res = sim.result
     thE, aF, pF, _ = end
     grid = grid_for(beam, N)
@@ -245,7 +247,7 @@ def _final_static(sim: Simulation, beam, N: int, pts, cache, named: dict, end,
         back = _track(beam, N, pts, thF, reverse=True) if len(pts) > 1 else None
         lab0 = _named_at_start(back, beam, N, pts, cache) if carry else None
         try:
-            labF, dF = (lab0, 0.0) if lab0 else statics.closest_branch(beam, aF, pF, thF,
+            labF, dF = (lab0, 0.0) if lab0 else statics.name_state(beam, aF, pF, thF,
                                                                        cache=cache)
         except Exception:  # noqa: BLE001 - no diagram at the final field
             sim.final_static = None
@@ -329,7 +331,7 @@ def identify_events(sim: Simulation, beam, prog, N: int, model, known: str | Non
                                          named=named, prog=prog)
         ke = min(k1 + 1, len(res.tau) - 1)
         if end[3] and k1 == len(res.tau) - 1:  # driven motion to the end: where it oscillates
-            lab_to, d_to = statics.closest_branch(beam, end[1], end[2], end[0], cache=cache)
+            lab_to, d_to = statics.name_state(beam, end[1], end[2], end[0], cache=cache)
         else:
             lab_to, d_to = _label(beam, res, ke, sim.tracks, cache, named, prog)
         if d_from > MATCH_TOL:  # the run started away from every equilibrium: no branch left

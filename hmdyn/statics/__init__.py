@@ -14,7 +14,8 @@
   :func:`critical_points`);
 - :mod:`.equilibria`: labelled equilibria at one field and the equilibrium followed along a
   field program (:func:`equilibrium`, :func:`equilibria`, :func:`track_program`,
-  :func:`closest_branch`, :func:`on_track`, :class:`DiagramCache`).
+  :func:`closest_branch`, :func:`on_track`, :func:`name_state` (closest_branch's name without a
+  diagram where :func:`rest_connected` decides it), :class:`DiagramCache`).
 
 This package's namespace is the statics' facade: ``from hmdyn import statics;
 statics.branch_diagram(...)``. Its modules import each other directly, never through this facade.
@@ -52,7 +53,9 @@ from .equilibria import (
     equilibria,
     equilibrium,
     label_in,
+    name_state,
     on_track,
+    rest_connected,
     track_program,
 )
 from .folds import critical_points, fold_locus
@@ -83,6 +86,8 @@ __all__ = [
     "DiagramCache",
     "on_track",
     "label_in",
+    "rest_connected",
+    "name_state",
     "pitchfork_pstar",
     "normalize_alpha_deg",
     # the solver pieces callers use through this module

@@ -38,6 +38,7 @@ __all__ = [
     "locate_symmetric",
     "solve_critical",
     "stability",
+    "parity",
 ]
 
 
@@ -159,6 +160,7 @@ def trace(
     closed_check=None,
     generic: bool = False,
     stop_at_fold: bool = False,
+    count=None,
 ) -> Curve:
     """Follow a solution curve from ``(u0, lam0)`` until ``lam`` leaves ``[lam_min, lam_max]``.
 
@@ -177,6 +179,10 @@ def trace(
         without a fold is then a jump between branches, not an event.
     stop_at_fold : bool
         End at the first fold (exit ``"fold"``), with the point past it (the same points).
+    count : callable, optional
+        ``count(system, u, lam, G_u) -> (min_eig, n_neg)`` at each point, :func:`stability` by
+        default; :func:`parity` where only the count's changes by one matter (each fold and
+        each simple crossing of zero flips it), not the eigenvalues.
 
     Returns
     -------
@@ -197,12 +203,13 @@ def trace(
     u = np.array(u0, dtype=float)
     lam = float(lam0)
     t_u, t_lam = _tangent(system, u, lam, np.asarray(direction[0], float), float(direction[1]))
-    me, nn = stability(system, u, lam)
+    count = stability if count is None else count
+    me, nn = count(system, u, lam, None)
     curve.points.append(Point(u.copy(), lam, t_u, t_lam, me, nn))
     h = h0
     while len(curve.points) < max_points:
         step = _attempt(system, curve, h, lam_min=lam_min, lam_max=lam_max, h_min=h_min,
-                        max_turn_deg=max_turn_deg, tol=tol, generic=generic)
+                        max_turn_deg=max_turn_deg, tol=tol, generic=generic, count=count)
         if step is None:  # retry smaller
             h = max(h * 0.5, h_min)
             continue
@@ -234,7 +241,7 @@ def _exit(curve: Curve, cp, edge, lam_max: float, stop_at_fold: bool, closed_che
 
 
 def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max: float,
-             h_min: float, max_turn_deg: float, tol: float, generic: bool):
+             h_min: float, max_turn_deg: float, tol: float, generic: bool, count=stability):
     """One predictor-corrector step of size ``h`` from the last point of ``curve``.
 
     Returns ``(point, critical point or None, edge or None, cos of the turn, Newton
@@ -272,7 +279,7 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
             return None
         lam = edge
         t_u, t_lam, J = _tangent_J(system, u, lam, prev.t_u, prev.t_lam)
-    me, nn = stability(system, u, lam, J)
+    me, nn = count(system, u, lam, J)
     pt = Point(u, lam, t_u, t_lam, me, nn)
     cp = None
     why = _jump(system, prev, pt, h, generic)
@@ -288,6 +295,24 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
                 f"({why}), even at the smallest step {h_min:g}")
         return None
     return pt, cp, edge, cosang, iters
+
+
+def parity(system: System, u, lam, G_u=None) -> tuple[float, int]:
+    """``(nan, parity of the number of negative eigenvalues of -G_u)``, from the sign of
+    ``det(-G_u)`` (an LU factorisation, a tenth of the eigenvalues' cost): the spectrum is real
+    to round-off (:func:`stability`), so the determinant's sign is ``(-1)^n_neg``. A count for
+    :func:`trace` where only its changes by one matter (a fold flips it; so does a simple
+    bifurcation) and not the eigenvalues (``min_eig`` is nan).
+
+    Raises
+    ------
+    ContinuationError
+        When ``G_u`` is singular to working precision (no sign).
+    """
+    sign, logdet = np.linalg.slogdet(-(system.G_u(u, lam) if G_u is None else G_u))
+    if sign == 0.0 or not np.isfinite(logdet):
+        raise ContinuationError(f"the Jacobian is singular at lam={lam:.10g}")
+    return float("nan"), int(sign < 0.0)
 
 
 def _dist(system: System, a: Point, b: Point) -> float:

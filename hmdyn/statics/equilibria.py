@@ -28,11 +28,11 @@ from .branches import (
     _same,
     _system,
 )
-from .continuation import ContinuationError, newton, stability, trace
+from .continuation import ContinuationError, newton, parity, stability, trace
 from .diagram import branch_diagram
 
 __all__ = ["equilibrium", "equilibria", "ProgramTrack", "track_program", "closest_branch",
-           "DiagramCache", "on_track", "label_in"]
+           "DiagramCache", "on_track", "label_in", "rest_connected", "name_state"]
 
 
 class DiagramCache:
@@ -299,3 +299,69 @@ def on_track(track: ProgramTrack, beam: Beam, tau: float, alpha_deg: float, psta
     if np.max(np.abs(u_track - guess)) > chord + 1e-9 or not _same(u_state, u_track):
         return None
     return float(np.max(np.abs(grid.full(u_track) - th)))
+
+
+#: a field this close to 0 or 180 deg (mod 360) is left to the diagram: the imperfect pitchfork
+#: there is sharp, and the diagram retraces its branch from P = 0 with finer steps
+#: (hmdyn.statics.tracing._rest_branch)
+REST_OFF_SYMMETRIC_DEG = 1.0
+#: the largest continuation step of :func:`rest_connected` (the scaled arclength of
+#: :func:`hmdyn.statics.continuation.trace`; the diagram's is 3 / 120): it follows one branch to
+#: P = 0, not a curve to draw
+REST_H_MAX = 0.1
+
+
+def rest_connected(beam: Beam, alpha_deg: float, pstar: float, theta_full, *,
+                   N: int = DEFAULT_N) -> float | None:
+    """Whether the equilibrium nearest the state ``theta_full`` at ``(alpha, P*)`` is on the
+    branch through the straight beam at P* = 0, the one :func:`branch_diagram` calls B2 off
+    0/180 deg: its distance (largest nodal difference, rad, on the grid of degree ``N`` as
+    :func:`closest_branch` measures it), or None where this does not decide it.
+
+    No diagram: Newton from the state gives an equilibrium E; E is the nearest when no other
+    lies within four times the state's distance of it (any other lies at least ``2 / (|J^-1| C2)``
+    from E in the nodal max norm, ``J`` Eq. 18b's Jacobian at E, ``C2 = P + 2 P^2 / S`` the
+    bound of the couple's second derivative); E is followed by continuation to lower P* inside
+    the window :func:`closest_branch`'s diagram has, ``[0, P* (1 + 1e-7)]``, with the
+    determinant's sign for the stability count (:func:`hmdyn.statics.continuation.parity`).
+    The branch through the straight beam at P = 0 is unique (there ``J`` is the regular
+    ``D2E``), so E is on it when the continuation reaches P* = 0 with no fold. None for a
+    programmed magnetization, at P* <= 0, within :data:`REST_OFF_SYMMETRIC_DEG` of 0/180 deg,
+    where E is not provably the nearest, where the branch folds on the way down (it may still
+    be B2: the diagram decides) and where a solve fails.
+    """
+    a = normalize_alpha_deg(alpha_deg)
+    if (not beam.uniform or not pstar > 0
+            or min(abs(a - 180.0), a, 360.0 - a) < REST_OFF_SYMMETRIC_DEG):
+        return None
+    grid = grid_for(beam, N)
+    th = np.asarray(theta_full, float)
+    if len(th) != grid.n_nodes:  # another resolution: interpolate, as closest_branch does
+        th = grid_of(beam, len(th)).interp(th, grid.zeta)
+    pmax = pstar_to_P(pstar * 1.0000001, beam.S)  # the window of equilibria()'s diagram
+    sys_ = _system(beam, N, np.radians(a), pmax)
+    P = pstar_to_P(pstar, beam.S)
+    try:
+        u = newton(sys_, grid.interior(th), P)
+        J = sys_.G_u(u, P)
+        rho = 2.0 / (np.abs(np.linalg.inv(J)).sum(axis=1).max() * (P + 2.0 * P * P
+                                                                    * beam.kappa))
+        d = float(np.max(np.abs(sys_.full(u) - th)))
+        if not 4.0 * d < rho:  # every other equilibrium at least 3 d from the state
+            return None
+        cur = trace(sys_, u, P, (np.zeros(sys_.n), -1.0), lam_min=0.0, lam_max=pmax,
+                    h0=REST_H_MAX / 4, h_max=REST_H_MAX, generic=True, stop_at_fold=True,
+                    count=parity)
+    except (ContinuationError, np.linalg.LinAlgError):
+        return None
+    return d if cur.exit == "lam_min" and cur.points[-1].lam == 0.0 else None
+
+
+def name_state(beam: Beam, alpha_deg: float, pstar: float, theta_full, *,
+               N: int = DEFAULT_N, cache: DiagramCache | None = None) -> tuple[str, float]:
+    """:func:`closest_branch`'s answer, without its diagram where :func:`rest_connected`
+    decides it (the state's equilibrium is on B2, the branch from the straight beam)."""
+    d = rest_connected(beam, alpha_deg, pstar, theta_full, N=N)
+    if d is not None:
+        return "B2", d
+    return closest_branch(beam, alpha_deg, pstar, theta_full, N=N, cache=cache)
