@@ -171,7 +171,7 @@ def trace(
     h0, h_min, h_max : float
         Arclength steps in the scaled metric (RMS of u, lam / lam_scale).
     max_turn_deg : float
-        Largest angle between successive tangents; keeps folds and plots resolved.
+        Largest angle between successive tangents (keeps folds and plots resolved).
     closed_check : callable, optional
         ``closed_check(u, lam) -> bool``; stop when it returns True (e.g. back at a seed).
     generic : bool
@@ -180,9 +180,7 @@ def trace(
     stop_at_fold : bool
         End at the first fold (exit ``"fold"``), with the point past it (the same points).
     count : callable, optional
-        ``count(system, u, lam, G_u) -> (min_eig, n_neg)`` at each point, :func:`stability` by
-        default; :func:`parity` where only the count's changes by one matter (each fold and
-        each simple crossing of zero flips it), not the eigenvalues.
+        ``(system, u, lam, G_u) -> (min_eig, n_neg)``: :func:`stability`, or :func:`parity`.
 
     Returns
     -------
@@ -203,8 +201,7 @@ def trace(
     u = np.array(u0, dtype=float)
     lam = float(lam0)
     t_u, t_lam = _tangent(system, u, lam, np.asarray(direction[0], float), float(direction[1]))
-    count = stability if count is None else count
-    me, nn = count(system, u, lam, None)
+    me, nn = (count := count or stability)(system, u, lam, None)
     curve.points.append(Point(u.copy(), lam, t_u, t_lam, me, nn))
     h = h0
     while len(curve.points) < max_points:
