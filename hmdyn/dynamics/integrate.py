@@ -13,9 +13,9 @@ import numpy as np
 import sksundae
 
 from ..model.beam_model import BeamModel
-from ..model.geometry import tip
 from .dense import StepHistory, step_derivatives
 from .field import FieldProgram
+from .histories import KEYS, histories
 from .rest import hold_rest, roots
 from .solver_options import INTEGRATORS, DynamicResult, IntegrationError, SolverOptions, _hint
 from .stages import _single_steps
@@ -237,11 +237,8 @@ def sample(model: BeamModel, program: FieldProgram, res: DynamicResult, tq) -> d
     Hermite interpolant between them (:mod:`hmdyn.dynamics.dense`, as the outputs are)."""
     tq = np.asarray(tq, dtype=float)
     Y, YP = res.steps.states(tq)
-    r = _assemble(model, program, tq, Y, YP, SolverOptions(integrator=res.integrator),
-                  dict(n_steps=0, n_rhs=0, n_jac=0, wall_time=0.0, message="", max_order=1,
-                       max_step=0.0, relax=1.0, relaxed_tau=0.0, steps=res.steps))
-    return {k: getattr(r, k) for k in ("tau", "alpha_deg", "pstar", "theta", "theta_tau",
-                                       "theta_L", "dx", "dy", "kinetic", "potential")}
+    # each computed where it is read (hmdyn.dynamics.histories): the events read few of them
+    return histories(model, program, tq, Y, YP)
 
 
 def integrate(
@@ -514,36 +511,10 @@ def _interior(values, grid, name: str) -> np.ndarray:
 def _assemble(model, program, t_out, Y, YP, opts, stats) -> DynamicResult:
     """Post-process the state history into the nodal, tip and energy histories."""
     beam, grid = model.beam, model.grid
-    alpha_deg = np.asarray(program.alpha_deg(t_out), dtype=float)
-    pstar = np.asarray(program.pstar(t_out), dtype=float)
-    alpha = np.deg2rad(alpha_deg)
-    P = beam.P(pstar)
-    theta, omega = model.split(Y)
-    if YP is not None:
-        rate = YP[:, : model.n]
-    elif omega is not None:
-        rate = omega
-    else:  # overdamped: theta_tau is the right-hand side itself
-        rate = np.array([model.rhs(yk, Pk, ak) for yk, Pk, ak in zip(Y, P, alpha, strict=True)])
-    theta_full = model.full(theta)
-    rate_full = model.full(rate)
-    dx, dy = tip(theta_full, grid, P[:, None], alpha[:, None], beam, model._mag_full)
-    if omega is not None:
-        kinetic = model.kinetic_energy(theta, omega)
-    else:
-        kinetic = np.zeros(t_out.size)
+    h = histories(model, program, t_out, Y, YP)
     return DynamicResult(
         zeta=grid.zeta.copy(),
-        tau=t_out,
-        alpha_deg=alpha_deg,
-        pstar=pstar,
-        theta=theta_full,
-        theta_tau=rate_full,
-        theta_L=theta_full[:, -1].copy(),
-        dx=np.asarray(dx),
-        dy=np.asarray(dy),
-        kinetic=kinetic,
-        potential=model.potential_energy(theta, P, alpha),
+        **{k: h[k] for k in KEYS},
         integrator=opts.integrator,
         N=grid.N,
         rtol=float(opts.rtol),

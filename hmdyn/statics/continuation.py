@@ -306,10 +306,15 @@ def parity(system: System, u, lam, G_u=None) -> tuple[float, int]:
     ContinuationError
         When ``G_u`` is singular to working precision (no sign).
     """
-    sign, logdet = np.linalg.slogdet(-(system.G_u(u, lam) if G_u is None else G_u))
-    if sign == 0.0 or not np.isfinite(logdet):
+    from scipy.linalg.lapack import dgetrf  # (numpy's slogdet wraps the same, at 3x the cost)
+
+    lu, piv, info = dgetrf(-(system.G_u(u, lam) if G_u is None else G_u))
+    d = np.diagonal(lu)
+    if info != 0 or not np.isfinite(d).all():
         raise ContinuationError(f"the Jacobian is singular at lam={lam:.10g}")
-    return float("nan"), int(sign < 0.0)
+    # det = (-1)^(row swaps) prod(diag U); piv is 0-based here
+    flips = np.count_nonzero(d < 0.0) + np.count_nonzero(piv != np.arange(piv.size))
+    return float("nan"), flips % 2
 
 
 def _dist(system: System, a: Point, b: Point) -> float:

@@ -309,6 +309,9 @@ REST_OFF_SYMMETRIC_DEG = 1.0
 #: :func:`hmdyn.statics.continuation.trace`; the diagram's is 3 / 120): it follows one branch to
 #: P = 0, not a curve to draw
 REST_H_MAX = 0.1
+#: its corrector's tolerance (relative step): its points only lead to P* = 0, they are not kept
+#: (the diagram's are converged to 1e-12)
+REST_TOL = 1e-9
 
 
 def rest_connected(beam: Beam, alpha_deg: float, pstar: float, theta_full, *,
@@ -351,7 +354,7 @@ def rest_connected(beam: Beam, alpha_deg: float, pstar: float, theta_full, *,
             return None
         cur = trace(sys_, u, P, (np.zeros(sys_.n), -1.0), lam_min=0.0, lam_max=pmax,
                     h0=REST_H_MAX / 4, h_max=REST_H_MAX, generic=True, stop_at_fold=True,
-                    count=parity)
+                    count=parity, tol=REST_TOL)
     except (ContinuationError, np.linalg.LinAlgError):
         return None
     return d if cur.exit == "lam_min" and cur.points[-1].lam == 0.0 else None
