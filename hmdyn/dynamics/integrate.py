@@ -63,7 +63,7 @@ def _output_times(tau_end: float, every: float) -> np.ndarray:
     return t
 
 def _cvode_solver(model: BeamModel, piece, opts: dict, watch: _Watch):
-    rhs, jac, field = model.rhs, model.rhs_jacobian, piece.field
+    rhs, jac, field = model.rhs_into(), model.rhs_jacobian, piece.field
 
     def rhsfn(t, y, yp):
         watch(t)

@@ -179,9 +179,8 @@ class _Transient:
         self.window = 2.0 * (2.0 * np.pi / w1) if np.isfinite(w1) else 1.0
         self.relax = float(relax)
         self.relaxed = 0.0  # tau spent relaxed
-
-    def kinetic(self, y) -> float:
-        return self.model.kinetic_of_state(y)
+        # T of one state (BeamModel.kinetic_of_state), read at every step by the root functions
+        self.kinetic = model.kinetic_of_state_fn()
 
 
 def _relaxed_options(sun_opts: dict, relax: float) -> dict:

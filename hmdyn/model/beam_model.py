@@ -406,6 +406,20 @@ class BeamModel:
         return rhs_inertial(y, P, alpha, self._ET, self._KR, self._linear, self._rotary,
                             self.beam.kappa, *self._kernel_args, out)
 
+    def rhs_into(self):
+        """``f(y, P, alpha, out)``: :meth:`rhs` into ``out``, for the solver's callback, with
+        the compiled kernel's constant arguments bound once (the same call, without 1-2 us of
+        lookups per right-hand side)."""
+        if not self.second_order:
+            return self.rhs
+        ET, KR, LIN, rot, kap = self._ET, self._KR, self._linear, self._rotary, self.beam.kappa
+        inner, mc, ms = self._kernel_args
+
+        def f(y, P, alpha, out):
+            return rhs_inertial(y, P, alpha, ET, KR, LIN, rot, kap, inner, mc, ms, out)
+
+        return f
+
     def rhs_jacobian(self, y, P: float, alpha: float, yp=None) -> np.ndarray:
         """``d rhs / d y``, (n_states, n_states).
 
@@ -493,6 +507,18 @@ class BeamModel:
             return 0.0
         y = np.ascontiguousarray(y, dtype=float)
         return float(kinetic_inertial(y, self._ET, self.grid.J0, self.grid.w, self._rotary))
+
+    def kinetic_of_state_fn(self):
+        """:meth:`kinetic_of_state` with the kernel's constant arguments bound once (for the
+        root functions that read it at every solver step)."""
+        if not self.second_order:
+            return self.kinetic_of_state
+        ET, J0, w, rot = self._ET, self.grid.J0, self.grid.w, self._rotary
+
+        def f(y) -> float:
+            return float(kinetic_inertial(np.ascontiguousarray(y, dtype=float), ET, J0, w, rot))
+
+        return f
 
     def potential_energy(self, theta, P: float, alpha: float) -> np.ndarray:
         """``U* = int [theta_zeta^2 / 2 + energy_density] dzeta`` (physics.md, Fig. 7), vectorised.
