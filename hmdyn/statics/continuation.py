@@ -218,11 +218,16 @@ def trace(
         if curve.exit:
             return curve
         # step control: fewer Newton iterations and a straighter path allow a longer step
-        turn = np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)))
+        turn = np.degrees(np.arccos(_clip(cosang, -1.0, 1.0)))
         grow = 1.5 if iters <= 3 and turn < 0.5 * max_turn_deg else (1.0 if iters <= 5 else 0.7)
-        h = float(np.clip(h * grow, h_min, h_max))
+        h = float(_clip(h * grow, h_min, h_max))
     curve.exit = "max_points"
     return curve
+
+
+def _clip(x, lo: float, hi: float):
+    """``np.clip`` of one number (the same value; without numpy's 8 us of dispatch a call)."""
+    return lo if x < lo else hi if x > hi else x
 
 
 def _exit(curve: Curve, cp, edge, lam_max: float, stop_at_fold: bool, closed_check) -> str:
