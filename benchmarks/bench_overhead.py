@@ -16,13 +16,17 @@ repetition is printed, the machine being shared):
   (``hmdyn.dynamics.integrate.integrate``: the time integration of a dynamic relaxation, what
   MagnetoPyElastica does for a static scene); its fixed cost is everything but the solver's own
   time (target 5 ms); its final state against the static B2 by Newton; and ``hmdyn.run`` of
-  the same scene as a scenario, whose events name the final state (a branch diagram).
+  the same scene as a scenario, whose events name the final state (B2: by continuation to
+  P* = 0, :func:`hmdyn.statics.name_state`), its fixed cost the whole run less the solver.
 
 Stages: ``setup`` (checks, model, program, tree, everything not below), ``initial`` (the
 initial state), ``solve`` (the integration; its ``solver`` part is the integrator's own
 wall time), ``events`` (snaps, labels, branches followed, settling, dense windows),
 ``estimate`` (the rerun at rtol / 10 and its comparison), ``write`` (the in-memory result).
 The stages are timed by wrapping hmdyn's functions here; the ratios are of one repetition.
+Beside the wall times, CPU times (``time.process_time``, the repetition with the least CPU; the
+solver's over the span its wall time covers): on a shared machine the CPU ratios are the ones
+other jobs' load inflates least.
 MagnetoPyElastica is not installed here (it is not on PyPI): its times are the ones quoted in
 issue 18 (hmdyn's 26 ms run was 96x faster at 90 deg and 288x at 170 deg: 2.5 s and 7.5 s).
 """
@@ -92,14 +96,32 @@ class Stages:
                (dynamic_run, "identify_events", "events"), (dynamic_run, "dense_windows", "events"),
                (dynamic_run, "estimate", "estimate"), (io, "roundtrip", "write")]
 
+    #: what the solver's own wall time (DynamicResult.wall_time) spans, timed in CPU too
+    SOLVER_SPAN = [(integ, "_spectrum"), (integ, "_run_pieces")]
+
     def __init__(self):
         self.t: dict[str, float] = {}
         self.solver: list[float] = []
+        self.solver_cpu: list[float] = []  # time.process_time over the same span
+        self._cpu = 0.0
         self._orig = []
         for mod, name, stage in self.WRAPPED:
             f = getattr(mod, name)
             self._orig.append((mod, name, f))
             setattr(mod, name, self._timed(f, stage))
+        for mod, name in self.SOLVER_SPAN:
+            f = getattr(mod, name)
+            self._orig.append((mod, name, f))
+            setattr(mod, name, self._cpu_timed(f))
+
+    def _cpu_timed(self, f):
+        def wrapped(*a, **k):
+            c0 = time.process_time()
+            try:
+                return f(*a, **k)
+            finally:
+                self._cpu += time.process_time() - c0
+        return wrapped
 
     def _timed(self, f, stage):
         def wrapped(*a, **k):
@@ -107,11 +129,12 @@ class Stages:
                 key = "estimate"
             else:
                 key = stage
-            t0 = time.perf_counter()
+            t0, self._cpu = time.perf_counter(), 0.0
             out = f(*a, **k)
             self.t[key] = self.t.get(key, 0.0) + time.perf_counter() - t0
             if stage == "solve":
                 self.solver.append(out.wall_time)
+                self.solver_cpu.append(self._cpu)
             return out
         return wrapped
 
@@ -121,23 +144,27 @@ class Stages:
 
 
 def timed_run(sc, repeat: int):
-    """The fastest of ``repeat`` in-memory runs: ``(whole, stages, solver times, result)``."""
+    """The fastest of ``repeat`` in-memory runs: ``(whole, stages, solver times, result,
+    (whole CPU, solver CPU))``, CPU by ``time.process_time`` (the repetition with the least
+    CPU: what other jobs' load inflates least)."""
     hmdyn.run(sc)  # compiled kernels loaded, caches warm
-    best = None
+    best, cpu = None, None
     for _ in range(repeat):
         st = Stages()
         try:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             r = hmdyn.run(sc)
-            whole = time.perf_counter() - t0
+            whole, c = time.perf_counter() - t0, time.process_time() - c0
         finally:
             st.restore()
         if best is None or whole < best[0]:
             best = (whole, dict(st.t), list(st.solver), r)
-    return best
+        if cpu is None or c < cpu[0]:
+            cpu = (c, st.solver_cpu[0])
+    return (*best, cpu)
 
 
-def report(title, whole, stages, solver):
+def report(title, whole, stages, solver, cpu=None):
     t = dict(stages)
     t["setup"] = whole - sum(t.values())
     print(f"{title}: whole run {whole:.3f} s, solver {solver[0]:.3f} s: "
@@ -145,21 +172,25 @@ def report(title, whole, stages, solver):
     parts = [f"{k} {t[k]:.3f} s ({t[k] / whole * 100:.0f} %)"
              for k in ("setup", "initial", "solve", "events", "estimate", "write") if k in t]
     print("  " + ", ".join(parts) + (f"; solver inside solve {solver[0]:.3f} s" if solver else ""))
+    if cpu is not None:
+        print(f"  CPU (time.process_time): whole run {cpu[0]:.3f} s, solver {cpu[1]:.3f} s: "
+              f"{cpu[0] / cpu[1]:.2f}x, {(cpu[0] - cpu[1]) * 1e3:.1f} ms besides the solver")
 
 
 def main_job(repeat):
     sc = hmdyn.load("ramp_alpha").replace({"output.gif.enabled": False,
                                            "numerics.error_estimate": False})
-    whole, stages, solver, r = timed_run(sc, repeat)
-    report("main job (ramp_alpha, no GIF, no estimate)", whole, stages, solver)
+    whole, stages, solver, r, cpu = timed_run(sc, repeat)
+    report("main job (ramp_alpha, no GIF, no estimate)", whole, stages, solver, cpu)
     print(f"  steps {r.solver['n_steps']}, snap {r.snaps[0]['branch_from']} -> "
           f"{r.snaps[0]['branch_to']} at alpha = {r.snaps[0]['alpha_deg']:.5f} deg; target "
-          f"<= 2.5x: {'met' if whole <= 2.5 * solver[0] else 'NOT met'}")
+          f"<= 2.5x: {'met' if whole <= 2.5 * solver[0] else 'NOT met'} in wall time, "
+          f"{'met' if cpu[0] <= 2.5 * cpu[1] else 'NOT met'} in CPU")
 
 
 def strong(repeat):
     sc = loads(STRONG, "strong.yaml")
-    whole, stages, solver, r = timed_run(sc, repeat)
+    whole, stages, solver, r, cpu = timed_run(sc, repeat)
     report("strong field (L/h 100, P* 0 -> 0.1 at 90 deg, N 48, with the estimate)", whole,
            stages, solver)
     lim = 3.0 * solver[0] + 10.0
@@ -191,9 +222,13 @@ def static_relaxation(repeat):
               f"{'met' if fixed <= 5e-3 else 'NOT met'}); final state vs the static equilibrium "
               f"{err:.1e} rad; MagnetoPyElastica (issue 18's time) {mpe:.1f} s: "
               f"{mpe / whole:.0f}x")
-        w, stages, solver, _ = timed_run(sc, repeat)
-        report("  hmdyn.run of that scene over 30 tau (its events name the final state by "
-               "a branch diagram at N = 40)", w, stages, solver)
+        w, stages, solver, _, cpu = timed_run(sc, max(repeat, 5))
+        report("  hmdyn.run of that scene over 30 tau (its events name the final state B2 "
+               "without a diagram: continuation to P* = 0)", w, stages, solver, cpu)
+        print(f"  its fixed cost: {(w - solver[0]) * 1e3:.1f} ms wall, "
+              f"{(cpu[0] - cpu[1]) * 1e3:.1f} ms CPU (target <= 5 ms: "
+              f"{'met' if w - solver[0] <= 5e-3 else 'NOT met'} in wall time, "
+              f"{'met' if cpu[0] - cpu[1] <= 5e-3 else 'NOT met'} in CPU)")
 
 
 def _relax(model, prog, th0, opts, tau_end):
