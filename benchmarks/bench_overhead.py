@@ -228,7 +228,8 @@ def static_relaxation(repeat):
         print(f"  its fixed cost: {(w - solver[0]) * 1e3:.1f} ms wall, "
               f"{(cpu[0] - cpu[1]) * 1e3:.1f} ms CPU (target <= 5 ms: "
               f"{'met' if w - solver[0] <= 5e-3 else 'NOT met'} in wall time, "
-              f"{'met' if cpu[0] - cpu[1] <= 5e-3 else 'NOT met'} in CPU)")
+              f"{'met' if cpu[0] - cpu[1] <= 5e-3 else 'NOT met'} in CPU); MagnetoPyElastica "
+              f"(issue 18's time) against the whole run: {mpe / w:.0f}x")
 
 
 def _relax(model, prog, th0, opts, tau_end):
