@@ -36,6 +36,38 @@ from hmdyn.sweep import load_sweep, run_cell, run_sweep, warm_up  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 
 
+class _cpu_parts:
+    """CPU time (time.process_time) of the stages of the cells run in this process: the CVODE
+    solves (the run and the estimate's rerun, their callbacks included), the initial state,
+    the events."""
+
+    def __init__(self):
+        import sksundae
+
+        from hmdyn.analyses import dynamic_run
+
+        self.t: dict[str, float] = {}
+        self._orig = [(sksundae.cvode.CVODE, "solve", "CVODE solves"),
+                      (dynamic_run, "initial_state", "initial state"),
+                      (dynamic_run, "identify_events", "events")]
+        self._orig = [(o, name, key, getattr(o, name)) for o, name, key in self._orig]
+        for o, name, key, f in self._orig:
+            setattr(o, name, self._timed(f, key))
+
+    def _timed(self, f, key):
+        def wrapped(*a, **k):
+            c0 = time.process_time()
+            try:
+                return f(*a, **k)
+            finally:
+                self.t[key] = self.t.get(key, 0.0) + time.process_time() - c0
+        return wrapped
+
+    def restore(self):
+        for o, name, _, f in self._orig:
+            setattr(o, name, f)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ramp", type=float, default=250.0,
@@ -51,14 +83,18 @@ def main():
     print(f"{n} cells of snap_locus.yaml (ramp to tau = {args.ramp:g}), {os.cpu_count()} cores")
 
     warm_up()
+    parts = _cpu_parts()
     t0, c0 = time.perf_counter(), time.process_time()
     serial = [run_cell(c) for c in cells]
     t_serial = time.perf_counter() - t0
     per_cell = t_serial / n
     cpu = (time.process_time() - c0) / n  # what a shared machine's load does not inflate
+    parts.restore()
     assert all(r["status"] == "done" for r in serial), [r["message"] for r in serial]
     print(f"in-process, one after the other: {t_serial:.2f} s ({per_cell:.3f} s per cell; "
           f"{cpu:.3f} s of CPU per cell, {1.0 / cpu:.2f} cells/s per core if it were idle)")
+    print("  CPU per cell: " + ", ".join(f"{k} {v / n:.3f} s" for k, v in parts.t.items())
+          + f", the rest {cpu - sum(parts.t.values()) / n:.3f} s")
 
     runs = {}
     for w in (1, 2):
