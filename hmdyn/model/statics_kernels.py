@@ -57,9 +57,11 @@ def couple_dlam(theta, P, alpha, r2, q2, dP, da):
 # the numpy steps of hmdyn.statics.continuation._correct / _tangent and
 # hmdyn.model.newton.newton; the products D2E u and the dot products go to BLAS and the solves
 # to LAPACK's dgesv as numpy's do (the same library routines: the statics' points are
-# unchanged to the last bit, tests/test_statics_kernels.py). A step in numpy paid 50-90 us of
-# per-call overhead (Jacobian, couple, its derivative, the border, the solve) for 15..63
-# unknowns; here 3-10 us. ``field = (mode, P, alpha, P0, dP, a0, da)`` says what ``lam`` is:
+# unchanged to the last bit, tests/test_naming.py). At the statics' sizes (15..63 unknowns)
+# most of a Newton step in numpy was per-call overhead (the Jacobian, the couple, its
+# derivative, the border, the solve, each a call); compiled, the main job's continuation took
+# less than half its time (bench_overhead: its initial state 0.112 -> 0.062 s, events 0.116 ->
+# 0.049 s). ``field = (mode, P, alpha, P0, dP, a0, da)`` says what ``lam`` is:
 # mode 0 P (alpha fixed), 1 alpha (P fixed), 2 the path ``(P0 + lam dP, a0 + lam da)``.
 
 
