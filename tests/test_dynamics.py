@@ -41,7 +41,8 @@ def test_static_fold_angle(paper_beam):
     tr = statics.track_program(paper_beam, 12, [(0, 130, 0.004), (1, 120, 0.004)], th)
     assert tr.fold["alpha_deg"] == pytest.approx(FOLD_ALPHA, abs=FOLD_TOL_N12)
     # the same fold from the P*-fold locus at that angle (two independent continuations)
-    # (the locus runs at N = 24, which resolves it to 1e-8; N = 12 differs by ~1e-6)
+    # (the locus runs at N = 24, which resolves it to 1e-8; at the N = 12 angle, 1.1e-4 deg
+    # off, it is measured 1.3e-6 relative from 0.004)
     cp = statics.fold_locus(paper_beam, [tr.fold["alpha_deg"]], N=24)[0]
     assert cp.pstar == pytest.approx(0.004, rel=1e-5)
 
@@ -103,8 +104,9 @@ def test_rings_down_onto_static_B2(sim, paper_beam):
     assert fs["branch"] == "B2" and fs["match"] < 1e-6
     # final state vs the static B2 equilibrium at the final field: after the snap the hold
     # rings down for ~90 tau at a decay rate ~0.5/tau, far below round-off, so only the
-    # Newton solve of the equilibrium and the solver's last steps remain (measured 3e-15)
-    assert fs["error"] < 1e-10
+    # Newton solve of the equilibrium and the solver's last steps remain (measured 7.8e-15;
+    # held to 1e-12, where 1e-10 stood)
+    assert fs["error"] < 1e-12
     th = statics.equilibrium(paper_beam, 120.0, 0.004, "B2", N=12)
     m = BeamModel.create(paper_beam.S, 12, c_visc=0.2, eta=0.01)  # near_fold's damping
     wn, zr = m.damping_ratios(th[1:-1], paper_beam.P(0.004), np.radians(120.0))
@@ -150,6 +152,7 @@ def test_tracks_static_B3_away_from_the_fold(sim, paper_beam):
     for k in np.nonzero(r.alpha_deg > FOLD_ALPHA + 2.0)[0][::20]:
         sys_ = statics.Collocation(paper_beam, grid, alpha=np.radians(r.alpha_deg[k]))
         u = statics.newton(sys_, r.theta[k][1:-1], pstar_to_P(r.pstar[k], paper_beam.S))
+        # the quasi-static lag of a ramp at 0.05 deg/tau: measured 3.1e-4 rad at most
         assert abs(grid.E[-1] @ u - r.theta_L[k]) < 1e-3
         checked += 1
     assert checked >= 5
@@ -164,8 +167,9 @@ def test_slower_ramp_snaps_closer_to_the_fold():
 def test_cvode_and_ida_agree(sim):
     """Away from the snap the two histories agree to 1e-4 rad (measured 2e-5); inside its
     window the pointwise difference is the timing difference times the tip speed (7 rad/tau
-    here), so only a loose bound holds there. The snap onsets, located on each solver's own
-    steps, agree to 1e-3 deg (measured 8e-6 deg: both are ~3e-5 deg from a tight run)."""
+    here), so only a loose bound holds there (measured 2.5e-3 rad, held to 1e-2). The snap
+    onsets, located on each solver's own steps, agree to 1e-4 deg (measured 1.8e-5 deg: both
+    are ~3e-5 deg from a tight run; 1e-3 stood here)."""
     ida = dynamics.simulate(near_fold(**{"numerics.integrator": "ida"}))
     r = sim.result
     assert ida.result.integrator == "ida"
@@ -174,11 +178,17 @@ def test_cvode_and_ida_agree(sim):
     window = (r.tau > ts - 10) & (r.tau < ts + 50)
     assert d[~window].max() < 1e-4
     assert d[window].max() < 1e-2
-    assert abs(ida.snaps[0]["alpha_deg"] - sim.snaps[0]["alpha_deg"]) < 1e-3
+    assert abs(ida.snaps[0]["alpha_deg"] - sim.snaps[0]["alpha_deg"]) < 1e-4
 
 
 @pytest.mark.parametrize("sign, branch", [(1.0, "B2"), (-1.0, "B3")])
-def test_pitchfork_imperfection_picks_the_branch(sign, branch):
+def test_pitchfork_imperfection_picks_the_branch(paper_beam, sign, branch):
+    """At 180 deg above the first pitchfork the imperfection's sign picks the bent branch;
+    the run rests on it (a hold's samples are then the Newton root: measured 6e-15 from
+    hmdyn's static, held to 1e-12 where 1e-6 stood) and its tip angle is the paper's
+    shooting equilibrium of that sign (measured 4.7e-7: the N = 12 discretisation; 1e-6)."""
+    from hmdyn.statics import shooting
+
     sc = loads(f"""
 analysis: dynamics
 beam: {{slenderness: 20.5}}
@@ -189,9 +199,14 @@ model: {{damping: {{viscous: 0.3}}}}
 numerics: {{N: 12}}
 """, "pf.yaml")
     s = dynamics.simulate(sc)
-    assert s.final_static["branch"] == branch and s.final_static["error"] < 1e-6
+    assert s.final_static["branch"] == branch and s.final_static["error"] < 1e-12
     assert [x["branch_to"] for x in s.snaps][-1] == branch
     assert np.sign(s.result.theta_L[-1]) == sign
+    P = paper_beam.P(0.004)
+    tips = shooting.shoot(shooting.all_equilibria(P, np.pi, paper_beam), P, np.pi,
+                          paper_beam).theta[-1]
+    shot = tips[np.argmax(tips)] if sign > 0 else tips[np.argmin(tips)]
+    assert abs(s.result.theta_L[-1] - shot) < 1e-6
 
 
 def test_result_file_contract_and_restart(tmp_path):
@@ -296,14 +311,15 @@ def test_flagship_cvode_and_ida_agree(flagship):
         assert fold == pytest.approx(FOLD_ALPHA, abs=1e-6)  # N = 16: measured 8.6e-8 off
         assert fold - 2.0 < s.snaps[0]["alpha_deg"] < fold
         assert s.final_static["branch"] == "B2" and s.final_static["error"] < 1e-6
-    # away from the snap the two histories agree to a few times their tolerances (measured:
-    # 1.4e-4 rad at worst, in the ringing after the ramp starts at tau = 50); the snap instant,
-    # after a slow passage through the fold, located on each solver's steps, to 1e-3 deg
-    # (measured 4e-7 deg: each run's own estimate of its onset angle is ~2e-6 deg)
+    # away from the snap the two histories agree to a few times their tolerances (measured
+    # 2.2e-7 rad at worst on both BLAS kernels; held to 2e-6, where 3e-4 stood); the snap
+    # instant, after a slow passage through the fold, located on each solver's steps, within
+    # the two runs' own onset estimates together (5.0e-6 and 5.8e-6 deg): measured 9.2e-7 deg,
+    # held to 1e-5 (1e-3 stood)
     t = cv.result.tau
     away = np.abs(t - cv.snaps[0]["tau"]) > 20.0
-    assert np.max(np.abs(cv.result.theta_L - ida.result.theta_L)[away]) < 3e-4
-    assert abs(cv.snaps[0]["alpha_deg"] - ida.snaps[0]["alpha_deg"]) < 1e-3
+    assert np.max(np.abs(cv.result.theta_L - ida.result.theta_L)[away]) < 2e-6
+    assert abs(cv.snaps[0]["alpha_deg"] - ida.snaps[0]["alpha_deg"]) < 1e-5
 
 
 def test_error_estimate_covers_the_snap_angle_against_a_tight_run(sim):
@@ -344,17 +360,17 @@ def test_error_estimate_tracks_the_true_time_integration_error(sim):
 def test_snap_events_do_not_depend_on_the_output_grid():
     """Onset, peak and settling come from the solver's steps, whose sequence does not depend
     on output.every (the grid does not even group them: that is done on the steps too):
-    every 0.5, 0.02 and 20 (longer than the whole snap) give the same events to < 1e-4 deg (the
-    issue's bound; measured equal to 1e-10 deg, round-off of the root finder)."""
+    every 0.5, 0.02 and 20 (longer than the whole snap) give the same events to the last bit
+    (measured identical on both BLAS kernels: the same steps, the same root finding; the
+    issue's bound, 1e-4 deg, stood here)."""
     a, b, c = (dynamics.simulate(near_fold(**{"numerics.error_estimate": False,
                                               "output.every": e}))
                for e in (0.5, 0.02, 20))
-    assert abs(c.snaps[0]["alpha_deg"] - a.snaps[0]["alpha_deg"]) < 1e-4
+    assert c.snaps[0]["alpha_deg"] == a.snaps[0]["alpha_deg"]
     sa, sb = a.snaps[0], b.snaps[0]
-    assert abs(sa["alpha_deg"] - sb["alpha_deg"]) < 1e-4
-    assert abs(sa["tau"] - sb["tau"]) < 1e-4 / 0.05  # alpha turns at 0.05 deg/tau
-    assert abs(sa["tau_peak"] - sb["tau_peak"]) < 1e-3
-    assert abs(a.settle["tau"] - b.settle["tau"]) < 1e-3
+    assert (sa["alpha_deg"], sa["tau"], sa["tau_peak"]) == (sb["alpha_deg"], sb["tau"],
+                                                            sb["tau_peak"])
+    assert a.settle["tau"] == b.settle["tau"]
     # the old rule (first output past the threshold) was off by up to one output spacing
     assert sa["tau"] % 0.5 != 0.0
 
@@ -397,12 +413,13 @@ def test_snap_window_holds_dense_samples(tmp_path):
 
 
 def test_overdamped_flow_snaps_at_the_same_fold():
-    """inertia: none carries no kinetic energy; its snap is still found, after the same fold."""
+    """inertia: none carries no kinetic energy; its snap is still found, after the same fold,
+    and the flow rests on B2 (measured 3.8e-15 from the static equilibrium; 1e-6 stood)."""
     sc = near_fold(**{"model.inertia": "none"})
     s = dynamics.simulate(sc)
     assert [(x["branch_from"], x["branch_to"]) for x in s.snaps] == [("B3", "B2")]
     assert 120.0 < s.snaps[0]["alpha_deg"] < FOLD_ALPHA
-    assert s.final_static["error"] < 1e-6
+    assert s.final_static["error"] < 1e-12
 
 
 def test_ring_down_schedule_keeps_the_onset_and_the_settled_state():

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from references import FOLD_ALPHA
 from scenes import make_scene
 
 from hmdyn.analyses import dynamic_run
@@ -145,7 +146,9 @@ def test_a_run_without_a_snap_says_where_the_fold_lies():
     says there was no fold on its branch, the P* of the fold at 126 deg, and the angle of the
     fold at P* = 0.004. That angle, from the fold locus (statics.fold_locus), is the fold a
     run through it finds by following B3 along its program (statics.track_program, another
-    continuation) at the same resolution (N = 16; at N = 8 it is 125.20): 125.18 deg."""
+    continuation) at the same resolution (N = 16; at N = 8 it is 125.20): 125.18 deg, the
+    shooting fold of tests/references.py to 1e-6 deg (measured 8.6e-8 at N = 16; it was held
+    to 125.18 within 0.01 deg)."""
     sc = make_scene(QUICK, **{"field.program[1].alpha_deg": 126,
                               "field.program[2].alpha_deg": 126})
     sim = dynamic_run.simulate(sc)
@@ -154,13 +157,22 @@ def test_a_run_without_a_snap_says_where_the_fold_lies():
     assert "B3, followed along the program, has no fold" in line
     from hmdyn import statics
 
-    pf = statics.fold_locus(sc.beam, [126.0])[0].pstar
+    cp = statics.fold_locus(sc.beam, [126.0])[0]
+    pf = cp.pstar
     assert f"B3 ends at P* = {pf:.6g}" in line and pf < 0.004  # still above it: B3 exists
+    # that P* is the fold the paper's shooting locates at 126 deg from a seed 0.1 % off
+    # (measured 2.6e-13 relative; held to 1e-10)
+    from hmdyn.model.cheb import BeamGrid
+    from hmdyn.statics import shooting
+
+    s0 = float(BeamGrid(len(cp.theta) - 1).D[0] @ cp.theta)
+    _, P_fold = shooting.fold(1.001 * cp.P, 1.001 * s0, np.radians(126.0), sc.beam)
+    assert cp.P == pytest.approx(P_fold, rel=1e-10)
     through = dynamic_run.simulate(make_scene(QUICK, **{"field.program[1].alpha_deg": 124,
                                                         "field.program[2].alpha_deg": 124,
                                                         "numerics.N": 16}))
     fold = through.tracks["B3"].fold["alpha_deg"]
-    assert abs(fold - 125.18) < 0.01
+    assert fold == pytest.approx(FOLD_ALPHA, abs=1e-6)
     assert f"at P* = 0.004 it ends at alpha = about {fold:.1f} deg" in line
 
 
