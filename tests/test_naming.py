@@ -32,11 +32,11 @@ SCENES = [(30.0, 0.01), (90.0, 0.0119), (170.0, 0.0119), (175.0, 0.02), (300.0, 
 def test_rest_connected_names_as_the_diagram(paper_beam, alpha_deg, pstar):
     """Every equilibrium of the diagram at (alpha, P*), and a state 2e-3 rad off it: the name
     without a diagram (statics.name_state) is the diagram's (closest_branch) and the distance
-    agrees to round-off (measured <= 2e-14: two Newton solves of the same equilibrium from
-    different guesses); the branches other than B2 are left to the diagram (rest_connected
-    None: they are born in folds, and continuation from them meets a fold before P* = 0).
-    At 175 deg, P* = 0.02 and 300 deg, P* = 0.015 there are 3-5 equilibria, B1, B3, B4, B5
-    among them, so a wrong "B2" would fail here."""
+    agrees to the Newton solves' convergence (measured at most 1.2e-13: the same equilibrium
+    solved from two guesses, each to a relative step of 1e-12; held to 1e-12); the branches
+    other than B2 are left to the diagram (rest_connected None: they are born in folds, and
+    continuation from them meets a fold before P* = 0). At 90, 170 and 300 deg there are three
+    equilibria (B1, B2, B3), at 175 deg, P* = 0.02 five, so a wrong "B2" would fail here."""
     cache = statics.DiagramCache()  # the reference's diagram, computed once
     eqs = statics.equilibria(paper_beam, alpha_deg, pstar, cache=cache)
     assert any(lab == "B2" for lab, _ in eqs)
