@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.newton import (  # re-exported: the continuation's Newton and stability
+    ROUNDOFF_STEP,
     ContinuationError,
     System,
     _converged,
@@ -37,6 +38,7 @@ __all__ = [
     "locate_symmetric",
     "solve_critical",
     "stability",
+    "parity",
 ]
 
 
@@ -65,23 +67,49 @@ def _metric(system: System):
 
 
 def _tangent(system: System, u, lam, t_u_prev, t_lam_prev, G_u=None):
+    t_u, t_lam, _ = _tangent_J(system, u, lam, t_u_prev, t_lam_prev, G_u)
+    return t_u, t_lam
+
+
+def _tangent_J(system: System, u, lam, t_u_prev, t_lam_prev, G_u=None):
+    """The unit tangent at ``(u, lam)`` oriented by ``(t_u_prev, t_lam_prev)``, and the
+    Jacobian ``G_u`` there (given, or formed here): ``(t_u, t_lam, G_u)``."""
     wu, wl = _metric(system)
     n = system.n
-    A = np.empty((n + 1, n + 1))
-    A[:n, :n] = system.G_u(u, lam) if G_u is None else G_u
-    A[:n, n] = system.G_lam(u, lam)
-    A[n, :n] = wu * t_u_prev
-    A[n, n] = wl * t_lam_prev
-    rhs = np.zeros(n + 1)
-    rhs[n] = 1.0
-    t = np.linalg.solve(A, rhs)
+    kern = getattr(system, "compiled", None)
+    if kern is not None and G_u is None:  # the same solve compiled (model.statics_kernels)
+        from ..model.statics_kernels import tangent
+
+        t, G_u = tangent(*kern, u, float(lam), np.asarray(t_u_prev, float),
+                         float(t_lam_prev), wu, wl)
+    else:
+        G_u = system.G_u(u, lam) if G_u is None else G_u
+        A = np.empty((n + 1, n + 1))
+        A[:n, :n] = G_u
+        A[:n, n] = system.G_lam(u, lam)
+        A[n, :n] = wu * t_u_prev
+        A[n, n] = wl * t_lam_prev
+        rhs = np.zeros(n + 1)
+        rhs[n] = 1.0
+        t = np.linalg.solve(A, rhs)
+    # (numpy's t[n] ** 2 is libm's pow, which a compiled square is not: normalised here)
     t /= np.sqrt(wu * t[:n] @ t[:n] + wl * t[n] ** 2)
-    return t[:n], float(t[n])
+    return t[:n], float(t[n]), G_u
 
 
 def _correct(system: System, u_p, lam_p, t_u, t_lam, *, tol, maxiter):
     """Newton on ``[G = 0; <t, x - x_p> = 0]``; returns ``(u, lam, iterations)`` or ``None``."""
     wu, wl = _metric(system)
+    kern = getattr(system, "compiled", None)
+    if kern is not None:  # the same steps compiled (model.statics_kernels)
+        from ..model.statics_kernels import correct
+
+        try:
+            u, lam, k = correct(*kern, u_p, float(lam_p), t_u, float(t_lam), wu, wl, tol,
+                                ROUNDOFF_STEP, maxiter)
+        except np.linalg.LinAlgError:  # singular: as numpy's solve below
+            return None
+        return (u, float(lam), k) if k > 0 else None
     n = system.n
     u, lam = u_p.copy(), float(lam_p)
     A = np.empty((n + 1, n + 1))
@@ -132,6 +160,7 @@ def trace(
     closed_check=None,
     generic: bool = False,
     stop_at_fold: bool = False,
+    count=None,
 ) -> Curve:
     """Follow a solution curve from ``(u0, lam0)`` until ``lam`` leaves ``[lam_min, lam_max]``.
 
@@ -142,7 +171,7 @@ def trace(
     h0, h_min, h_max : float
         Arclength steps in the scaled metric (RMS of u, lam / lam_scale).
     max_turn_deg : float
-        Largest angle between successive tangents; keeps folds and plots resolved.
+        Largest angle between successive tangents (keeps folds and plots resolved).
     closed_check : callable, optional
         ``closed_check(u, lam) -> bool``; stop when it returns True (e.g. back at a seed).
     generic : bool
@@ -150,6 +179,8 @@ def trace(
         without a fold is then a jump between branches, not an event.
     stop_at_fold : bool
         End at the first fold (exit ``"fold"``), with the point past it (the same points).
+    count : callable, optional
+        ``(system, u, lam, G_u) -> (min_eig, n_neg)``: :func:`stability`, or :func:`parity`.
 
     Returns
     -------
@@ -170,12 +201,12 @@ def trace(
     u = np.array(u0, dtype=float)
     lam = float(lam0)
     t_u, t_lam = _tangent(system, u, lam, np.asarray(direction[0], float), float(direction[1]))
-    me, nn = stability(system, u, lam)
+    me, nn = (count := count or stability)(system, u, lam, None)
     curve.points.append(Point(u.copy(), lam, t_u, t_lam, me, nn))
     h = h0
     while len(curve.points) < max_points:
         step = _attempt(system, curve, h, lam_min=lam_min, lam_max=lam_max, h_min=h_min,
-                        max_turn_deg=max_turn_deg, tol=tol, generic=generic)
+                        max_turn_deg=max_turn_deg, tol=tol, generic=generic, count=count)
         if step is None:  # retry smaller
             h = max(h * 0.5, h_min)
             continue
@@ -187,11 +218,16 @@ def trace(
         if curve.exit:
             return curve
         # step control: fewer Newton iterations and a straighter path allow a longer step
-        turn = np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)))
+        turn = np.degrees(np.arccos(_clip(cosang, -1.0, 1.0)))
         grow = 1.5 if iters <= 3 and turn < 0.5 * max_turn_deg else (1.0 if iters <= 5 else 0.7)
-        h = float(np.clip(h * grow, h_min, h_max))
+        h = float(_clip(h * grow, h_min, h_max))
     curve.exit = "max_points"
     return curve
+
+
+def _clip(x, lo: float, hi: float):
+    """``np.clip`` of one number (the same value; without numpy's 8 us of dispatch a call)."""
+    return lo if x < lo else hi if x > hi else x
 
 
 def _exit(curve: Curve, cp, edge, lam_max: float, stop_at_fold: bool, closed_check) -> str:
@@ -207,7 +243,7 @@ def _exit(curve: Curve, cp, edge, lam_max: float, stop_at_fold: bool, closed_che
 
 
 def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max: float,
-             h_min: float, max_turn_deg: float, tol: float, generic: bool):
+             h_min: float, max_turn_deg: float, tol: float, generic: bool, count=stability):
     """One predictor-corrector step of size ``h`` from the last point of ``curve``.
 
     Returns ``(point, critical point or None, edge or None, cos of the turn, Newton
@@ -227,8 +263,8 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
             )
         return None
     u, lam, iters = res
-    J = system.G_u(u, lam)  # for the tangent and the stability at the new point
-    t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam, J)
+    # the tangent, and the Jacobian for the stability at the new point
+    t_u, t_lam, J = _tangent_J(system, u, lam, prev.t_u, prev.t_lam)
     cosang = wu * t_u @ prev.t_u + wl * t_lam * prev.t_lam
     if cosang < np.cos(np.radians(max_turn_deg)) and h > h_min:
         return None
@@ -244,9 +280,8 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
                 raise
             return None
         lam = edge
-        J = system.G_u(u, lam)
-        t_u, t_lam = _tangent(system, u, lam, prev.t_u, prev.t_lam, J)
-    me, nn = stability(system, u, lam, J)
+        t_u, t_lam, J = _tangent_J(system, u, lam, prev.t_u, prev.t_lam)
+    me, nn = count(system, u, lam, J)
     pt = Point(u, lam, t_u, t_lam, me, nn)
     cp = None
     why = _jump(system, prev, pt, h, generic)
@@ -262,6 +297,29 @@ def _attempt(system: System, curve: Curve, h: float, *, lam_min: float, lam_max:
                 f"({why}), even at the smallest step {h_min:g}")
         return None
     return pt, cp, edge, cosang, iters
+
+
+def parity(system: System, u, lam, G_u=None) -> tuple[float, int]:
+    """``(nan, parity of the number of negative eigenvalues of -G_u)``, from the sign of
+    ``det(-G_u)`` (an LU factorisation, a tenth of the eigenvalues' cost): the spectrum is real
+    to round-off (:func:`stability`), so the determinant's sign is ``(-1)^n_neg``. A count for
+    :func:`trace` where only its changes by one matter (a fold flips it; so does a simple
+    bifurcation) and not the eigenvalues (``min_eig`` is nan).
+
+    Raises
+    ------
+    ContinuationError
+        When ``G_u`` is singular to working precision (no sign).
+    """
+    from scipy.linalg.lapack import dgetrf  # (numpy's slogdet wraps the same, at 3x the cost)
+
+    lu, piv, info = dgetrf(-(system.G_u(u, lam) if G_u is None else G_u))
+    d = np.diagonal(lu)
+    if info != 0 or not np.isfinite(d).all():
+        raise ContinuationError(f"the Jacobian is singular at lam={lam:.10g}")
+    # det = (-1)^(row swaps) prod(diag U); piv is 0-based here
+    flips = np.count_nonzero(d < 0.0) + np.count_nonzero(piv != np.arange(piv.size))
+    return float("nan"), flips % 2
 
 
 def _dist(system: System, a: Point, b: Point) -> float:
