@@ -14,7 +14,8 @@ import signal
 import threading
 from contextlib import contextmanager
 
-__all__ = ["Interrupted", "interrupts_raised", "interrupt_in", "signals_deferred"]
+__all__ = ["Interrupted", "interrupts_raised", "interrupt_in", "signals_deferred",
+           "take_pending"]
 
 
 class Interrupted(KeyboardInterrupt):
@@ -60,6 +61,21 @@ def _deliver_later(signum: int) -> None:
     t.daemon = True
     _TIMERS.append(t)
     t.start()
+
+
+def take_pending() -> int | None:
+    """The first caught signal not yet acted on (None if none), now acted on: the caller
+    raises it. Its redeliveries are cancelled, so that the same interrupt does not arrive
+    again later, inside the cleanup its own exception starts (a redelivery 10 ms after a
+    drop reached a result set's removal of its staging folder on a loaded machine)."""
+    if not _PENDING:
+        return None
+    for t in _TIMERS:
+        t.cancel()
+    _TIMERS.clear()
+    signum = _PENDING[0]
+    _PENDING.clear()
+    return signum
 
 
 def interrupt_in(exc: BaseException | None) -> Interrupted | None:

@@ -553,6 +553,64 @@ def test_an_interrupt_python_dropped_still_stops_the_commit(tmp_path):
     assert _snapshot(out) == before
 
 
+def test_a_dropped_interrupt_refused_by_the_commit_is_not_delivered_again(tmp_path,
+                                                                         monkeypatch):
+    """The commit that refuses a dropped interrupt acts on it: its redelivery (a timer 10 ms
+    after the drop) is cancelled, so it cannot arrive once more inside the cleanup that the
+    refusal starts (on a loaded machine it did, and left the staging folder behind). The
+    timer is a stand-in that fires only when told, so the order is fixed, not timed."""
+    from hmdyn import interrupts
+
+    timers = []
+
+    class Timer:  # threading.Timer's interface, started and cancelled, never firing alone
+        def __init__(self, delay, fn, args):
+            self.fn, self.args, self.cancelled, self.daemon = fn, args, False, True
+            timers.append(self)
+
+        def start(self):
+            pass
+
+        def cancel(self):
+            self.cancelled = True
+
+    monkeypatch.setattr(interrupts.threading, "Timer", Timer)
+
+    class Drops:
+        def __del__(self):
+            signal.raise_signal(signal.SIGINT)
+
+    out = tmp_path / "o"
+    before = _earlier(out, {"r.h5": b"earlier"})
+    with interrupts_raised():
+        with pytest.raises(Interrupted), ResultSet(out, "r") as rs:
+            (rs.dir / "r.h5").write_bytes(b"new")
+            Drops()  # its Interrupted dropped: one redelivery scheduled
+            assert len(timers) == 1 and not timers[0].cancelled
+            rs.commit()
+            pytest.fail("the commit refuses first")  # pragma: no cover
+        assert timers[0].cancelled and interrupts._PENDING == []
+    assert _snapshot(out) == before
+
+
+def test_a_signal_during_the_cleanup_waits_for_it(tmp_path, monkeypatch):
+    """A second interrupt while a result set removes its staging folder (a second Ctrl-C, or
+    a redelivery) is held back until the removal is done, then raised: no staging is left."""
+    real = outputs.shutil.rmtree
+
+    def interrupted_rmtree(path, *a, **k):
+        signal.raise_signal(signal.SIGINT)  # lands in the middle of the cleanup
+        real(path, *a, **k)
+
+    out = tmp_path / "o"
+    before = _earlier(out, {"r.h5": b"earlier"})
+    monkeypatch.setattr(outputs.shutil, "rmtree", interrupted_rmtree)
+    with pytest.raises(Interrupted), interrupts_raised(), ResultSet(out, "r") as rs:
+        (rs.dir / "r.h5").write_bytes(b"new")
+        raise Interrupted(signal.SIGTERM)  # the first interrupt: the run unwinds
+    assert _snapshot(out) == before
+
+
 def _wait_for_interrupt(limit=10.0):
     """Ordinary code in the main thread, for up to ``limit`` s: where a redelivered signal's
     handler raises (the wait ends as soon as it does; the limit only bounds a failure)."""

@@ -29,7 +29,7 @@ import unicodedata
 from pathlib import Path
 
 from ..errors import _BAD_CATEGORIES, one_line
-from ..interrupts import _PENDING, Interrupted, signals_deferred
+from ..interrupts import Interrupted, signals_deferred, take_pending
 
 __all__ = [
     "NAME_MAX",
@@ -381,8 +381,9 @@ class ResultSet:
         done: list[Path] = []
         removed: list[Path] = []
         with signals_deferred():
-            if _PENDING:  # an interrupt whose exception was dropped: do not commit
-                raise Interrupted(_PENDING[0])
+            pending = take_pending()
+            if pending is not None:  # an interrupt whose exception was dropped: no commit
+                raise Interrupted(pending)
             try:
                 for t in [self.outdir / n for n in sorted(names)] + stale:
                     if os.path.lexists(t):
@@ -436,9 +437,11 @@ class ResultSet:
         self._made = []
 
     def __exit__(self, typ, exc, tb):
-        left = self._remove_staging()
-        if not self.committed:
-            self._remove_made()
+        # the cleanup runs whole: a signal meanwhile (a second Ctrl-C) is delivered after it
+        with signals_deferred():
+            left = self._remove_staging()
+            if not self.committed:
+                self._remove_made()
         if isinstance(exc, KeyboardInterrupt) and self.committed:
             exc.committed = list(self.committed)  # the command line says what was written
         if isinstance(exc, OSError):
