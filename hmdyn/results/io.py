@@ -10,6 +10,7 @@ documented in docs/output.md) are built by the ``*_tree`` functions below from r
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import os
 import platform
 import tempfile
@@ -81,7 +82,10 @@ def atomic_path(final: str | Path):
         raise
 
 
+@functools.lru_cache(maxsize=None)
 def _dist_version(dist: str) -> str:
+    """The installed version of ``dist`` from its metadata (read once per process: the lookup
+    scans every installed distribution, 1-2 ms a call, which every run and sweep cell paid)."""
     from importlib.metadata import PackageNotFoundError, version
 
     try:
