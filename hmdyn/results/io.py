@@ -82,7 +82,7 @@ def atomic_path(final: str | Path):
         raise
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _dist_version(dist: str) -> str:
     """The installed version of ``dist`` from its metadata (read once per process: the lookup
     scans every installed distribution, 1-2 ms a call, which every run and sweep cell paid)."""
