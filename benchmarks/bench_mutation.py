@@ -88,6 +88,17 @@ EQUIVALENT: dict[tuple[str, str], str] = {
     ("hmdyn/model/beam_model.py",
      "a = lapack.dgesv(M.copy(), F, overwrite_a=1, overwrite_b= 2)[2]"):
         "overwrite_b is a flag: LAPACK's wrapper reads any non-zero value as true",
+    ("hmdyn/model/beam_model.py",
+     "return wn[order], (-lam.real / np.where(wn > 0, wn, 2.0))[order]"):
+        "the fallback divisor is used only where wn = |lambda| = 0, where -Re(lambda) = 0 too: "
+        "0/1 and 0/2 are both 0",
+    ("hmdyn/model/cheb.py", "D = np.outer(c, 1.0 / c) / (dx - np.eye(N + 1))"):
+        "the eye only keeps the diagonal from dividing by zero: the next line replaces each "
+        "diagonal entry by minus its row's off-diagonal sum, whether it held +1 or -1 "
+        "(round-off of 1e-16 relative aside)",
+    ("hmdyn/model/newton.py",
+     "return step <= tol or (step <= ROUNDOFF_STEP and step >= 0.5 * prev)"):
+        "a step exactly half the previous one (computed in floating point)",
     ("hmdyn/model/newton.py", "return float(ev.min()), int(np.count_nonzero(ev <= 0.0))"):
         "an eigenvalue exactly 0.0 in floating point: the neutral ones are told apart by "
         "NEUTRAL_TOL, never by this count",

@@ -76,3 +76,37 @@ def test_interpolation_works_row_by_row():
     rows = np.stack([z**3 - z, z**12])
     np.testing.assert_allclose(interp(rows, zq), [zq**3 - zq, zq**12], atol=1e-13)
     np.testing.assert_allclose(interp(rows, zq)[1], interp(rows[1], zq), rtol=0, atol=1e-15)
+
+
+def test_a_joined_grid_its_nodes_and_its_extension():
+    """A grid split at joints (a programmed magnetization's breaks): each segment's nodes are
+    the Chebyshev points mapped onto it (closed form), a joint appears twice with exactly the
+    same value, and BeamGrid.from_zeta reads the grid back from its nodes (a result file's
+    /grid/zeta). The extension E is exact on a polynomial that meets the boundary conditions
+    (p(0) = 0, p'(1) = 0; degree 3 <= N on every segment): its interior values give back all
+    nodal values, joints and tip included (measured 1.7e-16, held to 1e-13), and the joint
+    conditions hold on random unknowns: both copies of a joint equal, theta_zeta equal from
+    both sides (measured 8.5e-14 where |theta_zeta| reaches 480, held to 1e-11)."""
+    N, breaks = 8, (0.3, 0.65)
+    g = BeamGrid(N, breaks)
+    edges = (0.0, *breaks, 1.0)
+    want = np.concatenate([a + (b - a) * chebpts(N)
+                           for a, b in zip(edges[:-1], edges[1:], strict=True)])
+    np.testing.assert_allclose(g.zeta, want, rtol=0, atol=1e-15)
+    for k, x in enumerate(breaks, start=1):
+        assert g.zeta[k * (N + 1) - 1] == g.zeta[k * (N + 1)] == x
+    back = BeamGrid.from_zeta(g.zeta)
+    assert (back.N, back.breaks) == (N, breaks)
+    assert BeamGrid.from_zeta(BeamGrid(12).zeta) == BeamGrid(12)
+
+    p = np.polynomial.Polynomial([0.0, -1.2, 0.9, -0.2])  # p(0) = 0
+    p = p - p.deriv()(1.0) * np.polynomial.Polynomial([0.0, 1.0])  # p'(1) = 0 (adds c z)
+    full = g.E @ p(g.zeta[g.inner])
+    np.testing.assert_allclose(full, p(g.zeta), rtol=0, atol=1e-13)
+    th = g.full(np.random.default_rng(3).normal(size=g.n))
+    dth = g.D @ th
+    assert th[0] == 0.0 and abs(dth[-1]) < 1e-10
+    for k in range(1, g.K):
+        left, right = k * (N + 1) - 1, k * (N + 1)
+        assert th[left] == pytest.approx(th[right], abs=1e-12)
+        assert dth[left] == pytest.approx(dth[right], abs=1e-11)

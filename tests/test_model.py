@@ -141,6 +141,9 @@ def test_mass_is_positive_definite_and_weighted_symmetric():
     om_tip = model.full(om)[-1]
     half = 0.5 * (w[1:-1] @ (om * (model.mass(th) @ om)) + w[-1] * om_tip**2 / model.beam.S)
     assert model.kinetic_energy(th, om) == pytest.approx(half, rel=1e-12)
+    # the compiled one-state form the solver's root function uses (kernels.kinetic_inertial),
+    # against the same 1/2 <omega, M omega>: measured 5.6e-16 relative, held to 1e-12
+    assert model.kinetic_of_state(model.pack(th, om)) == pytest.approx(half, rel=1e-12)
 
 
 def test_kinetic_energy_of_a_rigid_rotation():
@@ -268,35 +271,55 @@ def test_model_is_picklable_and_pure():
     assert "_KR" not in pickle.loads(pickle.dumps(m)).__dict__  # caches are not pickled
 
 
+@pytest.mark.parametrize("programmed", [False, True])
 @pytest.mark.parametrize("extensible", [True, False])
-def test_physics_terms_are_the_derivatives_they_claim(extensible):
+def test_physics_terms_are_the_derivatives_they_claim(extensible, programmed):
     """Each derivative of the magnetic couple (Eq. 18b) against central differences of the
     term it differentiates, at angles and fields away from any symmetry (the statics' Newton,
     pitchfork and fold systems use them; a sign or a factor wrong there went through the
-    model's tests, issue 21). Central differences with h = 1e-5 are exact to h^2/6 |f'''| ~
-    1e-9 here; measured 3.9e-10 at most, held to 5e-9."""
+    model's tests, issue 21), for the paper's uniform beam and for a programmed magnetization
+    (``mag = (m cos phi, m sin phi)`` per point, with m != 1 and phi != 0 so that neither
+    drops out). kappa = 1/S is taken large (S = 5) so that the stretch terms carry weight:
+    0.5 P^2 kappa ~ 5 beside P ~ 7 here (at S = 50 a wrong factor on them hid below the
+    tolerance). Central differences with h = 1e-5 are exact to h^2/6 |f'''| ~ 1e-9 relative;
+    measured 9.9e-11 relative to the largest value at most, held to 1e-9."""
     from hmdyn.model import physics as ph
 
-    beam = Beam(50.0, extensible)
+    beam = Beam(5.0, extensible)
     th = np.array([-2.3, -0.4, 0.3, 1.1, 2.9])
+    if programmed:
+        phi, m = np.array([0.4, 0.4, -0.9, -0.9, 1.7]), np.array([0.7, 0.7, 1.3, 1.3, 0.4])
+        mag = (m * np.cos(phi), m * np.sin(phi))
+    else:
+        mag = None
     P, a, h = 7.3, 2.2, 1e-5
 
-    def d(f, x, *args):  # central difference in the slot given by the caller
-        return (f(x + h, *args) - f(x - h, *args)) / (2 * h)
+    def d(f, x):  # central difference
+        return (f(x + h) - f(x - h)) / (2 * h)
 
     checks = [
-        (ph.torque_dtheta(th, P, a, beam), d(lambda t: ph.torque(t, P, a, beam), th)),
-        (ph.torque_dtheta2(th, P, a, beam), d(lambda t: ph.torque_dtheta(t, P, a, beam), th)),
-        (ph.torque_dP(th, P, a, beam), d(lambda p: ph.torque(th, p, a, beam), P)),
-        (ph.torque_dalpha(th, P, a, beam), d(lambda x: ph.torque(th, P, x, beam), a)),
-        (ph.torque(th, P, a, beam), -d(lambda t: ph.energy_density(t, P, a, beam), th)),
-        (ph.hessian_potential(th, P, a, beam), -ph.torque_dtheta(th, P, a, beam)),
+        (ph.torque_dtheta(th, P, a, beam, mag), d(lambda t: ph.torque(t, P, a, beam, mag), th)),
+        (ph.torque_dtheta2(th, P, a, beam, mag),
+         d(lambda t: ph.torque_dtheta(t, P, a, beam, mag), th)),
+        (ph.torque_dP(th, P, a, beam, mag), d(lambda p: ph.torque(th, p, a, beam, mag), P)),
+        (ph.torque_dtheta_dP(th, P, a, beam, mag),
+         d(lambda p: ph.torque_dtheta(th, p, a, beam, mag), P)),
+        (ph.torque_dalpha(th, P, a, beam, mag), d(lambda x: ph.torque(th, P, x, beam, mag), a)),
+        (ph.torque(th, P, a, beam, mag),
+         -d(lambda t: ph.energy_density(t, P, a, beam, mag), th)),
+        (ph.hessian_potential(th, P, a, beam, mag), -ph.torque_dtheta(th, P, a, beam, mag)),
     ]
     for got, want in checks:
-        np.testing.assert_allclose(got, want, atol=5e-9)
-    # the strain of Eq. 18a in closed form: P/S cos(a - theta), none when inextensible
-    np.testing.assert_allclose(ph.strain(th, P, a, beam),
-                               (P / 50.0) * np.cos(a - th) if extensible else 0.0, rtol=1e-15)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * np.max(np.abs(want)))
+    # the strain of Eq. 18a in closed form: P/S m cos(phi) cos(a - theta), none when
+    # inextensible
+    mc = 1.0 if mag is None else mag[0]
+    np.testing.assert_allclose(ph.strain(th, P, a, beam, mag),
+                               (P / 5.0) * mc * np.cos(a - th) if extensible else 0.0,
+                               rtol=1e-15)
+    # Eq. 15 inverted: L/h = sqrt(S / 12), so S = 12 (L/h)^2 comes back
+    assert ph.S_to_slenderness(12.0 * 20.5**2) == pytest.approx(20.5, rel=1e-15)
+    assert ph.S_to_slenderness(ph.slenderness_to_S(7.0)) == pytest.approx(7.0, rel=1e-15)
 
 
 def test_the_field_conversion_and_the_default_beam():
