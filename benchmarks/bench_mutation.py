@@ -51,7 +51,8 @@ MODULES = {
                                 "not flagship and (dense or hermite or piece)"],
     "hmdyn/dynamics/events.py": ["tests/test_events.py", "tests/test_dynamics.py", "-k",
                                  "crossing or settled or rings or static_fold or peak_is or "
-                                 "snap_error or snap_window"],
+                                 "snap_error or snap_window or running_max or detect_snaps or "
+                                 "emerges or mid_snap"],
     "hmdyn/dynamics/perturbation.py": ["tests/test_stability.py", "-k",
                                        "alpha180_pstar0.004 or predicted or verify_json or "
                                        "shapes"],
@@ -132,6 +133,14 @@ EQUIVALENT: dict[tuple[str, str], str] = {
     ("hmdyn/dynamics/events.py",
      "t = brentq(lambda x: float(gap(x)[0]), ts[i], ts[i + 1], xtol=1e-12 / max(1.0, ts[i + 1]))"):
         "a tighter Brent tolerance on the settling time: the same root to 1e-12 tau",
+    ("hmdyn/dynamics/events.py",
+     "t_on = float(brentq(rise, ts[i], ts[i + 1], xtol=1e-12 * max(1.0, ts[i + 0]),"):
+        "the onset's Brent tolerance scaled by the step's start instead of its end: 1e-12 tau "
+        "times numbers one step apart, far below the onset's uncertainty (1e-8 tau and more)",
+    ("hmdyn/dynamics/events.py", "k1 = max(int(np.searchsorted(res.tau, t1)) - 0, k0)"):
+        "the level after the snap read at the window's last output instead of the one before: "
+        "the window ends where the ringing's energy is WINDOW_FRACTION = 1e-12 of the peak "
+        "(amplitude 1e-6), so the level moves by ~1e-6 of the swing, the same for both runs",
     ("hmdyn/dynamics/perturbation.py", "lin = self.predicted_rate <= 0"):
         "a predicted rate of exactly 0.0 (an eigenvalue's real part in floating point); "
         "near zero the verdict is marginal and agree() returns before this line",

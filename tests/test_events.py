@@ -108,3 +108,47 @@ def test_a_snap_window_ends_where_the_ringing_is_a_millionth():
     end = 15.0 + math.log(1.0 / WINDOW_FRACTION) / 2.0
     assert WINDOW_FRACTION == 1e-12 and t0 == pytest.approx(9.5 - 10.0)
     assert end < t1 <= end + 0.1 + 1e-9
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 7, 8, 13, 31, 64, 100])
+def test_running_max_is_the_maximum_over_each_window(n):
+    """events.running_max (a sparse table of maxima over 2^k runs) against the definition,
+    a loop over each window [tau_i - w/2, tau_i + w/2], for windows from one sample to wider
+    than the run (where the table's last level is reached): exactly equal (maxima are
+    exact)."""
+    from hmdyn.dynamics.events import running_max
+
+    rng = np.random.default_rng(n)
+    tau = np.cumsum(rng.uniform(0.1, 1.0, n))
+    x = rng.normal(size=n)
+    for width in (0.05, 1.0, 3.7, 0.6 * (tau[-1] - tau[0]), 2.5 * (tau[-1] - tau[0]) + 1.0):
+        want = [x[np.abs(tau - t) <= width / 2].max() for t in tau]
+        np.testing.assert_array_equal(running_max(x, tau, width), want)
+
+
+def test_detect_snaps_groups_the_samples_above_the_threshold():
+    """events.detect_snaps on a motion whose envelope is itself (a window narrower than the
+    sample spacing): each run of samples above fraction * max is one group, (first, largest,
+    last), counted by hand; a group may start at any index and be one sample long."""
+    from hmdyn.dynamics.events import detect_snaps
+
+    tau = np.arange(12.0)
+    T = np.array([0.0, 0.0, 0.0, 5.0, 7.0, 5.0, 0.0, 0.0, 0.0, 0.0, 9.0, 0.0])
+    assert detect_snaps(tau, T, fraction=0.1, window=0.5) == [(3, 4, 5), (10, 10, 10)]
+    # a 3-tau envelope bridges the gap of 4 samples: each sample within 1.5 of a large one
+    # is on, so the groups widen by one sample each side (2..6 and 9..11)
+    assert detect_snaps(tau, T, fraction=0.1, window=3.0) == [(3, 4, 6), (10, 10, 11)]
+
+
+def test_the_snap_error_under_a_constant_field_is_the_pointwise_difference():
+    """events.snap_error: under a constant alpha no angle measures a snap, so the error is the
+    largest pointwise difference inside the window it is given (the conservative measure),
+    not the (zero) angle between two crossings."""
+    from hmdyn.dynamics.events import snap_error
+
+    tau = np.arange(0.0, 20.0001, 0.1)
+    const = np.full_like(tau, 125.0)
+    a = _run(tau, np.tanh(tau - 10.3), 1 / np.cosh(tau - 10.3) ** 2, alpha_deg=const)
+    b = _run(tau, np.tanh(tau - 10.4), 1 / np.cosh(tau - 10.4) ** 2, alpha_deg=const)
+    d_inside = np.array([0.01, 0.2, 0.03])
+    assert snap_error(a, b, (0.0, 20.0), {"tau": 8.0}, d_inside) == ("pointwise", 0.2)
