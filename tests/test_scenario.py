@@ -172,3 +172,24 @@ def test_a_branch_start_takes_the_field_given_else_the_program_s_first():
     assert (given.initial.alpha_deg, given.initial.pstar) == (150.0, 0.005)
     first = loads(text + "initial: {branch: B3}\n", "x.yaml")
     assert (first.initial.alpha_deg, first.initial.pstar) == (130.0, 0.004)
+
+
+def test_the_field_sections_convert_their_units():
+    """A field in mT is P* = |B0r| |Ba| / (G mu0) with Ba in tesla (Sec. 3; G = E / 3,
+    incompressible): 15 mT of a Br = 0.1 T, E = 0.9 MPa beam is P* = 0.1 * 0.015 / (3e5 mu0)
+    = 0.0039789 (to round-off, measured 0); an oscillation's period is 1 / frequency (0.25
+    cycles per tau: 4 tau); a breakpoint, like every section, cannot be assigned to."""
+    import dataclasses
+    import math
+
+    sc = loads("analysis: dynamics\ninitial: {branch: B2}\n"
+               "beam: {physical: {L: 0.0205, h: 0.001, E: 900000.0, Br: 0.1, rho: 1100.0}}\n"
+               "field:\n  program:\n    - {tau: 0, alpha_deg: 120, Ba_mT: 15}\n"
+               "    - {tau: 10, alpha_deg: 120, Ba_mT: 15}\n"
+               "  oscillation: {alpha_deg: 0.5, frequency: 0.25}\n")
+    want = 0.1 * 0.015 / (3e5 * 4e-7 * math.pi)
+    assert want == pytest.approx(0.0039789, rel=1e-5)
+    assert sc.field.program[0].pstar == pytest.approx(want, rel=1e-15)
+    assert sc.field.oscillation.period == 4.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.field.program[0].tau = 1.0
