@@ -55,7 +55,7 @@ MODULES = {
                                  "emerges or mid_snap"],
     "hmdyn/dynamics/perturbation.py": ["tests/test_stability.py", "-k",
                                        "alpha180_pstar0.004 or predicted or verify_json or "
-                                       "shapes"],
+                                       "shapes or verify_diagram"],
     "hmdyn/statics/shooting.py": ["tests/test_shooting.py"],
     "hmdyn/statics/continuation.py": ["tests/test_statics.py", "-k", "paper_critical or "
                                       "neutral or eigenvalue or pitchforks_match or mirror or "
@@ -141,6 +141,9 @@ EQUIVALENT: dict[tuple[str, str], str] = {
         "the level after the snap read at the window's last output instead of the one before: "
         "the window ends where the ringing's energy is WINDOW_FRACTION = 1e-12 of the peak "
         "(amplitude 1e-6), so the level moves by ~1e-6 of the swing, the same for both runs",
+    ("hmdyn/dynamics/perturbation.py", "return abs(self.predicted_rate) <= MARGIN"):
+        "a predicted rate exactly MARGIN in size (an eigenvalue's real part in floating "
+        "point)",
     ("hmdyn/dynamics/perturbation.py", "lin = self.predicted_rate <= 0"):
         "a predicted rate of exactly 0.0 (an eigenvalue's real part in floating point); "
         "near zero the verdict is marginal and agree() returns before this line",

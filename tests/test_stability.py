@@ -23,23 +23,30 @@ def verdicts(request, paper_beam):
     return a, p, stability.verify_field(paper_beam, a, p)
 
 
-def test_perturbation_agrees_with_second_variation(verdicts):
+def test_perturbation_agrees_with_second_variation(verdicts, paper_beam):
     """Perturbation, linearisation and second variation agree on every equilibrium. Every
     departing run ends on a stable branch; from the straight beam at 180 deg the run along
     mode 1 (signed so that its tip angle is positive) ends on B2, the branch with theta_L > 0,
     which is where the mirror symmetry theta -> -theta and the sign of the perturbation put
     it. (Before the sign was fixed, LAPACK's eigenvector sign decided, and the SkylakeX and
-    Haswell kernels disagreed.)"""
+    Haswell kernels disagreed.) A departing run's final distance is the distance between the
+    two equilibria (the statics' own, at their N = 40): measured 2.0e-8 rad at most (the run's
+    N = 16 and its last ringing), held to 1e-6."""
+    from hmdyn import statics
+
     a, p, rows = verdicts
+    known = dict(statics.equilibria(paper_beam, a, p))
     assert len(rows) == (5 if p > 0.0133 else 3)
     stable = {w.branch for w in rows if w.hessian_stable}
     assert stable == {"B2", "B3"}
     for v in rows:
         assert not v.marginal
         assert v.hessian_stable == (v.predicted_rate < 0) == (v.perturbation == "returns"), v
-        for name, verdict, _, ends_on, _ in v.trials:
+        for name, verdict, _, ends_on, dist in v.trials:
             if verdict == "departs":
                 assert ends_on in stable, (v.branch, name, ends_on)
+                far = np.max(np.abs(known[ends_on] - known[v.branch]))
+                assert dist == pytest.approx(far, abs=1e-6), (v.branch, name)
         if v.branch == "B1" and a == 180.0:
             assert dict((t[0], t[3]) for t in v.trials)["mode1"] == "B2"
 
@@ -147,3 +154,26 @@ def test_perturbation_shapes_are_the_modes_of_the_second_variation():
         for name, v in perturbation_shapes(sys_, th[1:-1], b.P(ps)):
             f = g.full(v)
             assert f[-1] > 0 and np.max(np.abs(f)) == pytest.approx(1.0, abs=1e-15), (lab, name)
+
+
+def test_verify_diagram_samples_each_branch_evenly_in_its_span(paper_beam, monkeypatch):
+    """verify_diagram verifies each branch at ``samples`` points evenly in P* over 5-95 % of
+    its span (docs/scenarios.md: verify.samples, default 3), each the traced point nearest
+    its target, so within half the largest spacing of the branch's points from it. At 180 deg
+    up to P* = 0.006: B1 from 0, B2 and B3 from the pitchfork at P* = 0.00147 (shooting-
+    checked by verify_diagram against the equilibria of each field). verify_equilibrium is
+    replaced by a recorder: the perturbation runs are tested above."""
+    from hmdyn.statics import branch_diagram
+
+    d = branch_diagram(paper_beam, 180.0, 0.006)
+    calls = []
+    monkeypatch.setattr(stability, "verify_equilibrium",
+                        lambda model, lab, th, a, p, **kw: calls.append((lab, p)) or lab)
+    stability.verify_diagram(d)
+    assert [c[0] for c in calls] == [lab for lab in d.labels() for _ in range(3)]
+    for lab in d.labels():
+        ps = np.sort(d.branches[lab].pstar)
+        half = 0.5 * np.max(np.diff(ps))
+        got = [p for k, p in calls if k == lab]
+        for f, p in zip((0.05, 0.5, 0.95), got, strict=True):
+            assert abs(p - (ps[0] + f * (ps[-1] - ps[0]))) <= half, (lab, f, p)
