@@ -30,12 +30,12 @@ def test_perturbation_agrees_with_second_variation(verdicts, paper_beam):
     which is where the mirror symmetry theta -> -theta and the sign of the perturbation put
     it. (Before the sign was fixed, LAPACK's eigenvector sign decided, and the SkylakeX and
     Haswell kernels disagreed.) A departing run's final distance is the distance between the
-    two equilibria (the statics' own, at their N = 40): measured 2.0e-8 rad at most (the run's
-    N = 16 and its last ringing), held to 1e-6."""
+    two equilibria (the statics' own Newton solutions at the run's N = 16): measured 1.2e-9
+    rad at most (the ringing left at the run's end), held to 1e-7."""
     from hmdyn import statics
 
     a, p, rows = verdicts
-    known = dict(statics.equilibria(paper_beam, a, p))
+    known = dict(statics.equilibria(paper_beam, a, p, N=16))
     assert len(rows) == (5 if p > 0.0133 else 3)
     stable = {w.branch for w in rows if w.hessian_stable}
     assert stable == {"B2", "B3"}
@@ -46,7 +46,7 @@ def test_perturbation_agrees_with_second_variation(verdicts, paper_beam):
             if verdict == "departs":
                 assert ends_on in stable, (v.branch, name, ends_on)
                 far = np.max(np.abs(known[ends_on] - known[v.branch]))
-                assert dist == pytest.approx(far, abs=1e-6), (v.branch, name)
+                assert dist == pytest.approx(far, abs=1e-7), (v.branch, name)
         if v.branch == "B1" and a == 180.0:
             assert dict((t[0], t[3]) for t in v.trials)["mode1"] == "B2"
 
