@@ -162,6 +162,13 @@ EQUIVALENT: dict[tuple[str, str], str] = {
      "return np.where(denom != 1.0, grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / safe,"):
         "a bracketed sign change means denom != 0, so the interpolation is taken either way "
         "(denom exactly 1.0 does not occur)",
+    ("hmdyn/statics/shooting.py", "enumerate(zip(e[:-1], e[1:], strict=False))]"):
+        "e[:-1] and e[1:] of one tuple always have the same length: strict never fires",
+    ("hmdyn/statics/shooting.py",
+     "n = max(400, int( 39 * np.sqrt(abs(P)))) if n_steps is None else int(n_steps)"):
+        "the Morse index counts the sign changes of the Jacobi field's y', half a wavelength "
+        "pi / sqrt(P) apart: 39 steps per sqrt(P) (past P = 100, where this beats 400) put "
+        "over 120 steps in each half wavelength as 40 do, and count the same",
     ("hmdyn/statics/continuation.py",
      "step = max(float(np.max(np.abs(d[:n]))) * max(1.0, float(np.max(np.abs(u)))),"):
         "a stricter Newton test where |u| > 1 rad (times |u| <= 2 pi): quadratic convergence "

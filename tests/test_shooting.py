@@ -186,3 +186,46 @@ def test_compiled_shooting_continues_stretch_by_stretch(paper_beam):
         rk4_fan(x, P, 0.5 * P * P * kap, P, P * P * kap, a, 1.0 / 1000, 500, True, hist, row0)
     np.testing.assert_array_equal(hist[:, 0], whole.theta)
     np.testing.assert_array_equal(hist[:, 3], whole.dy)
+
+
+def test_the_scan_guesses_by_a_secant_inside_each_bracket(paper_beam):
+    """shooting.scan's guesses are the secant roots of the coarse residual between the two
+    shots of each sign change: at 170 deg, P* = 0.004 (three equilibria) they lie within
+    1e-2 of a scan spacing of the polished roots (measured 2.2e-4 spacings: the coarse RK4's
+    error; a secant over two spacings instead of one misses by 0.27)."""
+    P, alpha = pstar_to_P(0.004, paper_beam.S), np.radians(170.0)
+    guess, lo, hi = shooting.scan(P, alpha, paper_beam, brackets=True)
+    roots = shooting.all_equilibria(P, alpha, paper_beam)
+    spacing = 2.0 * shooting.s_bound(P, paper_beam) / 1200
+    assert guess.size == roots.size == 3
+    assert np.all(np.abs(np.sort(guess) - roots) < 1e-2 * spacing)
+    assert np.all((lo < guess) & (guess < hi))
+
+
+def test_programmed_profile_equilibria_are_those_of_an_independent_shooting():
+    """A three-segment extensible profile (the middle one unmagnetized) at 130 deg, P* = 0.01:
+    all_equilibria (RK4 segment by segment, each root polished inside its bracket) finds
+    exactly the equilibria of tests/magnetization_reference.py (its own RK4 of the generalised
+    Eq. 18b, Newton, stability by Sturm's count) with the same Morse index: s to 1e-9
+    (measured 1.1e-10) and theta_L to 1e-9 (measured 1.3e-11; the two RK4s' step counts). A
+    guess whose bracket misses its root (the coarse scan's error) is found by the free Newton
+    that follows the bracketed one: measured 9.0e-9 from the reference at 200 RK4 steps (their
+    truncation), held to 1e-7."""
+    from magnetization_reference import equilibria as ref_equilibria
+
+    from hmdyn.model.magnetization import Magnetization
+    from hmdyn.model.physics import slenderness_to_S
+
+    S = slenderness_to_S(20.5)
+    profile = [(0.3, 1.2, 30, 30), (0.55, 0.0, 0, 0), (1.0, -0.7, 200, 200)]
+    beam = Beam(S, True, Magnetization.of([(t, m, (a, b)) for t, m, a, b in profile]))
+    P, alpha = pstar_to_P(0.01, S), np.radians(130.0)
+    ref = ref_equilibria(P, alpha, profile, 1.0 / S)
+    s = shooting.all_equilibria(P, alpha, beam)
+    theta_L = [shooting.shoot(x, P, alpha, beam).theta[-1, 0] for x in s]
+    np.testing.assert_allclose(s, [r[1] for r in ref], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(theta_L, [r[0] for r in ref], rtol=0, atol=1e-9)
+    assert list(shooting.morse_index(s, P, alpha, beam)) == [r[2] for r in ref]
+    off = shooting.solve_bracketed(P, alpha, beam, s + 0.05, s + 0.02, s + 0.08, maxiter=8,
+                                   n_steps=200)
+    np.testing.assert_allclose(off, s, rtol=0, atol=1e-7)
