@@ -59,7 +59,7 @@ MODULES = {
     "hmdyn/statics/shooting.py": ["tests/test_shooting.py"],
     "hmdyn/statics/continuation.py": ["tests/test_statics.py", "-k", "paper_critical or "
                                       "neutral or eigenvalue or pitchforks_match or mirror or "
-                                      "window_edge"],
+                                      "window_edge or continuation_"],
     "hmdyn/statics/diagram.py": ["tests/test_statics.py", "-k", "paper_critical or neutral or "
                                  "alpha_zero or eigenvalue or mirror or five_branches or "
                                  "window_edge"],
@@ -182,6 +182,18 @@ EQUIVALENT: dict[tuple[str, str], str] = {
     ("hmdyn/statics/continuation.py",
      "def locate_critical(system: System, a: Point, b: Point, *, tol=1e-13, maxiter= 41):"):
         "one more iteration before a failure: the location converges in a few",
+    ("hmdyn/statics/continuation.py",
+     'if not lo - 1e-9 * max(1.0, hi) < cp["lam"] <= hi + 1e-9 * max(1.0, hi):'):
+        "a pitchfork located exactly on the widened bracket's lower end (floating point)",
+    ("hmdyn/statics/continuation.py", "lam = a.lam - f * (b.lam - a.lam)"):
+        "only the starting guess of the fold system's Newton (lam off by at most one "
+        "continuation step): the fold is that system's root, and _events refuses a located "
+        "point farther than 1.5 steps from the bracket, so a guess that led elsewhere is an "
+        "error, never a different fold",
+    ("hmdyn/statics/continuation.py",
+     "if np.max(np.abs(d)) <= tol * max(1.0, np.max(np.abs(u)), abs(lam)) * 9:"):
+        "a 10 % stricter stop (9e-13 instead of 1e-12 relative) on a quadratically converging "
+        "Newton: at most one more iteration, to the same point",
     ("hmdyn/dynamics/dense.py", "left = t[k] - t[k - 1] if k > 0 else -1.0"):
         "the first step has no left neighbour: a threshold of 0 or below accepts the first "
         "step to the right alike (a distance is >= 0)",

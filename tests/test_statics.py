@@ -409,3 +409,51 @@ def test_branches_end_exactly_on_the_window_edge(diagram170):
     there), ends on it to round-off (measured: exactly 0.02 for all five)."""
     for lab, b in diagram170.branches.items():
         assert b.pstar.max() == pytest.approx(0.02, rel=1e-12, abs=0), lab
+
+
+def test_continuation_finds_the_pitchforks_of_the_straight_beam_in_closed_form():
+    """continuation.trace along the straight beam at 180 deg (theta = 0 at every P, by
+    default a curve that may bifurcate): its second variation -d^2/dzeta^2 - (P - P^2/S) has
+    the eigenvalues ((2k + 1) pi / 2)^2 - (P - P^2/S), so the stability changes, with no
+    fold, at the roots of P - P^2/S = ((2k + 1) pi / 2)^2: P = 2.4686095 and 22.305266 for
+    S = 5043. Both are reported as bifurcations there (measured 1.7e-13 and 9.0e-12 off at
+    N = 16, held to 1e-9)."""
+    from hmdyn.statics import continuation
+
+    beam, g = Beam(5043.0), statics.BeamGrid(16)
+    sys_ = statics.Collocation(beam, g, alpha=np.pi)
+    cur = continuation.trace(sys_, np.zeros(g.n), 0.0, (np.zeros(g.n), 1.0), lam_min=0.0,
+                             lam_max=25.0)
+    mu = (np.array([1.0, 3.0]) * np.pi / 2) ** 2
+    want = (1.0 - np.sqrt(1.0 - 4.0 * mu / beam.S)) * beam.S / 2.0
+    assert [c["kind"] for c in cur.critical] == ["bifurcation", "bifurcation"]
+    np.testing.assert_allclose([c["lam"] for c in cur.critical], want, rtol=0, atol=1e-9)
+    assert cur.exit == "lam_max"
+
+
+def test_continuation_retries_a_failed_step_at_half_its_size(monkeypatch):
+    """continuation.trace: a step whose corrector fails is retried at half its size (the
+    contract of continuation._attempt: max(h / 2, h_min)), not from h_min and not as an
+    error while h / 2 >= h_min. The corrector is made to fail once, on the first step of B1
+    at 170 deg; the trace then goes on to the window's edge."""
+    from hmdyn.statics import continuation as C
+
+    beam, g = Beam(5043.0), statics.BeamGrid(16)
+    sys_ = statics.Collocation(beam, g, alpha=np.radians(170.0))
+    steps, calls = [], []
+    real_attempt, real_correct = C._attempt, C._correct
+
+    def attempt(system, curve, h, **kw):
+        steps.append(h)
+        return real_attempt(system, curve, h, **kw)
+
+    def correct(*args, **kw):
+        calls.append(1)
+        return None if len(calls) == 1 else real_correct(*args, **kw)
+
+    monkeypatch.setattr(C, "_attempt", attempt)
+    monkeypatch.setattr(C, "_correct", correct)
+    cur = C.trace(sys_, np.zeros(g.n), 0.0, (np.zeros(g.n), 1.0), lam_min=0.0,
+                  lam_max=pstar_to_P(0.004, beam.S), h0=0.02, h_max=0.05)
+    assert steps[:2] == [0.02, 0.01]
+    assert cur.exit == "lam_max"
