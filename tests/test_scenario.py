@@ -1,5 +1,6 @@
 """Scenario validation: every shipped scenario checks, and mistakes name file, key and fix."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -193,3 +194,25 @@ def test_the_field_sections_convert_their_units():
     assert sc.field.oscillation.period == 4.0
     with pytest.raises(dataclasses.FrozenInstanceError):
         sc.field.program[0].tau = 1.0
+
+
+@pytest.mark.parametrize("path, edge, beyond", [
+    # a GIF stores each frame's delay in hundredths of a second: 100 fps at most
+    ("output.gif.fps", 100.0, 100.5),
+    ("output.gif.fps", 0.01, 0.005),
+    # an animation has two frames at least
+    ("output.gif.frames", 2, 1),
+    # an amplitude and the drive's start (tau = 0 is the program's start) may be zero
+    ("field.oscillation.alpha_deg", 0.0, -0.5),
+    ("field.oscillation.start", 0.0, -0.5),
+])
+def test_bounds_with_a_physical_reason_hold_at_their_edge(path, edge, beyond):
+    """The bounds of keys that have a reason outside the code (docs/scenarios.md gives them;
+    tests/test_cli.py::test_docs_key_table_is_current holds the whole table to the schema):
+    the edge itself is accepted, a value beyond it refused with the key path named."""
+    from scenes import make_scene
+
+    osc = {"field.oscillation": {"alpha_deg": 1.0, "frequency": 0.05}}
+    make_scene({**osc, path: edge})
+    with pytest.raises(ScenarioError, match=re.escape(path)):
+        make_scene({**osc, path: beyond})
