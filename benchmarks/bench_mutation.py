@@ -69,7 +69,7 @@ MODULES = {
                                  "tests/test_cli.py::test_docs_key_table_is_current", "-k",
                                  "not sweep"],
     "hmdyn/sweep/cell.py": ["tests/test_sweep.py", "-k",
-                            "own_measures or table or mistake or bad_cell"],
+                            "own_measures or table or mistake or bad_cell or a_cell_"],
     "hmdyn/sweep/table.py": ["tests/test_hostile_round3.py", "-k", "table or rows or finished"],
 }
 

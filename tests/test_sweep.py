@@ -399,3 +399,64 @@ def test_a_row_holds_its_cells_own_measures(tmp_path):
     assert row["error_estimate"] == solver["error_estimate"]
     assert row["accuracy_estimate"] == solver["error_estimate_accuracy"]
     assert row["accuracy_target"] == 1e-3
+
+
+def test_a_cell_row_in_si_units_and_a_snap_before_its_fold():
+    """sweep.cell._record of a snap (a stand-in simulation, the row's arithmetic alone) on a
+    beam given in SI units: snap_t_s = snap_tau T0 with T0 = sqrt(rho A L^4 / (E I)) =
+    (L^2 / h) sqrt(12 rho / E) (Eq. 15; a rectangle), snap_Ba_T = P* G mu0 / |B0r| with
+    G = E / 3 (Sec. 3); a snap that comes before the fold it is measured against (an early
+    one, under a drive) has a negative lag in tau and in alpha. A failed cell's row counts
+    no snap and no step; a Cell cannot be changed once made (it is shipped to workers)."""
+    import dataclasses
+    import math
+    from types import SimpleNamespace
+
+    from hmdyn.sweep.cell import Cell, _failed_row, _record
+
+    sc = loads("analysis: dynamics\ninitial: {branch: B3}\n"
+               "beam: {physical: {L: 0.0205, h: 0.001, E: 900000.0, Br: 0.1, rho: 1100.0}}\n"
+               "field:\n  program:\n    - {tau: 0, alpha_deg: 128, pstar: 0.004}\n"
+               "    - {tau: 40, alpha_deg: 122, pstar: 0.004}\n")
+    snap = {"tau": 30.0, "alpha_deg": 123.5, "pstar": 0.004, "branch_from": "B3",
+            "branch_to": "B2"}
+    sim = SimpleNamespace(result=SimpleNamespace(n_steps=10, wall_time=0.1), snaps=[snap],
+                          final_static={"branch": "B2"}, error_estimate=1e-4, estimates={},
+                          accuracy=None, settle=None,
+                          tracks={"B3": SimpleNamespace(fold={"tau": 33.0,
+                                                              "alpha_deg": 123.05})})
+    row = _record(sim, sc)
+    T0 = 0.0205**2 / 0.001 * math.sqrt(12 * 1100.0 / 900000.0)
+    assert row["snap_t_s"] == pytest.approx(30.0 * T0, rel=1e-14)
+    assert row["snap_Ba_T"] == pytest.approx(0.004 * 3e5 * 4e-7 * math.pi / 0.1, rel=1e-14)
+    assert row["lag_tau"] == pytest.approx(-3.0, rel=1e-15)
+    assert row["lag_deg"] == pytest.approx(-0.45, rel=1e-12)
+    failed = _failed_row("no branch B3 here")
+    assert (failed["status"], failed["n_snaps"], failed["n_steps"]) == ("failed", 0, 0)
+    cell = Cell(0, (), sc.text, "s.yaml", "s", ".", "h")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cell.figures = True
+
+
+def test_a_cell_writes_its_figures_only_when_asked(tmp_path):
+    """A cell kept with its result file (save_dir) draws the dynamics analysis' default
+    figures when the sweep asks for figures, as ``hmdyn run`` would, and none otherwise (the
+    result file either way)."""
+    import dataclasses
+
+    from hmdyn.registry import REGISTRY
+    from hmdyn.sweep import run_cell
+
+    p = _sweep(tmp_path, "    field.program[*].pstar: [0.004]\n")
+    p.write_text(p.read_text().replace("output: {every: 0.5}",
+                                       "output: {every: 0.5, gif: {enabled: false}}"))
+    cell = load_sweep(p).cells[0]
+    for figures in (True, False):
+        out = tmp_path / f"cells_{figures}"
+        out.mkdir()
+        row = run_cell(dataclasses.replace(cell, save_dir=str(out), figures=figures))
+        assert row["status"] == "done", row["message"]
+        pngs = {f.name for f in out.glob("*.png")}
+        want = {f"{cell.name}_{w}.png" for w in REGISTRY["dynamics"].default_plots}
+        assert pngs == (want if figures else set()), (figures, pngs)
+        assert (out / f"{cell.name}.h5").exists()
