@@ -62,7 +62,7 @@ MODULES = {
                                       "window_edge or continuation_"],
     "hmdyn/statics/diagram.py": ["tests/test_statics.py", "-k", "paper_critical or neutral or "
                                  "alpha_zero or eigenvalue or mirror or five_branches or "
-                                 "window_edge"],
+                                 "window_edge or diagram_"],
     "hmdyn/scenario/sections.py": ["tests/test_scenario.py", "tests/test_analysis_checks.py"],
     "hmdyn/scenario/schema.py": ["tests/test_scenario.py", "tests/test_analysis_checks.py",
                                  "tests/test_hostile_round3.py",
@@ -196,6 +196,15 @@ EQUIVALENT: dict[tuple[str, str], str] = {
      "if np.max(np.abs(d)) <= tol * max(1.0, np.max(np.abs(u)), abs(lam)) * 9:"):
         "a 10 % stricter stop (9e-13 instead of 1e-12 relative) on a quadratically converging "
         "Newton: at most one more iteration, to the same point",
+    ("hmdyn/statics/diagram.py", "for p in (c.points[ -1], c.points[-1]):"):
+        "a curve's first point lies at P_max only for a curve traced down from a seed, and "
+        "that seed is in done, which the same loop checks first (a pitchfork's origin or the "
+        "P = 0 start is below P_max)",
+    ("hmdyn/statics/diagram.py",
+     "n_steps=max(200, int( 41 * np.sqrt(abs(pmax)))))"):
+        "the shooting polish of a profile's seeds with 2.5 % more RK4 steps (above P = 25): "
+        "its roots move by the RK4 error (1e-8), and they only seed the collocation's Newton "
+        "and are held to 2 scan spacings",
     ("hmdyn/dynamics/dense.py", "left = t[k] - t[k - 1] if k > 0 else -1.0"):
         "the first step has no left neighbour: a threshold of 0 or below accepts the first "
         "step to the right alike (a distance is >= 0)",

@@ -457,3 +457,75 @@ def test_continuation_retries_a_failed_step_at_half_its_size(monkeypatch):
                   lam_max=pstar_to_P(0.004, beam.S), h0=0.02, h_max=0.05)
     assert steps[:2] == [0.02, 0.01]
     assert cur.exit == "lam_max"
+
+
+def test_diagram_incomplete_at_every_refinement_says_how_fine_it_went(paper_beam, monkeypatch):
+    """A diagram still incomplete at its finest steps is refused in one line naming the angle,
+    the window and how much finer than the first its last attempt went (the attempts are
+    recorded here: their points per branch, the last over the first)."""
+    from hmdyn.statics import diagram
+
+    tried = []
+
+    def once(beam, a_deg, pstar_max, N, points_per_branch, memo):
+        tried.append(points_per_branch)
+        return None, "B9 is missing"
+
+    monkeypatch.setattr(diagram, "_diagram_once", once)
+    with pytest.raises(statics.ContinuationError) as exc:
+        statics.branch_diagram(paper_beam, 170.0, 0.02, N=16)
+    msg = str(exc.value)
+    assert len(tried) > 1 and "\n" not in msg
+    assert f"even with {tried[-1] // tried[0]}x finer steps: B9 is missing" in msg
+    assert "alpha = 170 deg for P* <= 0.02 (N = 16)" in msg
+
+
+def test_diagram_completeness_refuses_a_seed_that_converged_elsewhere(paper_beam):
+    """diagram._completeness, the check of a diagram against the shooting scan at the top of
+    its window: the true diagram at 170 deg, P* = 0.004 passes; the same seeds with one
+    shooting root moved three scan spacings away from where its collocation Newton landed
+    (a Newton that left the scan's bracket: the root is another equilibrium's) are refused,
+    naming both theta'(0). Two spacings are allowed (a coarse root's error)."""
+    from hmdyn.statics import diagram
+
+    d = statics.branch_diagram(paper_beam, 170.0, 0.004, N=16)
+    pmax = pstar_to_P(0.004, paper_beam.S)
+    sys_ = diagram._system(paper_beam, 16, np.radians(170.0), pmax)
+    seeds = diagram._shooting_seeds(sys_, pmax)
+    assert len(seeds) == 3 and diagram._completeness(d, sys_, pmax, seeds) == ""
+    _, lo, hi = shooting.scan(pmax, np.radians(170.0), paper_beam, brackets=True)
+    spacing = (hi[0] - lo[0]) / 2.0  # a bracket is one spacing widened by half of it each side
+    g, u, resolved = seeds[1]
+    moved = [seeds[0], (g + 3.0 * spacing, u, resolved), seeds[2]]
+    assert "converged to another equilibrium" in diagram._completeness(d, sys_, pmax, moved)
+    near = [seeds[0], (g + 1.5 * spacing, u, resolved), seeds[2]]
+    assert diagram._completeness(d, sys_, pmax, near) == ""
+
+
+def test_diagram_labels_every_branch_pair_in_turn(paper_beam):
+    """At 170 deg up to P* = 0.1 the diagram has four curves folding in the window: the first
+    two give B1/B3 and B4/B5 (by their unstable counts), B2 is the curve through the straight
+    beam, and the next two pairs take the next labels in turn, B6/B7 and B8/B9, two each and
+    without a gap (the module's naming; nine distinct equilibria end at the window's top)."""
+    d = statics.branch_diagram(paper_beam, 170.0, 0.1)
+    assert d.labels() == [f"B{k}" for k in range(1, 10)]
+    P = pstar_to_P(0.1, paper_beam.S)
+    tips = [float(b.theta_L[np.argmax(b.P)]) for b in d.branches.values()]
+    assert all(b.P.max() == pytest.approx(P, rel=1e-12) for b in d.branches.values())
+    assert np.min(np.diff(np.sort(tips))) > 1e-3
+
+
+def test_diagram_pitchfork_branches_of_a_strong_profile_start_at_their_pitchfork():
+    """An inextensible beam magnetized three times as strongly (a programmed profile, m = 3)
+    at 180 deg: the straight beam loses stability where 3 P = ((2k + 1) pi / 2)^2, first at
+    P = pi^2 / 12 = 0.822 (below P = 1), and the two branches switched onto there start at
+    that P (measured 2.7e-14 off at N = 16, held to 1e-9) and reach the window's top."""
+    from hmdyn.model.magnetization import Magnetization
+
+    beam = Beam(slenderness_to_S(20.5), False, Magnetization.of([(1.0, 3.0, (0.0, 0.0))]))
+    d = statics.branch_diagram(beam, 180.0, P_to_pstar(3.0, beam.S), N=16)
+    born = [b for lab, b in d.branches.items() if lab != "R"]
+    assert len(born) == 2
+    for b in born:
+        assert b.P.min() == pytest.approx(np.pi**2 / 12, abs=1e-9)
+        assert b.P.max() == pytest.approx(3.0, rel=1e-12)
