@@ -99,6 +99,12 @@ def test_a_joined_grid_its_nodes_and_its_extension():
     assert (back.N, back.breaks) == (N, breaks)
     assert BeamGrid.from_zeta(BeamGrid(12).zeta) == BeamGrid(12)
 
+    # int_0^zeta of a polynomial of degree <= N, across the joints, exactly (measured 2.2e-16)
+    q = np.polynomial.Polynomial([0.3, -1.1, 2.0, 0.7])
+    np.testing.assert_allclose(g.J0 @ q(g.zeta), q.integ()(g.zeta), rtol=0, atol=1e-14)
+    # and interpolated segment by segment, a joint included, exactly (measured 2.8e-17)
+    zo = np.array([0.0, 0.1, 0.3, 0.5, 0.65, 0.9, 1.0])
+    np.testing.assert_allclose(g.interp(q(g.zeta), zo), q(zo), rtol=0, atol=1e-14)
     p = np.polynomial.Polynomial([0.0, -1.2, 0.9, -0.2])  # p(0) = 0
     p = p - p.deriv()(1.0) * np.polynomial.Polynomial([0.0, 1.0])  # p'(1) = 0 (adds c z)
     full = g.E @ p(g.zeta[g.inner])

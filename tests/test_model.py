@@ -332,6 +332,7 @@ def test_the_field_conversion_and_the_default_beam():
                                rtol=1e-15)
     np.testing.assert_allclose(P_to_pstar(np.array([0.1, 2.0]), 300.0), [0.001, 0.02],
                                rtol=1e-15)
+    assert P_to_pstar(2.0, 300.0) == pytest.approx(0.02, rel=1e-15)  # a number alike
     assert Beam(100.0).extensible and Beam(100.0).kappa == 0.01
     assert Beam(100.0, extensible=False).kappa == 0.0
 

@@ -192,6 +192,7 @@ def test_the_field_sections_convert_their_units():
     assert want == pytest.approx(0.0039789, rel=1e-5)
     assert sc.field.program[0].pstar == pytest.approx(want, rel=1e-15)
     assert sc.field.oscillation.period == 4.0
+    assert sc.field.oscillation.start == 0.0  # docs/scenarios.md: the drive starts at tau 0
     with pytest.raises(dataclasses.FrozenInstanceError):
         sc.field.program[0].tau = 1.0
 

@@ -454,8 +454,10 @@ def test_a_cell_writes_its_figures_only_when_asked(tmp_path):
     for figures in (True, False):
         out = tmp_path / f"cells_{figures}"
         out.mkdir()
+        t0 = time.perf_counter()
         row = run_cell(dataclasses.replace(cell, save_dir=str(out), figures=figures))
         assert row["status"] == "done", row["message"]
+        assert 0.0 < row["wall_time"] <= time.perf_counter() - t0  # the cell's own time
         pngs = {f.name for f in out.glob("*.png")}
         want = {f"{cell.name}_{w}.png" for w in REGISTRY["dynamics"].default_plots}
         assert pngs == (want if figures else set()), (figures, pngs)
