@@ -51,22 +51,25 @@ MODULES = {
                                 "not flagship and (dense or hermite or piece)"],
     "hmdyn/dynamics/events.py": ["tests/test_events.py", "tests/test_dynamics.py", "-k",
                                  "crossing or settled or rings or static_fold or peak_is or "
-                                 "snap_error or snap_window"],
+                                 "snap_error or snap_window or running_max or detect_snaps or "
+                                 "emerges or mid_snap"],
     "hmdyn/dynamics/perturbation.py": ["tests/test_stability.py", "-k",
                                        "alpha180_pstar0.004 or predicted or verify_json or "
-                                       "shapes"],
+                                       "shapes or verify_diagram"],
     "hmdyn/statics/shooting.py": ["tests/test_shooting.py"],
     "hmdyn/statics/continuation.py": ["tests/test_statics.py", "-k", "paper_critical or "
                                       "neutral or eigenvalue or pitchforks_match or mirror or "
-                                      "window_edge"],
+                                      "window_edge or continuation_"],
     "hmdyn/statics/diagram.py": ["tests/test_statics.py", "-k", "paper_critical or neutral or "
                                  "alpha_zero or eigenvalue or mirror or five_branches or "
-                                 "window_edge"],
+                                 "window_edge or diagram_"],
     "hmdyn/scenario/sections.py": ["tests/test_scenario.py", "tests/test_analysis_checks.py"],
     "hmdyn/scenario/schema.py": ["tests/test_scenario.py", "tests/test_analysis_checks.py",
-                                 "tests/test_hostile_round3.py", "-k", "not sweep"],
+                                 "tests/test_hostile_round3.py",
+                                 "tests/test_cli.py::test_docs_key_table_is_current", "-k",
+                                 "not sweep"],
     "hmdyn/sweep/cell.py": ["tests/test_sweep.py", "-k",
-                            "own_measures or table or mistake or bad_cell"],
+                            "own_measures or table or mistake or bad_cell or a_cell_"],
     "hmdyn/sweep/table.py": ["tests/test_hostile_round3.py", "-k", "table or rows or finished"],
 }
 
@@ -88,6 +91,17 @@ EQUIVALENT: dict[tuple[str, str], str] = {
     ("hmdyn/model/beam_model.py",
      "a = lapack.dgesv(M.copy(), F, overwrite_a=1, overwrite_b= 2)[2]"):
         "overwrite_b is a flag: LAPACK's wrapper reads any non-zero value as true",
+    ("hmdyn/model/beam_model.py",
+     "return wn[order], (-lam.real / np.where(wn > 0, wn, 2.0))[order]"):
+        "the fallback divisor is used only where wn = |lambda| = 0, where -Re(lambda) = 0 too: "
+        "0/1 and 0/2 are both 0",
+    ("hmdyn/model/cheb.py", "D = np.outer(c, 1.0 / c) / (dx - np.eye(N + 1))"):
+        "the eye only keeps the diagonal from dividing by zero: the next line replaces each "
+        "diagonal entry by minus its row's off-diagonal sum, whether it held +1 or -1 "
+        "(round-off of 1e-16 relative aside)",
+    ("hmdyn/model/newton.py",
+     "return step <= tol or (step <= ROUNDOFF_STEP and step >= 0.5 * prev)"):
+        "a step exactly half the previous one (computed in floating point)",
     ("hmdyn/model/newton.py", "return float(ev.min()), int(np.count_nonzero(ev <= 0.0))"):
         "an eigenvalue exactly 0.0 in floating point: the neutral ones are told apart by "
         "NEUTRAL_TOL, never by this count",
@@ -121,6 +135,17 @@ EQUIVALENT: dict[tuple[str, str], str] = {
     ("hmdyn/dynamics/events.py",
      "t = brentq(lambda x: float(gap(x)[0]), ts[i], ts[i + 1], xtol=1e-12 / max(1.0, ts[i + 1]))"):
         "a tighter Brent tolerance on the settling time: the same root to 1e-12 tau",
+    ("hmdyn/dynamics/events.py",
+     "t_on = float(brentq(rise, ts[i], ts[i + 1], xtol=1e-12 * max(1.0, ts[i + 0]),"):
+        "the onset's Brent tolerance scaled by the step's start instead of its end: 1e-12 tau "
+        "times numbers one step apart, far below the onset's uncertainty (1e-8 tau and more)",
+    ("hmdyn/dynamics/events.py", "k1 = max(int(np.searchsorted(res.tau, t1)) - 0, k0)"):
+        "the level after the snap read at the window's last output instead of the one before: "
+        "the window ends where the ringing's energy is WINDOW_FRACTION = 1e-12 of the peak "
+        "(amplitude 1e-6), so the level moves by ~1e-6 of the swing, the same for both runs",
+    ("hmdyn/dynamics/perturbation.py", "return abs(self.predicted_rate) <= MARGIN"):
+        "a predicted rate exactly MARGIN in size (an eigenvalue's real part in floating "
+        "point)",
     ("hmdyn/dynamics/perturbation.py", "lin = self.predicted_rate <= 0"):
         "a predicted rate of exactly 0.0 (an eigenvalue's real part in floating point); "
         "near zero the verdict is marginal and agree() returns before this line",
@@ -139,6 +164,13 @@ EQUIVALENT: dict[tuple[str, str], str] = {
      "return np.where(denom != 1.0, grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / safe,"):
         "a bracketed sign change means denom != 0, so the interpolation is taken either way "
         "(denom exactly 1.0 does not occur)",
+    ("hmdyn/statics/shooting.py", "enumerate(zip(e[:-1], e[1:], strict=False))]"):
+        "e[:-1] and e[1:] of one tuple always have the same length: strict never fires",
+    ("hmdyn/statics/shooting.py",
+     "n = max(400, int( 39 * np.sqrt(abs(P)))) if n_steps is None else int(n_steps)"):
+        "the Morse index counts the sign changes of the Jacobi field's y', half a wavelength "
+        "pi / sqrt(P) apart: 39 steps per sqrt(P) (past P = 100, where this beats 400) put "
+        "over 120 steps in each half wavelength as 40 do, and count the same",
     ("hmdyn/statics/continuation.py",
      "step = max(float(np.max(np.abs(d[:n]))) * max(1.0, float(np.max(np.abs(u)))),"):
         "a stricter Newton test where |u| > 1 rad (times |u| <= 2 pi): quadratic convergence "
@@ -152,6 +184,27 @@ EQUIVALENT: dict[tuple[str, str], str] = {
     ("hmdyn/statics/continuation.py",
      "def locate_critical(system: System, a: Point, b: Point, *, tol=1e-13, maxiter= 41):"):
         "one more iteration before a failure: the location converges in a few",
+    ("hmdyn/statics/continuation.py",
+     'if not lo - 1e-9 * max(1.0, hi) < cp["lam"] <= hi + 1e-9 * max(1.0, hi):'):
+        "a pitchfork located exactly on the widened bracket's lower end (floating point)",
+    ("hmdyn/statics/continuation.py", "lam = a.lam - f * (b.lam - a.lam)"):
+        "only the starting guess of the fold system's Newton (lam off by at most one "
+        "continuation step): the fold is that system's root, and _events refuses a located "
+        "point farther than 1.5 steps from the bracket, so a guess that led elsewhere is an "
+        "error, never a different fold",
+    ("hmdyn/statics/continuation.py",
+     "if np.max(np.abs(d)) <= tol * max(1.0, np.max(np.abs(u)), abs(lam)) * 9:"):
+        "a 10 % stricter stop (9e-13 instead of 1e-12 relative) on a quadratically converging "
+        "Newton: at most one more iteration, to the same point",
+    ("hmdyn/statics/diagram.py", "for p in (c.points[ -1], c.points[-1]):"):
+        "a curve's first point lies at P_max only for a curve traced down from a seed, and "
+        "that seed is in done, which the same loop checks first (a pitchfork's origin or the "
+        "P = 0 start is below P_max)",
+    ("hmdyn/statics/diagram.py",
+     "n_steps=max(200, int( 41 * np.sqrt(abs(pmax)))))"):
+        "the shooting polish of a profile's seeds with 2.5 % more RK4 steps (above P = 25): "
+        "its roots move by the RK4 error (1e-8), and they only seed the collocation's Newton "
+        "and are held to 2 scan spacings",
     ("hmdyn/dynamics/dense.py", "left = t[k] - t[k - 1] if k > 0 else -1.0"):
         "the first step has no left neighbour: a threshold of 0 or below accepts the first "
         "step to the right alike (a distance is >= 0)",

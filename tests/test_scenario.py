@@ -1,5 +1,6 @@
 """Scenario validation: every shipped scenario checks, and mistakes name file, key and fix."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -175,3 +176,47 @@ def test_a_branch_start_takes_the_field_given_else_the_program_s_first():
     assert (given.initial.alpha_deg, given.initial.pstar) == (150.0, 0.005)
     first = loads(text + "initial: {branch: B3}\n", "x.yaml")
     assert (first.initial.alpha_deg, first.initial.pstar) == (130.0, 0.004)
+
+
+def test_the_field_sections_convert_their_units():
+    """A field in mT is P* = |B0r| |Ba| / (G mu0) with Ba in tesla (Sec. 3; G = E / 3,
+    incompressible): 15 mT of a Br = 0.1 T, E = 0.9 MPa beam is P* = 0.1 * 0.015 / (3e5 mu0)
+    = 0.0039789 (to round-off, measured 0); an oscillation's period is 1 / frequency (0.25
+    cycles per tau: 4 tau); a breakpoint, like every section, cannot be assigned to."""
+    import dataclasses
+    import math
+
+    sc = loads("analysis: dynamics\ninitial: {branch: B2}\n"
+               "beam: {physical: {L: 0.0205, h: 0.001, E: 900000.0, Br: 0.1, rho: 1100.0}}\n"
+               "field:\n  program:\n    - {tau: 0, alpha_deg: 120, Ba_mT: 15}\n"
+               "    - {tau: 10, alpha_deg: 120, Ba_mT: 15}\n"
+               "  oscillation: {alpha_deg: 0.5, frequency: 0.25}\n")
+    want = 0.1 * 0.015 / (3e5 * 4e-7 * math.pi)
+    assert want == pytest.approx(0.0039789, rel=1e-5)
+    assert sc.field.program[0].pstar == pytest.approx(want, rel=1e-15)
+    assert sc.field.oscillation.period == 4.0
+    assert sc.field.oscillation.start == 0.0  # docs/scenarios.md: the drive starts at tau 0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.field.program[0].tau = 1.0
+
+
+@pytest.mark.parametrize("path, edge, beyond", [
+    # a GIF stores each frame's delay in hundredths of a second: 100 fps at most
+    ("output.gif.fps", 100.0, 100.5),
+    ("output.gif.fps", 0.01, 0.005),
+    # an animation has two frames at least
+    ("output.gif.frames", 2, 1),
+    # an amplitude and the drive's start (tau = 0 is the program's start) may be zero
+    ("field.oscillation.alpha_deg", 0.0, -0.5),
+    ("field.oscillation.start", 0.0, -0.5),
+])
+def test_bounds_with_a_physical_reason_hold_at_their_edge(path, edge, beyond):
+    """The bounds of keys that have a reason outside the code (docs/scenarios.md gives them;
+    tests/test_cli.py::test_docs_key_table_is_current holds the whole table to the schema):
+    the edge itself is accepted, a value beyond it refused with the key path named."""
+    from scenes import make_scene
+
+    osc = {"field.oscillation": {"alpha_deg": 1.0, "frequency": 0.05}}
+    make_scene({**osc, path: edge})
+    with pytest.raises(ScenarioError, match=re.escape(path)):
+        make_scene({**osc, path: beyond})
