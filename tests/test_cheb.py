@@ -116,3 +116,22 @@ def test_a_joined_grid_its_nodes_and_its_extension():
         left, right = k * (N + 1) - 1, k * (N + 1)
         assert th[left] == pytest.approx(th[right], abs=1e-12)
         assert dth[left] == pytest.approx(dth[right], abs=1e-11)
+
+
+@pytest.mark.parametrize("breaks", [(0.0,), (1.0,), (0.5, 0.5), (0.7, 0.3), (-0.1,), (1.2,)])
+def test_a_break_must_make_two_segments_of_positive_length(breaks):
+    """A break at an end of the beam or repeated makes a segment of no length (its Chebyshev
+    map divides by the segment's length), out of order a negative one: each is refused."""
+    with pytest.raises(ValueError, match="breaks must increase strictly inside"):
+        BeamGrid(8, breaks)
+
+
+def test_a_grid_is_recognised_from_its_nodes_only_to_round_off():
+    """``BeamGrid.from_zeta`` reads a result file's nodes: they are the grid's as written (the
+    same formula, to round-off); nodes moved by 1e-10 are no grid's (the check is 1e-13)."""
+    g = BeamGrid(12, (0.4,))
+    assert BeamGrid.from_zeta(g.zeta) == g
+    z = g.zeta.copy()
+    z[3] += 1e-10
+    with pytest.raises(ValueError, match="not those of a Chebyshev grid"):
+        BeamGrid.from_zeta(z)

@@ -234,3 +234,16 @@ def test_the_shipped_designs_run_and_draw_their_figures(tmp_path, name, files):
         assert res.tree["branches"]["R"]["theta_L"][-1] < -3.5  # measured -4.08 at P* = 0.06
     else:
         assert res.theta_L[-1] < -3.5 and not res.snaps  # measured -4.08, no snap
+
+
+def test_the_documented_segment_limit_holds_at_its_edge():
+    """docs/scenarios.md: at most 32 segments. 32 equal segments of alternating sign are
+    read (and kept as 32: neighbours differ), 33 are refused in one line naming the count."""
+    def profile(n):
+        return [f"{{to: {k / n!r}, magnitude: {(-1) ** k}}}" for k in range(1, n + 1)]
+
+    sc = loads(_with_magnetization(S_FOLD, profile(32)), "m.yaml")
+    assert len(sc.beam.magnetization.segments) == 32
+    with pytest.raises(ScenarioError, match=r"^m\.yaml: beam\.magnetization: a list of 33 "
+                                            r"segments \(allowed: at most 32\)$"):
+        loads(_with_magnetization(S_FOLD, profile(33)), "m.yaml")

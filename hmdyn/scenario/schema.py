@@ -100,7 +100,8 @@ SCHEMA: dict[str, Key] = {
                              "{to: zeta at its end, magnitude: m relative to |B0r| (default 1; "
                              "may be 0 or negative), angle_deg: direction phi to the undeformed "
                              "axis, counterclockwise (default 0), or [start, end] turning "
-                             "linearly}; ends increasing, the last at 1. Default: the uniform "
+                             "linearly}; ends increasing, the last at 1; at most 32 "
+                             "segments. Default: the uniform "
                              "beam (m = 1, phi = 0). fold_locus, family and critical_points "
                              "need the uniform beam.",
                              default=None),
