@@ -148,6 +148,12 @@ def test_mass_is_positive_definite_and_weighted_symmetric():
     # the compiled one-state form the solver's root function uses (kernels.kinetic_inertial),
     # against the same 1/2 <omega, M omega>: measured 5.6e-16 relative, held to 1e-12
     assert model.kinetic_of_state(model.pack(th, om)) == pytest.approx(half, rel=1e-12)
+    # and its form with the kernel's arguments bound once (the rest detection's root function):
+    # the same 1/2 <omega, M omega>; the overdamped flow (a first-order state, theta alone)
+    # carries no kinetic energy at all
+    assert model.kinetic_of_state_fn()(model.pack(th, om)) == pytest.approx(half, rel=1e-12)
+    flow = BeamModel(Beam(200.0), BeamGrid(32), inertia="none", c_visc=1.0)
+    assert flow.kinetic_of_state_fn()(th) == 0.0
 
 
 def test_kinetic_energy_of_a_rigid_rotation():

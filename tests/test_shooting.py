@@ -270,3 +270,34 @@ def test_programmed_profile_equilibria_are_those_of_an_independent_shooting():
     off = shooting.solve_bracketed(P, alpha, beam, s + 0.05, s + 0.02, s + 0.08, maxiter=8,
                                    n_steps=200)
     np.testing.assert_allclose(off, s, rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("x, a, v", [(np.array([0.0, 0.25, 0.5]), 4.0, (0.3, 0.1)),
+                                     (np.array([-2.0, 1.0, 5.0]), -0.5, (0.7, -3.0)),
+                                     (np.array([1.0, 1.5, 2.0]), 2.0, (0.2, 1.0))])
+def test_the_scan_s_parabola_has_its_vertex_where_the_closed_form_puts_it(x, a, v):
+    """The dip refinement's parabola through three samples of y = a (x - xv)^2 + yv: its
+    vertex (xv, yv), or the nearer end of the samples' span where the vertex lies outside
+    (the last case: 0.2 left of [1, 2], so x = 1, y = a 0.8^2 + 1). Exact up to round-off
+    (measured 2e-16)."""
+    y = a * (x - v[0]) ** 2 + v[1]
+    xv, yv = shooting.parabola_extremum(*x, *y)
+    x_exp = min(max(v[0], x[0]), x[2])
+    assert xv == pytest.approx(x_exp, abs=1e-14)
+    assert yv == pytest.approx(a * (x_exp - v[0]) ** 2 + v[1], abs=1e-14)
+
+
+def test_a_programmed_beam_s_shot_records_its_rk4_nodes(paper_beam):
+    """Segment by segment, a shot's nodes are each segment's equal steps, the joints and the
+    tip exactly (their own values, not a sum of steps): for joints at 0.25 and 0.625 and 40
+    steps, 40 l steps of each segment of length l (10, 15, 15; lengths exact in binary)."""
+    from hmdyn.model.magnetization import Magnetization
+
+    beam = Beam(paper_beam.S, True, Magnetization.of([(0.25, 1.0, (0.0, 0.0)),
+                                                      (0.625, -1.0, (0.0, 0.0)),
+                                                      (1.0, 0.5, (30.0, 30.0))]))
+    sh = shooting.shoot(1.0, pstar_to_P(0.004, beam.S), np.radians(90.0), beam, 40)
+    expect = np.concatenate([[0.0]] + [np.linspace(a, b, m + 1)[1:] for a, b, m in
+                                      [(0.0, 0.25, 10), (0.25, 0.625, 15), (0.625, 1.0, 15)]])
+    np.testing.assert_allclose(sh.zeta, expect, rtol=0, atol=1e-15)
+    assert sh.zeta[10] == 0.25 and sh.zeta[25] == 0.625 and sh.zeta[-1] == 1.0

@@ -318,17 +318,22 @@ def _refine_dips(grid, r, P: float, alpha: float, beam: Beam, n_steps: int):
 
 def _dip_resolved(s, r, k) -> np.ndarray:
     """Where the parabola through the samples ``k - 1, k, k + 1`` keeps the sign of ``r[k]``
-    with its vertex at least half as far from zero as ``r[k]``."""
-    x0, x1, x2 = s[k - 1], s[k], s[k + 1]
-    y0, y1, y2 = r[k - 1], r[k], r[k + 1]
+    with its extremum in their span at least half as far from zero as ``r[k]``."""
+    _, yv = parabola_extremum(s[k - 1], s[k], s[k + 1], r[k - 1], r[k], r[k + 1])
+    y1 = r[k]
+    return (np.sign(yv) == np.sign(y1)) & (np.abs(yv) >= 0.5 * np.abs(y1))
+
+
+def parabola_extremum(x0, x1, x2, y0, y1, y2):
+    """``(x, y)`` of the vertex of the parabola through three points, clipped to ``[x0, x2]``
+    (Newton's divided differences; a straight line gives ``x1``). Vectorised."""
     d01, d12 = (y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1)
     c = (d12 - d01) / (x2 - x0)  # the second divided difference
     b = d01 - c * (x0 + x1)
     with np.errstate(divide="ignore", invalid="ignore"):
         xv = np.where(c != 0.0, -b / (2.0 * c), x1)
     xv = np.clip(xv, x0, x2)
-    yv = y1 + d01 * (xv - x1) + c * (xv - x0) * (xv - x1)
-    return (np.sign(yv) == np.sign(y1)) & (np.abs(yv) >= 0.5 * np.abs(y1))
+    return xv, y1 + d01 * (xv - x1) + c * (xv - x0) * (xv - x1)
 
 
 def solve_bracketed(P: float, alpha: float, beam: Beam, guess, lo, hi, *, tol: float = 1e-12,
