@@ -57,9 +57,13 @@ MODULES = {
                                        "alpha180_pstar0.004 or predicted or verify_json or "
                                        "shapes or verify_diagram"],
     "hmdyn/statics/shooting.py": ["tests/test_shooting.py"],
-    "hmdyn/statics/continuation.py": ["tests/test_statics.py", "-k", "paper_critical or "
+    "hmdyn/statics/continuation.py": ["tests/test_statics.py",
+                                      "tests/test_magnetization_statics.py::"
+                                      "test_two_segment_diagrams_are_those_of_an_independent_"
+                                      "shooting[0]", "-k", "paper_critical or "
                                       "neutral or eigenvalue or pitchforks_match or mirror or "
-                                      "window_edge or continuation_"],
+                                      "window_edge or continuation_ or closed_check or farther "
+                                      "or outside_its_bracket or two_segment"],
     "hmdyn/statics/diagram.py": ["tests/test_statics.py", "-k", "paper_critical or neutral or "
                                  "alpha_zero or eigenvalue or mirror or five_branches or "
                                  "window_edge or diagram_"],
@@ -208,6 +212,55 @@ EQUIVALENT: dict[tuple[str, str], str] = {
     ("hmdyn/dynamics/dense.py", "left = t[k] - t[k - 1] if k > 0 else -1.0"):
         "the first step has no left neighbour: a threshold of 0 or below accepts the first "
         "step to the right alike (a distance is >= 0)",
+    # survivors of the rerun at the final tree (beam_model, newton, continuation, shooting)
+    ("hmdyn/model/beam_model.py",
+     "self, theta_guess, P: float, alpha: float, *, tol: float = 1e-12, maxiter: int = 49"):
+        "one iteration fewer before a failure is reported: equilibrium() starts from a state "
+        "at rest by its equilibrium (the rest detection, the study's guesses), where Newton "
+        "converges quadratically in a few iterations; none needs the 50th",
+    ("hmdyn/model/beam_model.py", "if  self.second_order:"):
+        "the bound and the unbound forms give the same kinetic energy: with inertia the "
+        "method itself is returned (the same kernel, same arguments); for the overdamped flow "
+        "the bound kernel reads omega from y[n:], empty for a first-order state, and returns "
+        "0.0 as kinetic_of_state does (test_model checks both forms)",
+    ("hmdyn/model/beam_model.py",
+     "return wn[order], (-lam.real / np.where(wn > -1, wn, 1.0))[order]"):
+        "wn = |lambda| >= 0, so wn > -1 differs from wn > 0 only at an eigenvalue exactly 0.0 "
+        "in floating point, which the damped linearisation at an equilibrium does not give",
+    ("hmdyn/model/newton.py", "if H.shape[0] < _GEEV_SMALL or H.dtype == np.float64:"):
+        "which call computes the eigenvalues: LAPACK's dgeev directly or numpy's eigvals, "
+        "which calls the same dgeev (the Jacobians are float64); every reference file was "
+        "compared unchanged to the last bit when the direct call went in",
+    ("hmdyn/model/newton.py", "if H.shape[0] < _GEEV_SMALL and H.dtype != np.float64:"):
+        "numpy's eigvals for every Jacobian instead of the direct dgeev: the same routine and "
+        "eigenvalues (the direct call is a speed-up only)",
+    ("hmdyn/model/newton.py", "if H.shape[0] <= _GEEV_SMALL and H.dtype == np.float64:"):
+        "the direct dgeev also at exactly 75 unknowns instead of numpy's call of the same "
+        "routine; no system of the statics has 75 unknowns (N = 76 is not a preset)",
+    ("hmdyn/model/newton.py", "ev, _, _, _, info = dgeev(H, compute_vl=0, compute_vr= 1)"):
+        "right eigenvectors computed and discarded: dgeev's eigenvalues do not depend on "
+        "whether it also back-transforms the Schur vectors (the count and the minimum unchanged "
+        "in the selection, the eigenvalues equal to round-off)",
+    ("hmdyn/model/newton.py", "if info == -1:"):
+        "dgeev's result never taken: numpy's eigvals recomputes the same eigenvalues with the "
+        "same routine",
+    ("hmdyn/model/newton.py", "_GEEV_SMALL = 76"):
+        "as the <= above: only a system of exactly 75 unknowns changes call, and none has",
+    ("hmdyn/model/newton.py",
+     "step = float(np.abs(du).max()) / max( 2.0, float(np.abs(u).max()))"):
+        "the Python Newton's relative step floored at 2 instead of 1 (a 2x looser stop at "
+        "1e-12 where |u| < 2): Newton converges quadratically, so the next step would be about "
+        "1e-24; the root moves at round-off",
+    ("hmdyn/statics/continuation.py", "max_turn_deg: float = 9.0,"):
+        "step control only: every point is a converged equilibrium and every critical point is "
+        "located exactly (tests hold them to shooting and Eq. 26); a 9 instead of 8 deg turn "
+        "limit samples the same branches at other points",
+    ("hmdyn/statics/continuation.py",
+     "grow = 1.5 if iters <= 3 and turn > 0.5 * max_turn_deg else (1.0 if iters <= 5 else 0.7)"):
+        "step control only (which steps grow): the same converged points and exactly located "
+        "critical points, sampled elsewhere along the branches",
+    ("hmdyn/statics/continuation.py", "return lo if x < lo else hi if x >= hi else x"):
+        "returns hi where x == hi: the same value",
 }
 
 

@@ -558,3 +558,55 @@ def test_diagram_pitchfork_branches_of_a_strong_profile_start_at_their_pitchfork
     for b in born:
         assert b.P.min() == pytest.approx(np.pi**2 / 12, abs=1e-9)
         assert b.P.max() == pytest.approx(3.0, rel=1e-12)
+
+
+def test_continuation_stops_on_the_first_point_its_closed_check_accepts():
+    """trace's contract: it stops when closed_check(u, lam) returns True, on that point (the
+    point just added, not one later). Along the straight beam at 180 deg with a check that
+    accepts lam >= 3: the last point is the first at or past 3, the one before it below."""
+    from hmdyn.statics import continuation
+
+    beam, g = Beam(5043.0), statics.BeamGrid(16)
+    sys_ = statics.Collocation(beam, g, alpha=np.pi)
+    cur = continuation.trace(sys_, np.zeros(g.n), 0.0, (np.zeros(g.n), 1.0), lam_min=0.0,
+                             lam_max=25.0, closed_check=lambda u, lam: lam >= 3.0)
+    lams = [p.lam for p in cur.points]
+    assert cur.exit == "closed" and lams[-1] >= 3.0 and lams[-2] < 3.0
+
+
+def test_a_step_that_moves_farther_than_one_and_a_half_steps_left_its_curve():
+    """continuation._jump: a corrected point farther than 1.5 times the step from the last one
+    is a jump to another branch (retried smaller), at any step size: 1.6 h is refused and 1.4 h
+    kept, for h = 0.02 and 0.2 (distances in the continuation's scaled metric)."""
+    from hmdyn.statics import continuation as C
+
+    g = statics.BeamGrid(8)
+    sys_ = statics.Collocation(Beam(5043.0), g, alpha=np.radians(170.0))
+    wu, wl = C._metric(sys_)
+
+    def point(lam):
+        return C.Point(np.zeros(g.n), lam, np.zeros(g.n), 1.0, 1.0, 0)
+
+    a = point(0.0)
+    for h in (0.02, 0.2):
+        far, near = point(1.6 * h / np.sqrt(wl)), point(1.4 * h / np.sqrt(wl))
+        assert C._dist(sys_, a, far) == pytest.approx(1.6 * h, rel=1e-12)
+        assert "moved" in C._jump(sys_, a, far, h, True)
+        assert C._jump(sys_, a, near, h, True) is None
+
+
+def test_a_bifurcation_located_outside_its_bracket_is_an_error(monkeypatch):
+    """continuation._events: the pitchfork of the straight beam must be located between the two
+    points whose stability differs (to 1e-9 relative); one located elsewhere (here 1e-6
+    beyond either end) is a ContinuationError, never a silent event."""
+    from hmdyn.statics import continuation as C
+
+    g = statics.BeamGrid(8)
+    sys_ = statics.Collocation(Beam(5043.0), g, alpha=np.pi)
+    a = C.Point(np.zeros(g.n), 2.0, np.zeros(g.n), 1.0, 1.0, 0)
+    b = C.Point(np.zeros(g.n), 3.0, np.zeros(g.n), 1.0, -1.0, 1)
+    for lam in (3.0 + 3e-6, 2.0 - 2e-6):  # beyond either end
+        monkeypatch.setattr(C, "locate_symmetric",
+                            lambda system, _, lam=lam: {"lam": lam, "kind": "bifurcation"})
+        with pytest.raises(C.ContinuationError, match="not between"):
+            C._events(sys_, C.Curve(), a, b)
