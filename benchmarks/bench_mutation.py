@@ -533,9 +533,12 @@ def main(argv=None) -> int:
             d["results"] = [again.get((r["operator"], r["occurrence"]), r)
                             for r in mods[m]["results"]]
         mods[m] = d
+        notes = old.get("notes", [])  # kept: --report and later runs print them again
         jpath.write_text(json.dumps({"per_module": args.per_module, "seed": args.seed,
-                                     "modules": mods, "named": named}, indent=1))
-        (OUT / "mutation.md").write_text(report(mods, args.per_module, args.seed, named))
+                                     "modules": mods, "named": named, "notes": notes},
+                                    indent=1))
+        (OUT / "mutation.md").write_text(report(mods, args.per_module, args.seed, named,
+                                                notes))
         c = [classify(r) for r in d["results"]]
         print(f"  {m}: {c.count('killed')} killed, {c.count('survived')} survived, "
               f"{c.count('equivalent')} equivalent", flush=True)
