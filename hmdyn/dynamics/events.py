@@ -101,11 +101,19 @@ def step_motion(model, prog, res) -> tuple[np.ndarray, np.ndarray]:
 
 
 class _Sampled:
-    """A sampled history with the attributes :func:`motion` reads."""
+    """A sampled history with the attributes :func:`motion` reads, each read from the
+    histories (:mod:`hmdyn.dynamics.histories`) when asked for: copying them all computed the
+    tip, the energies and the rate at every sample where the motion needs one of them."""
 
-    def __init__(self, d: dict, inertia: str):
-        self.__dict__.update(d)
+    def __init__(self, d, inertia: str):
+        self._d = d
         self.inertia = inertia
+
+    def __getattr__(self, key):
+        try:
+            return self._d[key]
+        except KeyError:
+            raise AttributeError(key) from None
 
 
 def _motion_at(model, prog, res, t: float) -> float:
