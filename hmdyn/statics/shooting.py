@@ -178,6 +178,20 @@ def end_residual(s, P: float, alpha: float, beam: Beam, n_steps: int):
     return x[1]
 
 
+def end_and_slope(s, P: float, alpha: float, beam: Beam, n_steps: int):
+    """``(theta'(1; s), d theta'(1) / ds)``: the residual and its derivative, the Jacobi
+    field's ``y'(1)`` (from ``y(0) = 0, y'(0) = 1``), what each Newton step on ``s`` needs."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    x, _, _ = _rk4([np.zeros(s.size), s.copy(), np.zeros(s.size), np.ones(s.size)], P, alpha,
+                   beam, int(n_steps), True, False)
+    return x[1], x[3]
+
+
+def _newton_step(r, dr):
+    """``r / dr``, 0 where the slope is exactly 0."""
+    return np.where(dr != 0.0, r / np.where(dr != 0.0, dr, 1.0), 0.0)
+
+
 def solve(
     P: float,
     alpha: float,
@@ -205,10 +219,8 @@ def solve(
     r = np.full_like(s, np.inf)
     n = default_steps(P) if n_steps is None else int(n_steps)
     for _ in range(maxiter):
-        x, _, _ = _rk4([np.zeros(s.size), s.copy(), np.zeros(s.size), np.ones(s.size)], P,
-                       alpha, beam, n, True, False)
-        r, dr = x[1], x[3]
-        step = np.where(dr != 0.0, r / np.where(dr != 0.0, dr, 1.0), 0.0)
+        r, dr = end_and_slope(s, P, alpha, beam, n)
+        step = _newton_step(r, dr)
         s = s - step if bounds is None else np.clip(s - step, *bounds)
         if np.all(np.abs(step) <= tol * np.maximum(1.0, np.abs(s))):
             return float(s[0]) if scalar else s
@@ -351,9 +363,7 @@ def solve_bracketed(P: float, alpha: float, beam: Beam, guess, lo, hi, *, tol: f
             if not todo.any():
                 break
             z = s[todo]
-            x, _, _ = _rk4([np.zeros(z.size), z.copy(), np.zeros(z.size), np.ones(z.size)],
-                           P, alpha, beam, n, True, False)
-            step = np.where(x[3] != 0.0, x[1] / np.where(x[3] != 0.0, x[3], 1.0), 0.0)
+            step = _newton_step(*end_and_slope(z, P, alpha, beam, n))
             new = z - step
             s[todo] = np.clip(new, lo[todo], hi[todo]) if bounded else new
             conv = np.abs(step) <= tol * np.maximum(1.0, np.abs(new))
@@ -384,9 +394,7 @@ def solve_in_sign_change(P: float, alpha: float, beam: Beam, guess, a, b, *,
         if todo.size == 0:
             break
         z = x[todo]
-        out, _, _ = _rk4([np.zeros(z.size), z.copy(), np.zeros(z.size), np.ones(z.size)],
-                         P, alpha, beam, n, True, False)
-        r, dr = out[1], out[3]
+        r, dr = end_and_slope(z, P, alpha, beam, n)
         left = np.sign(r) == np.sign(ra[todo])  # the root lies right of z
         a[todo] = np.where(left, z, a[todo])
         ra[todo] = np.where(left, r, ra[todo])
